@@ -1,0 +1,61 @@
+//! Recursive Newton–Euler inverse dynamics (RBDA Table 5.1): τ = M(q) q̈ + h(q, q̇).
+
+use super::kinematics::{dof, Frames};
+use crate::model::Model;
+use crate::scalar::Scalar;
+use crate::spatial::*;
+
+/// Spatial inertia of each link in its own frame.
+pub fn link_inertias<S: Scalar>(model: &Model) -> Vec<RigidInertia<S>> {
+    model
+        .links
+        .iter()
+        .map(|l| RigidInertia::from_com(l.inertia.mass, l.inertia.com, l.inertia.icom))
+        .collect()
+}
+
+/// The base's fictitious acceleration −g that puts gravity into the recursion.
+pub fn gravity_acceleration<S: Scalar>(model: &Model) -> Vec6<S> {
+    let g = model.gravity;
+    let z = S::zero();
+    [z, z, z, c(-g[0]), c(-g[1]), c(-g[2])]
+}
+
+/// τ = RNEA(q, q̇, q̈); with `gravity = false` the gravity term is left out.
+pub fn rnea<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], qdd: &[S], gravity: bool) -> Vec<S> {
+    let n = model.links.len();
+    let inertia = link_inertias::<S>(model);
+    let a0 = if gravity { gravity_acceleration(model) } else { zero6() };
+    let mut v: Vec<Vec6<S>> = Vec::with_capacity(n);
+    let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
+    let mut f: Vec<Vec6<S>> = Vec::with_capacity(n);
+    // forward pass: velocities, accelerations, body forces
+    for (i, l) in model.links.iter().enumerate() {
+        let vj = scale6(dof(qd, model, i), &fr.s[i]);
+        let (vp, ap) = match l.parent {
+            Some(p) => (fr.x_up[i].apply_motion(&v[p]), fr.x_up[i].apply_motion(&a[p])),
+            None => (zero6(), fr.x_up[i].apply_motion(&a0)),
+        };
+        let vi = add6(&vp, &vj);
+        let ai = add6(
+            &add6(&ap, &scale6(dof(qdd, model, i), &fr.s[i])),
+            &cross_motion(&vi, &vj),
+        );
+        let fi = add6(&inertia[i].apply(&ai), &cross_force(&vi, &inertia[i].apply(&vi)));
+        v.push(vi);
+        a.push(ai);
+        f.push(fi);
+    }
+    // backward pass: joint forces
+    let mut tau = vec![S::zero(); model.nq];
+    for i in (0..n).rev() {
+        if let Some(k) = model.links[i].joint.index {
+            tau[k] = dot6(&fr.s[i], &f[i]);
+        }
+        if let Some(p) = model.links[i].parent {
+            let fp = fr.x_up[i].apply_force_transpose(&f[i]);
+            f[p] = add6(&f[p], &fp);
+        }
+    }
+    tau
+}

@@ -1,0 +1,52 @@
+//! `dynamics-codegen MODEL.yaml -o OUT.rs`: compile a model to a Rust module.
+
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(version, about = "Compile a YAML link description to straight-line Rust dynamics")]
+struct Cli {
+    /// The model file (YAML, see docs/model-format.md).
+    model: PathBuf,
+    /// Where to write the generated module ("-" for standard output).
+    #[arg(short, long, default_value = "-")]
+    output: PathBuf,
+    /// Module name (default: the model's `name`).
+    #[arg(long)]
+    module: Option<String>,
+    /// Only check the model; write nothing.
+    #[arg(long)]
+    check: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(m) = &cli.module {
+        if m.is_empty() || !m.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') || m.starts_with(|c: char| c.is_ascii_digit()) {
+            eprintln!("error: --module `{m}` is not a valid Rust identifier");
+            return ExitCode::from(2);
+        }
+    }
+    let result = if cli.check {
+        dynamics_codegen::Model::from_file(&cli.model).map(|m| {
+            eprintln!("{}: ok: model `{}`, {} dofs, {} links, {} contacts", cli.model.display(), m.name, m.nq, m.links.len(), m.contacts.len());
+        })
+    } else {
+        dynamics_codegen::compile_file(&cli.model, cli.module.as_deref()).and_then(|(_, code)| {
+            if cli.output.as_os_str() == "-" {
+                print!("{code}");
+                Ok(())
+            } else {
+                dynamics_codegen::write_if_changed(&cli.output, &code)
+            }
+        })
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

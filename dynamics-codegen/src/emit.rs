@@ -1,0 +1,300 @@
+//! The emitter: expression DAG → straight-line Rust (quote/proc-macro2), formatted by
+//! prettyplease. One `let` per shared or deep node, single-use nodes inlined, `sin_cos` once per
+//! joint, inputs named after the joints; structural zeros never reach the output.
+
+use crate::expr::{Expr, Graph, Node};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::{HashMap, HashSet};
+
+/// Operator precedence of a rendered expression (low to high).
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Prec {
+    Add,
+    Mul,
+    Unary,
+    Atom,
+}
+
+/// Deepest chain of inlined operations before a `let` is forced (keeps lines readable).
+const MAX_INLINE_DEPTH: u32 = 6;
+
+/// Lowered function body: `let` statements and one expression per requested output.
+pub struct Body {
+    pub stmts: Vec<TokenStream>,
+    pub outs: Vec<TokenStream>,
+    /// Argument names (`q`, `qd`, ...) whose entries are read.
+    pub used_args: HashSet<String>,
+    pub lets: usize,
+}
+
+struct Lowering<'g> {
+    g: &'g Graph,
+    bound: Vec<bool>,
+    names: HashMap<u32, Ident>,
+}
+
+fn sanitize(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '_' { c.to_ascii_lowercase() } else { '_' })
+        .collect();
+    if out.is_empty() || out.starts_with(|c: char| c.is_ascii_digit()) {
+        out.insert(0, 'v');
+    }
+    out
+}
+
+fn children(n: Node) -> [Option<Expr>; 2] {
+    match n {
+        Node::Const(_) | Node::Input(_) => [None, None],
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => [Some(a), Some(b)],
+        Node::Neg(a) | Node::Sin(a) | Node::Cos(a) | Node::Sqrt(a) => [Some(a), None],
+    }
+}
+
+pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
+    let n = outputs.iter().map(|e| e.0 as usize + 1).max().unwrap_or(0);
+    let mut reach = vec![false; n];
+    for o in outputs {
+        reach[o.0 as usize] = true;
+    }
+    let mut uses = vec![0u32; n];
+    for id in (0..n).rev() {
+        if !reach[id] {
+            continue;
+        }
+        for ch in children(g.nodes[id]).into_iter().flatten() {
+            reach[ch.0 as usize] = true;
+            uses[ch.0 as usize] += 1;
+        }
+    }
+    for o in outputs {
+        uses[o.0 as usize] += 1;
+    }
+    let mut bound = vec![false; n];
+    let mut depth = vec![0u32; n];
+    for id in 0..n {
+        if !reach[id] {
+            continue;
+        }
+        let node = g.nodes[id];
+        match node {
+            Node::Const(bits) => {
+                let v = f64::from_bits(bits);
+                if !v.is_finite() {
+                    return Err(format!("the model produces a non-finite constant ({v}); check masses, lengths and inertias"));
+                }
+            }
+            Node::Input(_) => bound[id] = true,
+            Node::Sin(_) | Node::Cos(_) => bound[id] = true,
+            _ => {
+                let d = 1 + children(node)
+                    .into_iter()
+                    .flatten()
+                    .map(|c| if bound[c.0 as usize] { 0 } else { depth[c.0 as usize] })
+                    .max()
+                    .unwrap_or(0);
+                if uses[id] > 1 || d > MAX_INLINE_DEPTH {
+                    bound[id] = true;
+                } else {
+                    depth[id] = d;
+                }
+            }
+        }
+    }
+    // names
+    // argument names and the locals of the generated tails
+    let mut taken: HashSet<String> = ["q", "qd", "qdd", "tau", "active", "m", "minv_jt", "omega", "rhs", "qdd_free", "t", "lambda"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    taken.extend((0..64).map(|c| format!("j{c}")));
+    let mut unique = |base: String| -> Ident {
+        let mut name = base.clone();
+        let mut k = 1;
+        while taken.contains(&name) {
+            k += 1;
+            name = format!("{base}_{k}");
+        }
+        taken.insert(name.clone());
+        Ident::new(&name, Span::call_site())
+    };
+    let mut names = HashMap::new();
+    let mut counter = 0usize;
+    for id in 0..n {
+        if !reach[id] || !bound[id] {
+            continue;
+        }
+        let base = match g.nodes[id] {
+            Node::Input(k) => sanitize(&g.inputs[k as usize].1),
+            Node::Sin(a) | Node::Cos(a) => {
+                let prefix = if matches!(g.nodes[id], Node::Sin(_)) { "s" } else { "c" };
+                match g.nodes[a.0 as usize] {
+                    Node::Input(k) => {
+                        let nm = sanitize(&g.inputs[k as usize].1);
+                        format!("{prefix}_{}", nm.trim_start_matches("q_"))
+                    }
+                    _ => format!("{prefix}{id}"),
+                }
+            }
+            _ => match g.names.get(&(id as u32)) {
+                Some(h) => sanitize(h),
+                None => {
+                    counter += 1;
+                    format!("t{counter}")
+                }
+            },
+        };
+        names.insert(id as u32, unique(base));
+    }
+    let low = Lowering { g, bound, names };
+    let mut stmts = Vec::new();
+    let mut used_args = HashSet::new();
+    let mut done_trig: HashSet<u32> = HashSet::new();
+    for id in 0..n {
+        if !reach[id] || !low.bound[id] || done_trig.contains(&(id as u32)) {
+            continue;
+        }
+        let name = &low.names[&(id as u32)];
+        match g.nodes[id] {
+            Node::Input(k) => {
+                let src = &g.inputs[k as usize].0;
+                let (arg, idx) = src.split_once('[').ok_or("bad input")?;
+                let idx: usize = idx.trim_end_matches(']').parse().map_err(|_| "bad input index")?;
+                used_args.insert(arg.to_string());
+                let arg = format_ident!("{}", arg);
+                let idx = Literal::usize_unsuffixed(idx);
+                stmts.push(quote! { let #name = #arg[#idx]; });
+            }
+            Node::Sin(a) | Node::Cos(a) => {
+                let is_sin = matches!(g.nodes[id], Node::Sin(_));
+                let partner = g
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .skip(id + 1)
+                    .take(n.saturating_sub(id + 1))
+                    .find(|(j, nd)| {
+                        reach[*j]
+                            && if is_sin { **nd == Node::Cos(a) } else { **nd == Node::Sin(a) }
+                    })
+                    .map(|(j, _)| j as u32);
+                let (arg, _) = low.render(a, Prec::Atom);
+                match partner {
+                    Some(p) => {
+                        done_trig.insert(p);
+                        let other = &low.names[&p];
+                        let (s, c) = if is_sin { (name, other) } else { (other, name) };
+                        stmts.push(quote! { let (#s, #c) = #arg.sin_cos(); });
+                    }
+                    None if is_sin => stmts.push(quote! { let #name = #arg.sin(); }),
+                    None => stmts.push(quote! { let #name = #arg.cos(); }),
+                }
+            }
+            _ => {
+                let e = low.render_node(id as u32).0;
+                stmts.push(quote! { let #name = #e; });
+            }
+        }
+    }
+    let outs = outputs.iter().map(|o| low.render(*o, Prec::Add).0).collect();
+    let lets = stmts.len();
+    Ok(Body { stmts, outs, used_args, lets })
+}
+
+fn wrap(t: TokenStream, p: Prec, min: Prec) -> TokenStream {
+    if p < min {
+        quote! { (#t) }
+    } else {
+        t
+    }
+}
+
+impl Lowering<'_> {
+    fn render(&self, e: Expr, min: Prec) -> (TokenStream, Prec) {
+        let (t, p) = if self.bound[e.0 as usize] {
+            let id = &self.names[&e.0];
+            (quote! { #id }, Prec::Atom)
+        } else {
+            self.render_node(e.0)
+        };
+        (wrap(t, p, min), p.max(min))
+    }
+
+    fn render_node(&self, id: u32) -> (TokenStream, Prec) {
+        match self.g.nodes[id as usize] {
+            Node::Const(bits) => {
+                let v = f64::from_bits(bits);
+                let lit = Literal::f64_unsuffixed(v.abs());
+                if v < 0.0 {
+                    (quote! { -#lit }, Prec::Unary)
+                } else {
+                    (quote! { #lit }, Prec::Atom)
+                }
+            }
+            Node::Add(a, b) | Node::Sub(a, b) => {
+                let l = self.render(a, Prec::Add).0;
+                let r = self.render(b, Prec::Mul).0;
+                if matches!(self.g.nodes[id as usize], Node::Add(..)) {
+                    (quote! { #l + #r }, Prec::Add)
+                } else {
+                    (quote! { #l - #r }, Prec::Add)
+                }
+            }
+            Node::Mul(a, b) | Node::Div(a, b) => {
+                let l = self.render(a, Prec::Mul).0;
+                let r = self.render(b, Prec::Unary).0;
+                if matches!(self.g.nodes[id as usize], Node::Mul(..)) {
+                    (quote! { #l * #r }, Prec::Mul)
+                } else {
+                    (quote! { #l / #r }, Prec::Mul)
+                }
+            }
+            Node::Neg(a) => {
+                let x = self.render(a, Prec::Unary).0;
+                (quote! { -#x }, Prec::Unary)
+            }
+            Node::Sqrt(a) => {
+                let x = self.render(a, Prec::Atom).0;
+                (quote! { #x.sqrt() }, Prec::Atom)
+            }
+            Node::Sin(a) => {
+                let x = self.render(a, Prec::Atom).0;
+                (quote! { #x.sin() }, Prec::Atom)
+            }
+            Node::Cos(a) => {
+                let x = self.render(a, Prec::Atom).0;
+                (quote! { #x.cos() }, Prec::Atom)
+            }
+            Node::Input(_) => {
+                let id = &self.names[&id];
+                (quote! { #id }, Prec::Atom)
+            }
+        }
+    }
+}
+
+/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero.
+pub fn matrix_let(name: &Ident, ty: TokenStream, rows: usize, cols: usize, outs: &[TokenStream], zero: &[bool]) -> TokenStream {
+    if zero.iter().all(|z| *z) {
+        return quote! { let #name = #ty::zeros(); };
+    }
+    let body = assign_matrix(name, rows, cols, outs, zero);
+    quote! { let mut #name = #ty::zeros(); #body }
+}
+
+fn assign_matrix(name: &Ident, rows: usize, cols: usize, outs: &[TokenStream], zero: &[bool]) -> TokenStream {
+    let mut t = TokenStream::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let k = r * cols + c;
+            if !zero[k] {
+                let e = &outs[k];
+                let (rl, cl) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
+                t.extend(quote! { #name[(#rl, #cl)] = #e; });
+            }
+        }
+    }
+    t
+}

@@ -1,0 +1,106 @@
+//! The YAML model format as written by users (documented in `docs/model-format.md`).
+//! Unknown keys are rejected by serde; values are checked in [`crate::model`].
+
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawModel {
+    pub name: String,
+    #[serde(default)]
+    pub planar: bool,
+    pub gravity: Vec<f64>,
+    /// A link name, or `{ link: NAME, at: CONTACT | [x, y(, z)] }`.
+    #[serde(default)]
+    pub base: Option<serde_yaml::Value>,
+    pub links: Vec<RawLink>,
+    #[serde(default)]
+    pub contacts: Vec<RawContact>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLink {
+    pub name: String,
+    pub parent: String,
+    pub joint: RawJoint,
+    pub mass: f64,
+    #[serde(default)]
+    pub com: Option<Vec<f64>>,
+    /// Planar: the scalar I_zz; spatial: `[ixx, iyy, izz, ixy, ixz, iyz]`; about the COM.
+    #[serde(default)]
+    pub inertia: Option<serde_yaml::Value>,
+    #[serde(default)]
+    pub shape: Option<RawShape>,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+pub enum RawJointType {
+    Revolute,
+    Prismatic,
+    Fixed,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawJoint {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: RawJointType,
+    /// Planar: `[x, y]`; spatial: `{ xyz: [..], rpy: [..] }`.
+    #[serde(default)]
+    pub origin: Option<serde_yaml::Value>,
+    /// Planar only: rotation of the joint frame about z, radians.
+    #[serde(default)]
+    pub angle: Option<f64>,
+    #[serde(default)]
+    pub axis: Option<Vec<f64>>,
+    #[serde(default)]
+    pub actuated: Option<bool>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawShape {
+    #[serde(default)]
+    pub ellipsoid: Option<LengthRadius>,
+    #[serde(default)]
+    pub cylinder: Option<LengthRadius>,
+    #[serde(default, rename = "box")]
+    pub cuboid: Option<BoxSize>,
+    #[serde(default)]
+    pub rod: Option<Length>,
+    /// `point: {}` or `point: null`.
+    #[serde(default)]
+    pub point: Option<serde_yaml::Value>,
+    #[serde(default)]
+    pub along: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LengthRadius {
+    pub length: f64,
+    pub radius: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Length {
+    pub length: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSize {
+    pub size: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawContact {
+    pub name: String,
+    pub link: String,
+    pub point: Vec<f64>,
+}

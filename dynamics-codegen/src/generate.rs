@@ -1,0 +1,521 @@
+//! One generated module per model: runs each recursive algorithm once over symbols and emits a
+//! same-named straight-line function (`mass_matrix` ← crba.rs, `aba` ← aba.rs, `impulse` ←
+//! impulse.rs, ...). The generated code depends on nalgebra alone.
+
+use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
+use crate::emit::{lower, matrix_let, Body};
+use crate::expr::{self, Expr};
+use crate::model::Model;
+use crate::Error;
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+pub const GENERATOR: &str = concat!("dynamics-codegen ", env!("CARGO_PKG_VERSION"));
+
+/// FNV-1a, 64 bit: a stable fingerprint of the source text for the header.
+pub fn fingerprint(text: &str) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
+    let prefix = if arg == "q" { "q".to_string() } else { arg.to_string() };
+    model
+        .joint_names
+        .iter()
+        .enumerate()
+        .map(|(i, j)| Expr::input(&format!("{arg}[{i}]"), &format!("{prefix}_{j}")))
+        .collect()
+}
+
+/// A generated function: its arguments, its return type and how its outputs become the value.
+struct FnSpec {
+    name: &'static str,
+    doc: String,
+    args: Vec<(&'static str, TokenStream)>,
+    ret: TokenStream,
+    /// Builds the outputs inside a fresh graph.
+    build: Box<dyn Fn() -> Vec<Expr>>,
+    /// Turns the rendered outputs (with their structural-zero flags) into the function's tail.
+    finish: Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>,
+}
+
+fn vector_ctor(len: TokenStream, outs: &[TokenStream]) -> TokenStream {
+    quote! { nalgebra::SVector::<f64, #len>::from([#(#outs),*]) }
+}
+
+fn emit_fn(spec: &FnSpec, model_name: &str) -> Result<(TokenStream, usize), Error> {
+    let (outs, graph) = expr::record(|| (spec.build)());
+    let zero: Vec<bool> = outs.iter().map(|e| graph.constant_value(*e) == Some(0.0)).collect();
+    let Body { stmts, outs: rendered, used_args, lets } = lower(&graph, &outs).map_err(|m| Error::Generate {
+        model: model_name.to_string(),
+        message: format!("{}: {m}", spec.name),
+    })?;
+    let tail = (spec.finish)(&rendered, &zero);
+    let name = format_ident!("{}", spec.name);
+    let args = spec.args.iter().map(|(a, ty)| {
+        let id = if used_args.contains(*a) || *a == "active" {
+            format_ident!("{}", a)
+        } else {
+            format_ident!("_{}", a)
+        };
+        quote! { #id: #ty }
+    });
+    let ret = &spec.ret;
+    let doc = &spec.doc;
+    Ok((
+        quote! {
+            #[doc = #doc]
+            pub fn #name(#(#args),*) -> #ret {
+                #(#stmts)*
+                #tail
+            }
+        },
+        lets,
+    ))
+}
+
+/// Generates the module source (formatted, with header) for a checked model.
+pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result<String, Error> {
+    let nq = model.nq;
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let nr = nc * dim;
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let tq = quote! { nalgebra::SVector<f64, NQ> };
+    let mut specs: Vec<FnSpec> = Vec::new();
+
+    let m1 = model.clone();
+    specs.push(FnSpec {
+        name: "mass_matrix",
+        doc: " Joint-space mass matrix M(q) (CRBA).".into(),
+        args: vec![("q", vq.clone())],
+        ret: quote! { nalgebra::SMatrix<f64, NQ, NQ> },
+        build: Box::new(move || {
+            let q = inputs(&m1, "q");
+            let fr = kinematics::frames(&m1, &q);
+            crba::crba(&m1, &fr).into_iter().flatten().collect()
+        }),
+        finish: Box::new(move |outs, zero| {
+            let m = format_ident!("m");
+            let body = matrix_let(&m, quote! { nalgebra::SMatrix::<f64, NQ, NQ> }, nq, nq, outs, zero);
+            quote! { #body m }
+        }),
+    });
+    let m2 = model.clone();
+    specs.push(FnSpec {
+        name: "bias",
+        doc: " Bias forces h(q, q̇) (Coriolis, centrifugal, gravity) with M q̈ + h = τ (RNEA at q̈ = 0).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone())],
+        ret: tq.clone(),
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m2, "q"), inputs(&m2, "qd"));
+            let fr = kinematics::frames(&m2, &q);
+            rnea::rnea(&m2, &fr, &qd, &vec![Expr::constant(0.0); m2.nq], true)
+        }),
+        finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
+    });
+    let m3 = model.clone();
+    specs.push(FnSpec {
+        name: "rnea",
+        doc: " Inverse dynamics τ = M(q) q̈ + h(q, q̇) (RNEA).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone())],
+        ret: tq.clone(),
+        build: Box::new(move || {
+            let (q, qd, qdd) = (inputs(&m3, "q"), inputs(&m3, "qd"), inputs(&m3, "qdd"));
+            let fr = kinematics::frames(&m3, &q);
+            rnea::rnea(&m3, &fr, &qd, &qdd, true)
+        }),
+        finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
+    });
+    let m4 = model.clone();
+    specs.push(FnSpec {
+        name: "aba",
+        doc: " Forward dynamics q̈ = M⁻¹(τ − h) by the articulated-body algorithm, O(N).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
+        ret: tq.clone(),
+        build: Box::new(move || {
+            let (q, qd, tau) = (inputs(&m4, "q"), inputs(&m4, "qd"), inputs(&m4, "tau"));
+            let fr = kinematics::frames(&m4, &q);
+            let art = aba::articulated(&m4, &fr);
+            aba::aba(&m4, &fr, &art, &qd, &tau)
+        }),
+        finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
+    });
+    let m5 = model.clone();
+    specs.push(FnSpec {
+        name: "kinetic_energy",
+        doc: " Kinetic energy ½ q̇ᵀ M q̇.".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone())],
+        ret: quote! { f64 },
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m5, "q"), inputs(&m5, "qd"));
+            let fr = kinematics::frames(&m5, &q);
+            vec![energy::kinetic_energy(&m5, &fr, &qd)]
+        }),
+        finish: Box::new(|outs, _| outs[0].clone()),
+    });
+    let m6 = model.clone();
+    specs.push(FnSpec {
+        name: "potential_energy",
+        doc: " Potential energy −Σ mᵢ g·cᵢ (zero at the world origin).".into(),
+        args: vec![("q", vq.clone())],
+        ret: quote! { f64 },
+        build: Box::new(move || {
+            let q = inputs(&m6, "q");
+            let fr = kinematics::frames(&m6, &q);
+            vec![energy::potential_energy(&m6, &fr)]
+        }),
+        finish: Box::new(|outs, _| outs[0].clone()),
+    });
+    let m7 = model.clone();
+    specs.push(FnSpec {
+        name: "center_of_mass",
+        doc: " Centre of mass in world coordinates.".into(),
+        args: vec![("q", vq.clone())],
+        ret: quote! { nalgebra::SVector<f64, DIM> },
+        build: Box::new(move || {
+            let q = inputs(&m7, "q");
+            let fr = kinematics::frames(&m7, &q);
+            energy::center_of_mass(&m7, &fr)[..m7.contact_dim()].to_vec()
+        }),
+        finish: Box::new(|outs, _| vector_ctor(quote! { DIM }, outs)),
+    });
+
+    if nc > 0 {
+        let point_array = move |outs: &[TokenStream]| -> TokenStream {
+            let pts = (0..nc).map(|c| vector_ctor(quote! { DIM }, &outs[c * dim..(c + 1) * dim]));
+            quote! { [#(#pts),*] }
+        };
+        let m8 = model.clone();
+        specs.push(FnSpec {
+            name: "contact_positions",
+            doc: " World positions of the contact points, in the order of `CONTACT_NAMES`.".into(),
+            args: vec![("q", vq.clone())],
+            ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
+            build: Box::new(move || {
+                let q = inputs(&m8, "q");
+                let fr = kinematics::frames(&m8, &q);
+                let d = m8.contact_dim();
+                m8.contacts.iter().flat_map(|c| kinematics::contact_position(&fr, c)[..d].to_vec()).collect()
+            }),
+            finish: Box::new(move |outs, _| point_array(outs)),
+        });
+        let m9 = model.clone();
+        specs.push(FnSpec {
+            name: "contact_velocities",
+            doc: " World velocities of the contact points (J_c q̇).".into(),
+            args: vec![("q", vq.clone()), ("qd", vq.clone())],
+            ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
+            build: Box::new(move || {
+                let (q, qd) = (inputs(&m9, "q"), inputs(&m9, "qd"));
+                let fr = kinematics::frames(&m9, &q);
+                let (v, _) = kinematics::velocities_accelerations(&m9, &fr, &qd, None);
+                let d = m9.contact_dim();
+                m9.contacts.iter().flat_map(|c| kinematics::contact_velocity(&fr, &v, c)[..d].to_vec()).collect()
+            }),
+            finish: Box::new(move |outs, _| point_array(outs)),
+        });
+        let m10 = model.clone();
+        specs.push(FnSpec {
+            name: "contact_jacobians",
+            doc: " Contact Jacobians J_c (DIM × NQ each, world frame).".into(),
+            args: vec![("q", vq.clone())],
+            ret: quote! { [nalgebra::SMatrix<f64, DIM, NQ>; NC] },
+            build: Box::new(move || {
+                let q = inputs(&m10, "q");
+                let fr = kinematics::frames(&m10, &q);
+                let d = m10.contact_dim();
+                let mut out = Vec::new();
+                for c in &m10.contacts {
+                    let cols = kinematics::contact_jacobian(&m10, &fr, c);
+                    for r in 0..d {
+                        out.extend(cols.iter().map(|col| col[r]));
+                    }
+                }
+                out
+            }),
+            finish: Box::new(move |outs, zero| {
+                let mut parts = Vec::new();
+                let mut lets = TokenStream::new();
+                for c in 0..nc {
+                    let j = format_ident!("j{}", c);
+                    let range = c * dim * nq..(c + 1) * dim * nq;
+                    lets.extend(matrix_let(&j, quote! { nalgebra::SMatrix::<f64, DIM, NQ> }, dim, nq, &outs[range.clone()], &zero[range]));
+                    parts.push(j);
+                }
+                quote! { #lets [#(#parts),*] }
+            }),
+        });
+        let m11 = model.clone();
+        specs.push(FnSpec {
+            name: "contact_drifts",
+            doc: " Contact drifts J̇_c q̇: the contact points' accelerations at q̈ = 0, without gravity.".into(),
+            args: vec![("q", vq.clone()), ("qd", vq.clone())],
+            ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
+            build: Box::new(move || {
+                let (q, qd) = (inputs(&m11, "q"), inputs(&m11, "qd"));
+                let fr = kinematics::frames(&m11, &q);
+                contact::drift(&m11, &fr, &qd)
+            }),
+            finish: Box::new(move |outs, _| point_array(outs)),
+        });
+        let op_tail = move |outs: &[TokenStream], zero: &[bool], extra: usize| -> TokenStream {
+            // outputs: [extra vector entries][minv_jt nq×nr][omega nr×nr][rhs nr]
+            let k = format_ident!("minv_jt");
+            let o = format_ident!("omega");
+            let a = extra;
+            let b = a + nq * nr;
+            let cc = b + nr * nr;
+            // minv_jt is stored column by column (one column per row of J)
+            let mut kt = Vec::with_capacity(nq * nr);
+            let mut kz = Vec::with_capacity(nq * nr);
+            for r in 0..nq {
+                for col in 0..nr {
+                    kt.push(outs[a + col * nq + r].clone());
+                    kz.push(zero[a + col * nq + r]);
+                }
+            }
+            let kbody = matrix_let(&k, quote! { nalgebra::SMatrix::<f64, NQ, NR> }, nq, nr, &kt, &kz);
+            let obody = matrix_let(&o, quote! { nalgebra::SMatrix::<f64, NR, NR> }, nr, nr, &outs[b..cc], &zero[b..cc]);
+            let rhs = vector_ctor(quote! { NR }, &outs[cc..cc + nr]);
+            quote! {
+                #kbody
+                #obody
+                let rhs = #rhs;
+            }
+        };
+        let m12 = model.clone();
+        specs.push(FnSpec {
+            name: "contact_terms",
+            doc: " Terms of the contact algorithm for all contact rows (paper eq. 4): the free \
+                  acceleration q̈_f, M⁻¹J_cᵀ, Ω = J_c M⁻¹ J_cᵀ and J_c q̈_f + J̇_c q̇."
+                .into(),
+            args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
+            ret: quote! { ContactTerms },
+            build: Box::new(move || {
+                let (q, qd, tau) = (inputs(&m12, "q"), inputs(&m12, "qd"), inputs(&m12, "tau"));
+                let fr = kinematics::frames(&m12, &q);
+                let art = aba::articulated(&m12, &fr);
+                let t = contact::contact_terms(&m12, &fr, &art, &qd, &tau);
+                let mut out = t.qdd_free.clone();
+                out.extend(t.op.minv_jt.iter().flatten());
+                out.extend(t.op.omega.iter().flatten());
+                out.extend(t.rhs.iter());
+                out
+            }),
+            finish: Box::new(move |outs, zero| {
+                let qf = vector_ctor(quote! { NQ }, &outs[..nq]);
+                let tail = op_tail(outs, zero, nq);
+                quote! { let qdd_free = #qf; #tail ContactTerms { qdd_free, minv_jt, omega, rhs } }
+            }),
+        });
+        let m13 = model.clone();
+        specs.push(FnSpec {
+            name: "impulse_terms",
+            doc: " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
+                  and the contact velocities J_c q̇⁻."
+                .into(),
+            args: vec![("q", vq.clone()), ("qd", vq.clone())],
+            ret: quote! { ImpulseTerms },
+            build: Box::new(move || {
+                let (q, qd) = (inputs(&m13, "q"), inputs(&m13, "qd"));
+                let fr = kinematics::frames(&m13, &q);
+                let art = aba::articulated(&m13, &fr);
+                let t = impulse::impulse_terms(&m13, &fr, &art, &qd);
+                let mut out: Vec<Expr> = t.op.minv_jt.iter().flatten().copied().collect();
+                out.extend(t.op.omega.iter().flatten());
+                out.extend(t.rhs.iter());
+                out
+            }),
+            finish: Box::new(move |outs, zero| {
+                let tail = op_tail(outs, zero, 0);
+                quote! { #tail ImpulseTerms { minv_jt, omega, rhs } }
+            }),
+        });
+    }
+
+    let mut fns = Vec::new();
+    let mut stats = Vec::new();
+    for s in &specs {
+        let (f, lets) = emit_fn(s, &model.name)?;
+        fns.push(f);
+        stats.push(format!("{}: {lets}", s.name));
+    }
+    let contact_code = if nc > 0 { contact_support() } else { TokenStream::new() };
+    let joint_names = &model.joint_names;
+    let contact_names: Vec<&String> = model.contacts.iter().map(|c| &c.name).collect();
+    let actuated = model.actuated();
+    let link_names: Vec<&String> = model.links.iter().map(|l| &l.name).collect();
+    let nl = link_names.len();
+    let contact_consts = model.contacts.iter().enumerate().map(|(i, c)| {
+        let id = format_ident!("{}", c.name.to_uppercase());
+        let i = Literal::usize_unsuffixed(i);
+        quote! { pub const #id: usize = #i; }
+    });
+    let joint_consts = model.joint_names.iter().enumerate().map(|(i, j)| {
+        let id = format_ident!("{}", j.to_uppercase());
+        let i = Literal::usize_unsuffixed(i);
+        quote! { pub const #id: usize = #i; }
+    });
+    let (nq_l, nc_l, dim_l, nr_l, nl_l) = (
+        Literal::usize_unsuffixed(nq),
+        Literal::usize_unsuffixed(nc),
+        Literal::usize_unsuffixed(dim),
+        Literal::usize_unsuffixed(nr),
+        Literal::usize_unsuffixed(nl),
+    );
+    let g = model.gravity;
+    let gvec: Vec<Literal> = g[..dim].iter().map(|x| Literal::f64_unsuffixed(*x)).collect();
+    let gtok: Vec<TokenStream> = g[..dim]
+        .iter()
+        .zip(&gvec)
+        .map(|(x, l)| if *x < 0.0 { let l = Literal::f64_unsuffixed(-x); quote! { -#l } } else { quote! { #l } })
+        .collect();
+    let _ = gvec;
+    let planar = model.planar;
+    let name = &model.name;
+    let source = &model.source;
+    let total_mass = Literal::f64_unsuffixed(model.total_mass());
+    let mod_ident = format_ident!("{}", module);
+    let mod_doc = format!(
+        " Dynamics of `{name}` ({nq} dofs, {nc} contacts, {}), generated from `{source}`.",
+        if planar { "planar" } else { "spatial" }
+    );
+    let file = quote! {
+        #[doc = #mod_doc]
+        #[allow(clippy::all, clippy::pedantic, clippy::nursery)]
+        pub mod #mod_ident {
+            pub const NAME: &str = #name;
+            pub const SOURCE: &str = #source;
+            /// Number of generalized coordinates.
+            pub const NQ: usize = #nq_l;
+            /// Number of contact points.
+            pub const NC: usize = #nc_l;
+            /// Components of a contact point (2 planar, 3 spatial).
+            pub const DIM: usize = #dim_l;
+            /// Contact rows (NC × DIM).
+            pub const NR: usize = #nr_l;
+            pub const PLANAR: bool = #planar;
+            pub const GRAVITY: [f64; DIM] = [#(#gtok),*];
+            pub const TOTAL_MASS: f64 = #total_mass;
+            /// Joint names in q order.
+            pub const JOINT_NAMES: [&str; NQ] = [#(#joint_names),*];
+            pub const ACTUATED: [bool; NQ] = [#(#actuated),*];
+            /// Link names in topological order (parent before child).
+            pub const LINK_NAMES: [&str; #nl_l] = [#(#link_names),*];
+            pub const CONTACT_NAMES: [&str; NC] = [#(#contact_names),*];
+            /// Index of each joint in q.
+            pub mod joint { #(#joint_consts)* }
+            /// Index of each contact point.
+            pub mod contact { #(#contact_consts)* }
+            /// A unit type naming this model, for trait implementations in embedding crates.
+            #[derive(Clone, Copy, Debug, Default)]
+            pub struct Handle;
+            #(#fns)*
+            #contact_code
+        }
+    };
+    let parsed: syn::File = syn::parse2(file).map_err(|e| Error::Generate {
+        model: model.name.clone(),
+        message: format!("internal error, generated code does not parse: {e}"),
+    })?;
+    let body = prettyplease::unparse(&parsed);
+    let header = format!(
+        "// @generated by {GENERATOR} from `{source}` (fnv1a64 {:016x}). Do not edit.\n\
+         // Model `{name}`: {nq} dofs ({}), {nc} contacts ({}).\n\
+         // Statements per function: {}.\n\n",
+        fingerprint(source_text),
+        model.joint_names.join(", "),
+        model.contacts.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", "),
+        stats.join(", "),
+    );
+    Ok(header + &body)
+}
+
+/// The numeric tail of the contact and collision algorithms: choose the active rows and solve
+/// the small Ω system (Cholesky), so one generated function serves every active set.
+fn contact_support() -> TokenStream {
+    quote! {
+        /// Output of [`contact_terms`].
+        #[derive(Clone, Debug)]
+        pub struct ContactTerms {
+            pub qdd_free: nalgebra::SVector<f64, NQ>,
+            pub minv_jt: nalgebra::SMatrix<f64, NQ, NR>,
+            pub omega: nalgebra::SMatrix<f64, NR, NR>,
+            pub rhs: nalgebra::SVector<f64, NR>,
+        }
+
+        /// Output of [`impulse_terms`].
+        #[derive(Clone, Debug)]
+        pub struct ImpulseTerms {
+            pub minv_jt: nalgebra::SMatrix<f64, NQ, NR>,
+            pub omega: nalgebra::SMatrix<f64, NR, NR>,
+            pub rhs: nalgebra::SVector<f64, NR>,
+        }
+
+        /// λ = −Ω_A⁻¹ rhs_A on the rows of the active contacts (zero elsewhere); `None` if the
+        /// active contacts are degenerate (Ω_A not positive definite).
+        pub fn solve_active(
+            omega: &nalgebra::SMatrix<f64, NR, NR>,
+            rhs: &nalgebra::SVector<f64, NR>,
+            active: &[bool; NC],
+        ) -> Option<nalgebra::SVector<f64, NR>> {
+            let mut a = *omega;
+            let mut b = -rhs;
+            let mut scale: f64 = 0.0;
+            for r in 0..NR {
+                if active[r / DIM] {
+                    scale = scale.max(a[(r, r)].abs());
+                } else {
+                    for k in 0..NR {
+                        a[(r, k)] = 0.0;
+                        a[(k, r)] = 0.0;
+                    }
+                    a[(r, r)] = 1.0;
+                    b[r] = 0.0;
+                }
+            }
+            let chol = nalgebra::Cholesky::new(a)?;
+            for r in 0..NR {
+                if active[r / DIM] && chol.l_dirty()[(r, r)].powi(2) <= 1e-12 * scale {
+                    return None;
+                }
+            }
+            Some(chol.solve(&b))
+        }
+
+        fn split(lambda: &nalgebra::SVector<f64, NR>) -> [nalgebra::SVector<f64, DIM>; NC] {
+            core::array::from_fn(|c| lambda.fixed_rows::<DIM>(c * DIM).into_owned())
+        }
+
+        /// The contact algorithm (paper eqs. 4–5): q̈ with the active contacts held, and their
+        /// forces on the robot (zero for inactive contacts), M q̈ + h = τ + Σ J_iᵀ f_i.
+        pub fn constrained_dynamics(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd: &nalgebra::SVector<f64, NQ>,
+            tau: &nalgebra::SVector<f64, NQ>,
+            active: &[bool; NC],
+        ) -> Option<(nalgebra::SVector<f64, NQ>, [nalgebra::SVector<f64, DIM>; NC])> {
+            let t = contact_terms(q, qd, tau);
+            let lambda = solve_active(&t.omega, &t.rhs, active)?;
+            Some((t.qdd_free + t.minv_jt * lambda, split(&lambda)))
+        }
+
+        /// The collision algorithm (paper eq. 6): q̇⁺ after an inelastic impact at the active
+        /// contacts, and their impulses on the robot, M (q̇⁺ − q̇⁻) = Σ J_iᵀ Λ_i.
+        pub fn impulse(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd_minus: &nalgebra::SVector<f64, NQ>,
+            active: &[bool; NC],
+        ) -> Option<(nalgebra::SVector<f64, NQ>, [nalgebra::SVector<f64, DIM>; NC])> {
+            let t = impulse_terms(q, qd_minus);
+            let lambda = solve_active(&t.omega, &t.rhs, active)?;
+            Some((qd_minus + t.minv_jt * lambda, split(&lambda)))
+        }
+    }
+}

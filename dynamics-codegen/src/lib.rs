@@ -1,0 +1,149 @@
+//! `dynamics-codegen`: a build-time compiler from a YAML link description to unrolled,
+//! straight-line Rust rigid-body dynamics.
+//!
+//! Pipeline: YAML → [`Model`] (checked, re-rooted, fixed joints welded) → the recursive algorithms
+//! of [`algorithms`] run once over the symbolic [`expr::Expr`] → [`emit`] → prettyplease.
+//! The same algorithms run on `f64` are the [`runtime`] oracle.
+//!
+//! From a `build.rs`:
+//! ```no_run
+//! let out = std::env::var("OUT_DIR").unwrap();
+//! dynamics_codegen::Builder::new()
+//!     .model("models/five_link_biped.yaml")
+//!     .out_dir(&out)
+//!     .compile()
+//!     .unwrap_or_else(|e| panic!("{e}"));
+//! // then in the crate: include!(concat!(env!("OUT_DIR"), "/five_link_biped.rs"));
+//! ```
+
+pub mod algorithms;
+mod emit;
+pub mod error;
+pub mod expr;
+mod format;
+pub mod generate;
+mod locate;
+pub mod model;
+mod reroot;
+pub mod runtime;
+pub mod scalar;
+pub mod spatial;
+pub mod testing;
+
+pub use error::{Error, ModelError};
+pub use generate::{generate_module, GENERATOR};
+pub use model::Model;
+
+use std::path::{Path, PathBuf};
+
+/// Reads, checks and compiles one model file to module source.
+pub fn compile_file(path: &Path, module: Option<&str>) -> Result<(Model, String), Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    let model = Model::from_yaml(&text, &path.display().to_string())?;
+    let module = module.map(str::to_string).unwrap_or_else(|| model.name.clone());
+    let code = generate_module(&model, &module, &text)?;
+    Ok((model, code))
+}
+
+/// One compiled model, as reported by [`Builder::compile`].
+#[derive(Debug, Clone)]
+pub struct Compiled {
+    pub module: String,
+    pub source: PathBuf,
+    pub output: PathBuf,
+    pub model: Model,
+}
+
+/// The build.rs helper (prost-build style): compiles models into `OUT_DIR`, writes a file only
+/// when its content changed and prints `cargo:rerun-if-changed` for every input.
+#[derive(Default)]
+pub struct Builder {
+    models: Vec<(PathBuf, Option<String>)>,
+    out_dir: Option<PathBuf>,
+    cargo_directives: bool,
+}
+
+impl Builder {
+    pub fn new() -> Self {
+        Builder { cargo_directives: true, ..Default::default() }
+    }
+
+    /// Adds a model; its module is named after the model's `name`.
+    pub fn model(mut self, path: impl AsRef<Path>) -> Self {
+        self.models.push((path.as_ref().to_path_buf(), None));
+        self
+    }
+
+    /// Adds a model under an explicit module name.
+    pub fn model_as(mut self, path: impl AsRef<Path>, module: &str) -> Self {
+        self.models.push((path.as_ref().to_path_buf(), Some(module.to_string())));
+        self
+    }
+
+    /// Adds every `*.yaml` file of a directory (sorted by name).
+    pub fn models_in(mut self, dir: impl AsRef<Path>) -> Result<Self, Error> {
+        let dir = dir.as_ref();
+        let io = |e| Error::Io { path: dir.display().to_string(), source: e };
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(io)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "yaml" || x == "yml"))
+            .collect();
+        files.sort();
+        if self.cargo_directives {
+            println!("cargo:rerun-if-changed={}", dir.display());
+        }
+        self.models.extend(files.into_iter().map(|f| (f, None)));
+        Ok(self)
+    }
+
+    pub fn out_dir(mut self, dir: impl AsRef<Path>) -> Self {
+        self.out_dir = Some(dir.as_ref().to_path_buf());
+        self
+    }
+
+    /// Whether to print `cargo:` directives (on by default; off outside build scripts).
+    pub fn cargo_directives(mut self, on: bool) -> Self {
+        self.cargo_directives = on;
+        self
+    }
+
+    pub fn compile(self) -> Result<Vec<Compiled>, Error> {
+        let out_dir = match self.out_dir {
+            Some(d) => d,
+            None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(|| Error::Io {
+                path: "OUT_DIR".into(),
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "OUT_DIR is not set; call out_dir()"),
+            })?),
+        };
+        let mut done = Vec::new();
+        for (path, module) in &self.models {
+            if self.cargo_directives {
+                println!("cargo:rerun-if-changed={}", path.display());
+            }
+            let (model, code) = compile_file(path, module.as_deref())?;
+            let module = module.clone().unwrap_or_else(|| model.name.clone());
+            if done.iter().any(|c: &Compiled| c.module == module) {
+                return Err(Error::Generate {
+                    model: model.name.clone(),
+                    message: format!("two models compile to the module `{module}` ({})", path.display()),
+                });
+            }
+            let output = out_dir.join(format!("{module}.rs"));
+            write_if_changed(&output, &code)?;
+            done.push(Compiled { module, source: path.clone(), output, model });
+        }
+        Ok(done)
+    }
+}
+
+/// Writes `content` unless the file already holds exactly that (keeps mtimes, avoids rebuilds).
+pub fn write_if_changed(path: &Path, content: &str) -> Result<(), Error> {
+    if std::fs::read_to_string(path).ok().as_deref() == Some(content) {
+        return Ok(());
+    }
+    std::fs::write(path, content).map_err(|e| Error::Io { path: path.display().to_string(), source: e })
+}

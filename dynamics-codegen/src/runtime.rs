@@ -1,0 +1,123 @@
+//! The numeric runtime implementation: the recursive algorithms run on `f64` directly over the
+//! checked model, no code generation. It is the oracle the generated code is tested against and
+//! the baseline the benchmarks compare with.
+
+use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
+use crate::model::Model;
+use nalgebra::{DMatrix, DVector};
+
+fn dv(v: Vec<f64>) -> DVector<f64> {
+    DVector::from_vec(v)
+}
+
+pub fn mass_matrix(model: &Model, q: &[f64]) -> DMatrix<f64> {
+    let fr = kinematics::frames(model, q);
+    let m = crba::crba(model, &fr);
+    DMatrix::from_fn(model.nq, model.nq, |i, j| m[i][j])
+}
+
+/// h(q, q̇) with M q̈ + h = τ.
+pub fn bias(model: &Model, q: &[f64], qd: &[f64]) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    dv(rnea::rnea(model, &fr, qd, &vec![0.0; model.nq], true))
+}
+
+pub fn rnea(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    dv(rnea::rnea(model, &fr, qd, qdd, true))
+}
+
+pub fn aba(model: &Model, q: &[f64], qd: &[f64], tau: &[f64]) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    let art = aba::articulated(model, &fr);
+    dv(aba::aba(model, &fr, &art, qd, tau))
+}
+
+pub fn kinetic_energy(model: &Model, q: &[f64], qd: &[f64]) -> f64 {
+    let fr = kinematics::frames(model, q);
+    energy::kinetic_energy(model, &fr, qd)
+}
+
+pub fn potential_energy(model: &Model, q: &[f64]) -> f64 {
+    let fr = kinematics::frames(model, q);
+    energy::potential_energy(model, &fr)
+}
+
+pub fn center_of_mass(model: &Model, q: &[f64]) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    let c = energy::center_of_mass(model, &fr);
+    dv(c[..model.contact_dim()].to_vec())
+}
+
+pub fn contact_position(model: &Model, q: &[f64], contact: usize) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    let p = kinematics::contact_position(&fr, &model.contacts[contact]);
+    dv(p[..model.contact_dim()].to_vec())
+}
+
+pub fn contact_velocity(model: &Model, q: &[f64], qd: &[f64], contact: usize) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    let (v, _) = kinematics::velocities_accelerations(model, &fr, qd, None);
+    let p = kinematics::contact_velocity(&fr, &v, &model.contacts[contact]);
+    dv(p[..model.contact_dim()].to_vec())
+}
+
+pub fn contact_jacobian(model: &Model, q: &[f64], contact: usize) -> DMatrix<f64> {
+    let fr = kinematics::frames(model, q);
+    let cols = kinematics::contact_jacobian(model, &fr, &model.contacts[contact]);
+    DMatrix::from_fn(model.contact_dim(), model.nq, |r, c| cols[c][r])
+}
+
+/// J̇ q̇ of one contact point.
+pub fn contact_drift(model: &Model, q: &[f64], qd: &[f64], contact: usize) -> DVector<f64> {
+    let fr = kinematics::frames(model, q);
+    let d = contact::drift(model, &fr, qd);
+    let dim = model.contact_dim();
+    dv(d[contact * dim..(contact + 1) * dim].to_vec())
+}
+
+/// Forces of the active contacts (in the order of `model.contacts`), one vector each.
+fn split_forces(model: &Model, lambda: &[f64], active: &[bool]) -> Vec<DVector<f64>> {
+    let dim = model.contact_dim();
+    (0..model.contacts.len())
+        .filter(|&c| active[c])
+        .map(|c| dv(lambda[c * dim..(c + 1) * dim].to_vec()))
+        .collect()
+}
+
+fn apply(base: &[f64], minv_jt: &[Vec<f64>], lambda: &[f64]) -> DVector<f64> {
+    let mut out = dv(base.to_vec());
+    for (col, l) in minv_jt.iter().zip(lambda) {
+        for (o, x) in out.iter_mut().zip(col) {
+            *o += x * l;
+        }
+    }
+    out
+}
+
+/// The contact algorithm: q̈ and the active contacts' forces (acting on the robot). `None` when
+/// the active contacts are degenerate.
+pub fn constrained_dynamics(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    active: &[bool],
+) -> Option<(DVector<f64>, Vec<DVector<f64>>)> {
+    let fr = kinematics::frames(model, q);
+    let art = aba::articulated(model, &fr);
+    let t = contact::contact_terms(model, &fr, &art, qd, tau);
+    let rows = contact::active_rows(model, active);
+    let lambda = contact::solve_active(&t.op.omega, &t.rhs, &rows)?;
+    Some((apply(&t.qdd_free, &t.op.minv_jt, &lambda), split_forces(model, &lambda, active)))
+}
+
+/// The impulse map: q̇⁺ and the impulses of the active contacts.
+pub fn impulse(model: &Model, q: &[f64], qd: &[f64], active: &[bool]) -> Option<(DVector<f64>, Vec<DVector<f64>>)> {
+    let fr = kinematics::frames(model, q);
+    let art = aba::articulated(model, &fr);
+    let t = impulse::impulse_terms(model, &fr, &art, qd);
+    let rows = contact::active_rows(model, active);
+    let lambda = contact::solve_active(&t.op.omega, &t.rhs, &rows)?;
+    Some((apply(qd, &t.op.minv_jt, &lambda), split_forces(model, &lambda, active)))
+}

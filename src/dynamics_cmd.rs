@@ -1,0 +1,104 @@
+//! `biped dynamics`: evaluate a compiled model at given states and print JSON with the key names
+//! of the conformance format (DESIGN.md §3).
+
+use crate::DynamicsModel;
+use serde::Deserialize;
+use serde_json::{json, Map, Value};
+
+/// One state to evaluate (the conformance `cases.json` entries are accepted as they are).
+#[derive(Debug, Deserialize)]
+pub struct State {
+    pub q: Vec<f64>,
+    #[serde(default)]
+    pub qd: Option<Vec<f64>>,
+    #[serde(default)]
+    pub tau: Option<Vec<f64>>,
+    /// Contacts held for the contact algorithm and the impact (default: all).
+    #[serde(default)]
+    pub active: Option<Vec<String>>,
+}
+
+fn vec_json(v: &nalgebra::DVector<f64>) -> Value {
+    json!(v.iter().copied().collect::<Vec<f64>>())
+}
+
+fn mat_json(m: &nalgebra::DMatrix<f64>) -> Value {
+    json!((0..m.nrows()).map(|r| m.row(r).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>())
+}
+
+/// Checks lengths and names; the message says which field is wrong.
+pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<bool>), String> {
+    let n = model.nq();
+    let check = |name: &str, v: &[f64]| -> Result<(), String> {
+        if v.len() != n {
+            return Err(format!("{what}: `{name}` has {} entries, model `{}` has {n} joints ({})", v.len(), model.name(), model.joint_names().join(", ")));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(format!("{what}: `{name}` holds a non-finite value {x}"));
+        }
+        Ok(())
+    };
+    check("q", &s.q)?;
+    let qd = s.qd.clone().unwrap_or_else(|| vec![0.0; n]);
+    check("qd", &qd)?;
+    let tau = s.tau.clone().unwrap_or_else(|| vec![0.0; n]);
+    check("tau", &tau)?;
+    let names = model.contact_names();
+    let active = match &s.active {
+        None => vec![true; names.len()],
+        Some(list) => {
+            let mut a = vec![false; names.len()];
+            for c in list {
+                match names.iter().position(|n| n == c) {
+                    Some(i) => a[i] = true,
+                    None => return Err(format!("{what}: unknown contact `{c}` (model `{}` has: {})", model.name(), names.join(", "))),
+                }
+            }
+            a
+        }
+    };
+    Ok((qd, tau, active))
+}
+
+/// Everything the model computes at one state, as JSON.
+pub fn evaluate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Value, String> {
+    let (qd, tau, active) = validate(model, s, what)?;
+    let q = &s.q;
+    let mut out = Map::new();
+    out.insert("mass_matrix".into(), mat_json(&model.mass_matrix(q)));
+    out.insert("bias".into(), vec_json(&model.bias(q, &qd)));
+    out.insert("qdd".into(), vec_json(&model.aba(q, &qd, &tau)));
+    out.insert("kinetic_energy".into(), json!(model.kinetic_energy(q, &qd)));
+    out.insert("potential_energy".into(), json!(model.potential_energy(q)));
+    out.insert("center_of_mass".into(), vec_json(&model.center_of_mass(q)));
+    let names = model.contact_names();
+    if !names.is_empty() {
+        let pos = model.contact_positions(q);
+        let jac = model.contact_jacobians(q);
+        let drift = model.contact_drifts(q, &qd);
+        let mut contacts = Map::new();
+        for (i, n) in names.iter().enumerate() {
+            contacts.insert(n.to_string(), json!({ "position": vec_json(&pos[i]), "jacobian": mat_json(&jac[i]), "drift": vec_json(&drift[i]) }));
+        }
+        out.insert("contacts".into(), Value::Object(contacts));
+        let active_names: Vec<&str> = names.iter().zip(&active).filter(|(_, a)| **a).map(|(n, _)| *n).collect();
+        let pick = |f: &[nalgebra::DVector<f64>]| -> Value {
+            json!(f.iter().zip(&active).filter(|(_, a)| **a).map(|(v, _)| vec_json(v)).collect::<Vec<_>>())
+        };
+        out.insert(
+            "constrained".into(),
+            match model.constrained_dynamics(q, &qd, &tau, &active) {
+                Some((qdd, f)) => json!({ "active": active_names, "qdd": vec_json(&qdd), "forces": pick(&f) }),
+                None => json!({ "active": active_names, "error": "the active contacts are degenerate (Ω = J M⁻¹ Jᵀ is singular)" }),
+            },
+        );
+        out.insert(
+            "impact".into(),
+            match model.impulse(q, &qd, &active) {
+                Some((qdp, l)) => json!({ "active": active_names, "qd_plus": vec_json(&qdp), "impulse": pick(&l) }),
+                None => json!({ "active": active_names, "error": "the active contacts are degenerate (Ω = J M⁻¹ Jᵀ is singular)" }),
+            },
+        );
+    }
+    Ok(json!({ "model": model.name(), "q": q, "qd": qd, "tau": tau, "expect": Value::Object(out) }))
+}

@@ -1,0 +1,122 @@
+//! `biped`: the generated models (compiled from `models/*.yaml` by `build.rs`), a uniform
+//! dynamic-size view of them ([`DynamicsModel`]), and the `biped` command line.
+
+pub mod dynamics_cmd;
+
+use nalgebra::{DMatrix, DVector};
+
+/// A compiled model seen through dynamic-size vectors (for the CLI, tests and tools that pick
+/// a model at run time). Embedding code should call the generated module's functions directly.
+pub trait DynamicsModel: Sync {
+    fn module(&self) -> &'static str;
+    fn name(&self) -> &'static str;
+    /// The YAML the module was generated from.
+    fn source(&self) -> &'static str;
+    fn nq(&self) -> usize;
+    /// Components of a contact point (2 planar, 3 spatial).
+    fn dim(&self) -> usize;
+    fn joint_names(&self) -> &'static [&'static str];
+    fn contact_names(&self) -> &'static [&'static str];
+    fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64>;
+    fn bias(&self, q: &[f64], qd: &[f64]) -> DVector<f64>;
+    fn rnea(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64>;
+    fn aba(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> DVector<f64>;
+    fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64;
+    fn potential_energy(&self, q: &[f64]) -> f64;
+    fn center_of_mass(&self, q: &[f64]) -> DVector<f64>;
+    fn contact_positions(&self, q: &[f64]) -> Vec<DVector<f64>>;
+    fn contact_velocities(&self, q: &[f64], qd: &[f64]) -> Vec<DVector<f64>>;
+    fn contact_jacobians(&self, q: &[f64]) -> Vec<DMatrix<f64>>;
+    fn contact_drifts(&self, q: &[f64], qd: &[f64]) -> Vec<DVector<f64>>;
+    /// q̈ and the forces of all contacts (zero when inactive); `None` if degenerate.
+    fn constrained_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
+    /// q̇⁺ and the impulses of all contacts (zero when inactive); `None` if degenerate.
+    fn impulse(&self, q: &[f64], qd: &[f64], active: &[bool]) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
+}
+
+/// Implements [`DynamicsModel`] for a generated module (used by the generated registry).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! dyn_model {
+    ($m:ident, $kind:ident, $src:expr) => {
+        impl $m::Handle {
+            fn v(x: &[f64]) -> nalgebra::SVector<f64, { $m::NQ }> {
+                nalgebra::SVector::<f64, { $m::NQ }>::from_column_slice(x)
+            }
+        }
+        impl $crate::DynamicsModel for $m::Handle {
+            fn module(&self) -> &'static str { stringify!($m) }
+            fn name(&self) -> &'static str { $m::NAME }
+            fn source(&self) -> &'static str { $src }
+            fn nq(&self) -> usize { $m::NQ }
+            fn dim(&self) -> usize { $m::DIM }
+            fn joint_names(&self) -> &'static [&'static str] { &$m::JOINT_NAMES }
+            fn contact_names(&self) -> &'static [&'static str] { &$m::CONTACT_NAMES }
+            fn mass_matrix(&self, q: &[f64]) -> nalgebra::DMatrix<f64> {
+                let m = $m::mass_matrix(&Self::v(q));
+                nalgebra::DMatrix::from_column_slice($m::NQ, $m::NQ, m.as_slice())
+            }
+            fn bias(&self, q: &[f64], qd: &[f64]) -> nalgebra::DVector<f64> {
+                nalgebra::DVector::from_column_slice($m::bias(&Self::v(q), &Self::v(qd)).as_slice())
+            }
+            fn rnea(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> nalgebra::DVector<f64> {
+                nalgebra::DVector::from_column_slice($m::rnea(&Self::v(q), &Self::v(qd), &Self::v(qdd)).as_slice())
+            }
+            fn aba(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> nalgebra::DVector<f64> {
+                nalgebra::DVector::from_column_slice($m::aba(&Self::v(q), &Self::v(qd), &Self::v(tau)).as_slice())
+            }
+            fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 { $m::kinetic_energy(&Self::v(q), &Self::v(qd)) }
+            fn potential_energy(&self, q: &[f64]) -> f64 { $m::potential_energy(&Self::v(q)) }
+            fn center_of_mass(&self, q: &[f64]) -> nalgebra::DVector<f64> {
+                nalgebra::DVector::from_column_slice($m::center_of_mass(&Self::v(q)).as_slice())
+            }
+            $crate::dyn_model!(@contacts $m, $kind);
+        }
+    };
+    (@contacts $m:ident, contacts) => {
+        fn contact_positions(&self, q: &[f64]) -> Vec<nalgebra::DVector<f64>> {
+            $m::contact_positions(&Self::v(q)).iter().map(|p| nalgebra::DVector::from_column_slice(p.as_slice())).collect()
+        }
+        fn contact_velocities(&self, q: &[f64], qd: &[f64]) -> Vec<nalgebra::DVector<f64>> {
+            $m::contact_velocities(&Self::v(q), &Self::v(qd)).iter().map(|p| nalgebra::DVector::from_column_slice(p.as_slice())).collect()
+        }
+        fn contact_jacobians(&self, q: &[f64]) -> Vec<nalgebra::DMatrix<f64>> {
+            $m::contact_jacobians(&Self::v(q)).iter().map(|j| nalgebra::DMatrix::from_column_slice($m::DIM, $m::NQ, j.as_slice())).collect()
+        }
+        fn contact_drifts(&self, q: &[f64], qd: &[f64]) -> Vec<nalgebra::DVector<f64>> {
+            $m::contact_drifts(&Self::v(q), &Self::v(qd)).iter().map(|p| nalgebra::DVector::from_column_slice(p.as_slice())).collect()
+        }
+        fn constrained_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)> {
+            let a: [bool; $m::NC] = core::array::from_fn(|i| active[i]);
+            let (qdd, f) = $m::constrained_dynamics(&Self::v(q), &Self::v(qd), &Self::v(tau), &a)?;
+            Some((nalgebra::DVector::from_column_slice(qdd.as_slice()), f.iter().map(|p| nalgebra::DVector::from_column_slice(p.as_slice())).collect()))
+        }
+        fn impulse(&self, q: &[f64], qd: &[f64], active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)> {
+            let a: [bool; $m::NC] = core::array::from_fn(|i| active[i]);
+            let (qdp, f) = $m::impulse(&Self::v(q), &Self::v(qd), &a)?;
+            Some((nalgebra::DVector::from_column_slice(qdp.as_slice()), f.iter().map(|p| nalgebra::DVector::from_column_slice(p.as_slice())).collect()))
+        }
+    };
+    (@contacts $m:ident, no_contacts) => {
+        fn contact_positions(&self, _q: &[f64]) -> Vec<nalgebra::DVector<f64>> { Vec::new() }
+        fn contact_velocities(&self, _q: &[f64], _qd: &[f64]) -> Vec<nalgebra::DVector<f64>> { Vec::new() }
+        fn contact_jacobians(&self, _q: &[f64]) -> Vec<nalgebra::DMatrix<f64>> { Vec::new() }
+        fn contact_drifts(&self, _q: &[f64], _qd: &[f64]) -> Vec<nalgebra::DVector<f64>> { Vec::new() }
+        fn constrained_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64], _active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)> {
+            Some((self.aba(q, qd, tau), Vec::new()))
+        }
+        fn impulse(&self, _q: &[f64], qd: &[f64], _active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)> {
+            Some((nalgebra::DVector::from_column_slice(qd), Vec::new()))
+        }
+    };
+}
+
+/// The generated modules, one per model, and [`models::ALL`].
+pub mod models {
+    include!(concat!(env!("OUT_DIR"), "/registry.rs"));
+}
+
+/// Finds a compiled model by module name, model name or source path.
+pub fn find_model(key: &str) -> Option<&'static dyn DynamicsModel> {
+    models::ALL.iter().copied().find(|m| m.module() == key || m.name() == key || m.source() == key)
+}
