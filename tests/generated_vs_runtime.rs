@@ -1,0 +1,241 @@
+//! Generated code vs the runtime implementation, to 1e-12 relative:
+//! - every model compiled into this crate (models/, conformance cases), 100 random states each;
+//! - 20+ random tree models generated here, compiled through the generator into a scratch crate
+//!   with rustc, run, and compared on 100 random states each.
+
+use dynamics_codegen::runtime as rt;
+use dynamics_codegen::testing::{random_model_yaml, Rng};
+use dynamics_codegen::Model;
+use nalgebra::{DMatrix, DVector};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const TOL: f64 = 1e-12;
+
+fn close(what: &str, got: &[f64], want: &[f64]) {
+    close_tol(what, got, want, TOL)
+}
+
+fn close_tol(what: &str, got: &[f64], want: &[f64], tol: f64) {
+    assert_eq!(got.len(), want.len(), "{what}: length");
+    let scale = want.iter().fold(1.0f64, |a, x| a.max(x.abs()));
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert!((g - w).abs() <= tol * scale, "{what}[{i}]: generated {g} vs runtime {w} (scale {scale}, tolerance {tol:e})");
+    }
+}
+
+fn flat(m: &DMatrix<f64>) -> Vec<f64> {
+    (0..m.nrows()).flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>()).collect()
+}
+
+/// Everything both implementations compute at one state, flattened in a fixed order.
+fn runtime_values(m: &Model, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Vec<(String, Vec<f64>)> {
+    let mut out = vec![
+        ("mass_matrix".to_string(), flat(&rt::mass_matrix(m, q))),
+        ("bias".into(), rt::bias(m, q, qd).as_slice().to_vec()),
+        ("qdd".into(), rt::aba(m, q, qd, tau).as_slice().to_vec()),
+        ("energy".into(), vec![rt::kinetic_energy(m, q, qd), rt::potential_energy(m, q)]),
+        ("com".into(), rt::center_of_mass(m, q).as_slice().to_vec()),
+    ];
+    for c in 0..m.contacts.len() {
+        out.push((format!("position {c}"), rt::contact_position(m, q, c).as_slice().to_vec()));
+        out.push((format!("jacobian {c}"), flat(&rt::contact_jacobian(m, q, c))));
+        out.push((format!("drift {c}"), rt::contact_drift(m, q, qd, c).as_slice().to_vec()));
+    }
+    if !m.contacts.is_empty() {
+        let dim = m.contact_dim();
+        let full = |f: &[DVector<f64>]| -> Vec<f64> {
+            let mut v = vec![0.0; m.contacts.len() * dim];
+            let mut k = 0;
+            for c in 0..m.contacts.len() {
+                if active[c] {
+                    v[c * dim..(c + 1) * dim].copy_from_slice(f[k].as_slice());
+                    k += 1;
+                }
+            }
+            v
+        };
+        match rt::constrained_dynamics(m, q, qd, tau, active) {
+            Some((qdd, f)) => out.push(("constrained".into(), [qdd.as_slice().to_vec(), full(&f)].concat())),
+            None => out.push(("constrained".into(), vec![])),
+        }
+        match rt::impulse(m, q, qd, active) {
+            Some((qdp, l)) => out.push(("impulse".into(), [qdp.as_slice().to_vec(), full(&l)].concat())),
+            None => out.push(("impulse".into(), vec![])),
+        }
+    }
+    out
+}
+
+/// Condition number of Ω_A = J_A M⁻¹ J_Aᵀ: the contact forces and impulses are solutions of
+/// Ω_A λ = b, so two exact-arithmetic-equal evaluations may differ by κ(Ω_A)·ε there.
+fn omega_condition(m: &Model, q: &[f64], active: &[bool]) -> f64 {
+    let rows: Vec<DMatrix<f64>> = (0..m.contacts.len()).filter(|c| active[*c]).map(|c| rt::contact_jacobian(m, q, c)).collect();
+    if rows.is_empty() {
+        return 1.0;
+    }
+    let dim = m.contact_dim();
+    let j = DMatrix::from_fn(rows.len() * dim, m.nq, |r, c| rows[r / dim][(r % dim, c)]);
+    let minv = rt::mass_matrix(m, q).try_inverse().unwrap();
+    let omega = &j * minv * j.transpose();
+    let sv = omega.singular_values();
+    (sv.max() / sv.min().max(1e-300)).max(1.0)
+}
+
+/// Compares one quantity; the contact algorithm's outputs with the tolerance scaled by κ(Ω_A).
+fn compare(module: &str, name: &str, got: &[f64], want: &[f64], m: &Model, q: &[f64], active: &[bool]) {
+    let what = format!("{module} {name}");
+    if name == "constrained" || name == "impulse" {
+        let kappa = omega_condition(m, q, active);
+        if kappa > 1e8 {
+            return; // numerically degenerate active set: nothing meaningful to compare
+        }
+        close_tol(&what, got, want, TOL * kappa.max(1.0) * 10.0);
+    } else {
+        close(&what, got, want);
+    }
+}
+
+fn random_state(r: &mut Rng, n: usize, nc: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>) {
+    let mut active: Vec<bool> = (0..nc).map(|_| r.unit() < 0.6).collect();
+    if nc > 0 && !active.iter().any(|a| *a) {
+        active[0] = true;
+    }
+    (r.vec(n, -3.0, 3.0), r.vec(n, -3.0, 3.0), r.vec(n, -10.0, 10.0), active)
+}
+
+fn manifest() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn compiled_models_agree_with_runtime() {
+    let mut r = Rng::new(7);
+    assert!(!biped::models::ALL.is_empty());
+    for gm in biped::models::ALL {
+        let src = PathBuf::from(gm.source());
+        let path = if src.is_absolute() { src } else { manifest().join(src) };
+        let m = Model::from_file(&path).unwrap();
+        let dim = m.contact_dim();
+        for _ in 0..100 {
+            let (q, qd, tau, active) = random_state(&mut r, m.nq, m.contacts.len());
+            let mut got = vec![
+                ("mass_matrix".to_string(), flat(&gm.mass_matrix(&q))),
+                ("bias".into(), gm.bias(&q, &qd).as_slice().to_vec()),
+                ("qdd".into(), gm.aba(&q, &qd, &tau).as_slice().to_vec()),
+                ("energy".into(), vec![gm.kinetic_energy(&q, &qd), gm.potential_energy(&q)]),
+                ("com".into(), gm.center_of_mass(&q).as_slice().to_vec()),
+            ];
+            let (pos, jac, drift) = (gm.contact_positions(&q), gm.contact_jacobians(&q), gm.contact_drifts(&q, &qd));
+            for c in 0..m.contacts.len() {
+                got.push((format!("position {c}"), pos[c].as_slice().to_vec()));
+                got.push((format!("jacobian {c}"), flat(&jac[c])));
+                got.push((format!("drift {c}"), drift[c].as_slice().to_vec()));
+            }
+            if !m.contacts.is_empty() {
+                let all = |f: &[DVector<f64>]| -> Vec<f64> { f.iter().flat_map(|v| v.as_slice().to_vec()).collect() };
+                let _ = dim;
+                got.push(("constrained".into(), gm.constrained_dynamics(&q, &qd, &tau, &active).map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat())));
+                got.push(("impulse".into(), gm.impulse(&q, &qd, &active).map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat())));
+            }
+            let want = runtime_values(&m, &q, &qd, &tau, &active);
+            for ((name, g), (_, w)) in got.iter().zip(&want) {
+                compare(gm.module(), name, g, w, &m, &q, &active);
+            }
+        }
+    }
+}
+
+/// The scratch crate's main: evaluates every model at its states (a const table per model) and
+/// prints one line of numbers per quantity (or `none`).
+fn scratch_main(models: &[(String, Model, Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>)>)]) -> String {
+    let mut s = String::from("use nalgebra::SVector;\n#[allow(dead_code)] // a binary uses only part of each generated module\nmod models;\nfn p(x: &[f64]) {\n    let v: Vec<String> = x.iter().map(|a| format!(\"{a:e}\")).collect();\n    println!(\"{}\", v.join(\" \"));\n}\n");
+    s += "fn pm<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) {\n    let mut v = Vec::new();\n    for r in 0..R {\n        for c in 0..C {\n            v.push(m[(r, c)]);\n        }\n    }\n    p(&v);\n}\n";
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let mut calls = String::new();
+    for (module, m, states) in models {
+        let (n, nc) = (m.nq, m.contacts.len());
+        let rows: Vec<String> = states
+            .iter()
+            .map(|(q, qd, tau, a)| {
+                let a: Vec<String> = a.iter().map(|b| b.to_string()).collect();
+                format!("([{}], [{}], [{}], [{}])", fmt(q), fmt(qd), fmt(tau), a.join(", "))
+            })
+            .collect();
+        writeln!(s, "#[allow(clippy::type_complexity)]\nconst STATES_{}: [([f64; {n}], [f64; {n}], [f64; {n}], [bool; {nc}]); {}] = [{}];", module.to_uppercase(), rows.len(), rows.join(", ")).unwrap();
+        writeln!(s, "fn run_{module}() {{\n    use models::{module} as m;\n    for (q, qd, tau, _active) in STATES_{}.iter() {{", module.to_uppercase()).unwrap();
+        s += "        let (q, qd, tau) = (SVector::from(*q), SVector::from(*qd), SVector::from(*tau));\n";
+        s += "        pm(&m::mass_matrix(&q));\n        p(m::bias(&q, &qd).as_slice());\n        p(m::aba(&q, &qd, &tau).as_slice());\n        p(&[m::kinetic_energy(&q, &qd), m::potential_energy(&q)]);\n        p(m::center_of_mass(&q).as_slice());\n";
+        if nc > 0 {
+            s += "        let active = _active;\n        let (pos, jac, dr) = (m::contact_positions(&q), m::contact_jacobians(&q), m::contact_drifts(&q, &qd));\n";
+            s += "        for c in 0..m::NC {\n            p(pos[c].as_slice());\n            pm(&jac[c]);\n            p(dr[c].as_slice());\n        }\n";
+            s += "        let flat = |a: nalgebra::SVector<f64, { m::NQ }>, f: [nalgebra::SVector<f64, { m::DIM }>; m::NC]| {\n            let mut v = a.as_slice().to_vec();\n            for x in f.iter() {\n                v.extend_from_slice(x.as_slice());\n            }\n            p(&v)\n        };\n";
+            s += "        match m::constrained_dynamics(&q, &qd, &tau, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
+            s += "        match m::impulse(&q, &qd, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
+        }
+        s += "    }\n}\n";
+        writeln!(calls, "    run_{module}();").unwrap();
+    }
+    s += "fn main() {\n";
+    s += &calls;
+    s += "}\n";
+    s
+}
+
+#[test]
+fn random_models_compiled_by_rustc_agree_with_runtime() {
+    let mut r = Rng::new(2024);
+    let mut models = Vec::new();
+    let mut seed = 100;
+    while models.len() < 20 {
+        let planar = seed % 3 != 0;
+        let links = 2 + (seed as usize * 5) % 8;
+        let yaml = random_model_yaml(seed, links, planar);
+        seed += 1;
+        let Ok(m) = Model::from_yaml(&yaml, &format!("random_{seed}.yaml")) else { continue };
+        let module = format!("random_{}", models.len());
+        let code = dynamics_codegen::generate_module(&m, &module, &yaml).unwrap();
+        let states: Vec<_> = (0..100).map(|_| random_state(&mut r, m.nq, m.contacts.len())).collect();
+        models.push((module, m, states, code));
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("random-models");
+    std::fs::create_dir_all(dir.join("src/models")).unwrap();
+    let nalgebra_req = "0.35";
+    std::fs::write(
+        dir.join("Cargo.toml"),
+        format!("[package]\nname = \"random-models\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\n\n[workspace]\n\n[profile.release]\nopt-level = 1\ndebug = false\n"),
+    )
+    .unwrap();
+    let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));
+    let mut modrs = String::new();
+    for (module, _, _, code) in &models {
+        std::fs::write(dir.join(format!("src/models/{module}.rs")), code).unwrap();
+        writeln!(modrs, "include!(\"{module}.rs\");").unwrap();
+    }
+    std::fs::write(dir.join("src/models/mod.rs"), modrs).unwrap();
+    let spec: Vec<_> = models.iter().map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone())).collect();
+    std::fs::write(dir.join("src/main.rs"), scratch_main(&spec)).unwrap();
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["run", "--release", "--quiet"])
+        .current_dir(&dir)
+        .env("CARGO_TARGET_DIR", dir.join("target"))
+        .env("RUSTFLAGS", "-D warnings")
+        .output()
+        .expect("cargo runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "scratch crate failed:\n{}", err.chars().take(6000).collect::<String>());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let mut lines = text.lines();
+    let mut compared = 0;
+    for (module, m, states) in &spec {
+        for (q, qd, tau, active) in states {
+            for (name, want) in runtime_values(m, q, qd, tau, active) {
+                let line = lines.next().expect("enough output");
+                let got: Vec<f64> = if line == "none" { vec![] } else { line.split(' ').map(|x| x.parse().unwrap()).collect() };
+                compare(module, &name, &got, &want, m, q, active);
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 20 * 100 * 5);
+}
