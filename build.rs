@@ -6,12 +6,26 @@ use std::path::{Path, PathBuf};
 
 fn case_models(dir: &Path, prefix: &str) -> Vec<(PathBuf, String)> {
     let mut out = Vec::new();
-    let Ok(entries) = std::fs::read_dir(dir) else { return out };
-    let mut dirs: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.join("model.yaml").is_file()).collect();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    let mut dirs: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("model.yaml").is_file())
+        .collect();
     dirs.sort();
     for d in dirs {
         let case = d.file_name().unwrap().to_string_lossy().to_string();
-        let module: String = case.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect();
+        let module: String = case
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() {
+                    c.to_ascii_lowercase()
+                } else {
+                    '_'
+                }
+            })
+            .collect();
         out.push((d.join("model.yaml"), format!("{prefix}{module}")));
     }
     out
@@ -22,7 +36,10 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=tests/conformance");
     println!("cargo:rerun-if-env-changed=BIPED_CONFORMANCE_DIR");
-    let mut builder = match dynamics_codegen::Builder::new().out_dir(&out_dir).models_in("models") {
+    let mut builder = match dynamics_codegen::Builder::new()
+        .out_dir(&out_dir)
+        .models_in("models")
+    {
         Ok(b) => b,
         Err(e) => fail(&e),
     };
@@ -31,10 +48,25 @@ fn main() {
         let dir = PathBuf::from(dir);
         println!("cargo:rerun-if-changed={}", dir.display());
         if !dir.is_dir() {
-            eprintln!("error: BIPED_CONFORMANCE_DIR={} is not a directory", dir.display());
+            eprintln!(
+                "error: BIPED_CONFORMANCE_DIR={} is not a directory",
+                dir.display()
+            );
             std::process::exit(1);
         }
         cases.extend(case_models(&dir, "user_"));
+    }
+    // `--features bench-models`: serial chains for the scaling benchmarks
+    if std::env::var_os("CARGO_FEATURE_BENCH_MODELS").is_some() {
+        for n in [2, 5, 10, 20, 50] {
+            let path = out_dir.join(format!("chain_{n}.yaml"));
+            dynamics_codegen::write_if_changed(
+                &path,
+                &dynamics_codegen::testing::chain_model_yaml(n),
+            )
+            .unwrap_or_else(|e| fail(&e));
+            cases.push((path, format!("chain_{n}")));
+        }
     }
     for (path, module) in &cases {
         builder = builder.model_as(path, module);
@@ -45,11 +77,21 @@ fn main() {
         let nc = c.model.contacts.len();
         writeln!(registry, "include!({:?});", c.output.display().to_string()).unwrap();
         let kind = if nc > 0 { "contacts" } else { "no_contacts" };
-        writeln!(registry, "crate::dyn_model!({}, {kind}, {:?});", c.module, c.source.display().to_string()).unwrap();
+        writeln!(
+            registry,
+            "crate::dyn_model!({}, {kind}, {:?});",
+            c.module,
+            c.source.display().to_string()
+        )
+        .unwrap();
     }
-    let list: Vec<String> = compiled.iter().map(|c| format!("&{}::Handle", c.module)).collect();
+    let list: Vec<String> = compiled
+        .iter()
+        .map(|c| format!("&{}::Handle", c.module))
+        .collect();
     writeln!(registry, "/// Every model compiled into this crate.\npub static ALL: &[&dyn crate::DynamicsModel] = &[{}];", list.join(", ")).unwrap();
-    dynamics_codegen::write_if_changed(&out_dir.join("registry.rs"), &registry).unwrap_or_else(|e| fail(&e));
+    dynamics_codegen::write_if_changed(&out_dir.join("registry.rs"), &registry)
+        .unwrap_or_else(|e| fail(&e));
 }
 
 fn fail(e: &dynamics_codegen::Error) -> ! {

@@ -23,15 +23,25 @@ fn vec_json(v: &nalgebra::DVector<f64>) -> Value {
 }
 
 fn mat_json(m: &nalgebra::DMatrix<f64>) -> Value {
-    json!((0..m.nrows()).map(|r| m.row(r).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>())
+    json!((0..m.nrows())
+        .map(|r| m.row(r).iter().copied().collect::<Vec<f64>>())
+        .collect::<Vec<_>>())
 }
 
+/// q̇, τ and the active contacts of a checked state.
+pub type Checked = (Vec<f64>, Vec<f64>, Vec<bool>);
+
 /// Checks lengths and names; the message says which field is wrong.
-pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<(Vec<f64>, Vec<f64>, Vec<bool>), String> {
+pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Checked, String> {
     let n = model.nq();
     let check = |name: &str, v: &[f64]| -> Result<(), String> {
         if v.len() != n {
-            return Err(format!("{what}: `{name}` has {} entries, model `{}` has {n} joints ({})", v.len(), model.name(), model.joint_names().join(", ")));
+            return Err(format!(
+                "{what}: `{name}` has {} entries, model `{}` has {n} joints ({})",
+                v.len(),
+                model.name(),
+                model.joint_names().join(", ")
+            ));
         }
         if let Some(x) = v.iter().find(|x| !x.is_finite()) {
             return Err(format!("{what}: `{name}` holds a non-finite value {x}"));
@@ -51,7 +61,13 @@ pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<(Vec
             for c in list {
                 match names.iter().position(|n| n == c) {
                     Some(i) => a[i] = true,
-                    None => return Err(format!("{what}: unknown contact `{c}` (model `{}` has: {})", model.name(), names.join(", "))),
+                    None => {
+                        return Err(format!(
+                            "{what}: unknown contact `{c}` (model `{}` has: {})",
+                            model.name(),
+                            names.join(", ")
+                        ))
+                    }
                 }
             }
             a
@@ -81,9 +97,19 @@ pub fn evaluate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Valu
             contacts.insert(n.to_string(), json!({ "position": vec_json(&pos[i]), "jacobian": mat_json(&jac[i]), "drift": vec_json(&drift[i]) }));
         }
         out.insert("contacts".into(), Value::Object(contacts));
-        let active_names: Vec<&str> = names.iter().zip(&active).filter(|(_, a)| **a).map(|(n, _)| *n).collect();
+        let active_names: Vec<&str> = names
+            .iter()
+            .zip(&active)
+            .filter(|(_, a)| **a)
+            .map(|(n, _)| *n)
+            .collect();
         let pick = |f: &[nalgebra::DVector<f64>]| -> Value {
-            json!(f.iter().zip(&active).filter(|(_, a)| **a).map(|(v, _)| vec_json(v)).collect::<Vec<_>>())
+            json!(f
+                .iter()
+                .zip(&active)
+                .filter(|(_, a)| **a)
+                .map(|(v, _)| vec_json(v))
+                .collect::<Vec<_>>())
         };
         out.insert(
             "constrained".into(),

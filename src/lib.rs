@@ -29,9 +29,20 @@ pub trait DynamicsModel: Sync {
     fn contact_jacobians(&self, q: &[f64]) -> Vec<DMatrix<f64>>;
     fn contact_drifts(&self, q: &[f64], qd: &[f64]) -> Vec<DVector<f64>>;
     /// q̈ and the forces of all contacts (zero when inactive); `None` if degenerate.
-    fn constrained_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
+    fn constrained_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        active: &[bool],
+    ) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
     /// q̇⁺ and the impulses of all contacts (zero when inactive); `None` if degenerate.
-    fn impulse(&self, q: &[f64], qd: &[f64], active: &[bool]) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
+    fn impulse(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        active: &[bool],
+    ) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
 }
 
 /// Implements [`DynamicsModel`] for a generated module (used by the generated registry).
@@ -118,5 +129,8 @@ pub mod models {
 
 /// Finds a compiled model by module name, model name or source path.
 pub fn find_model(key: &str) -> Option<&'static dyn DynamicsModel> {
-    models::ALL.iter().copied().find(|m| m.module() == key || m.name() == key || m.source() == key)
+    models::ALL
+        .iter()
+        .copied()
+        .find(|m| m.module() == key || m.name() == key || m.source() == key)
 }

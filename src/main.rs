@@ -6,7 +6,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(version, about = "Generated rigid-body dynamics and minimum-energy walking for YAML robots")]
+#[command(
+    version,
+    about = "Generated rigid-body dynamics and minimum-energy walking for YAML robots"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -41,34 +44,73 @@ fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Models => {
             for m in biped::models::ALL {
-                println!("{:<32} {:>3} dofs  {:>2} contacts  {}", m.module(), m.nq(), m.contact_names().len(), m.source());
+                println!(
+                    "{:<32} {:>3} dofs  {:>2} contacts  {}",
+                    m.module(),
+                    m.nq(),
+                    m.contact_names().len(),
+                    m.source()
+                );
             }
             Ok(())
         }
-        Command::Dynamics { model, states, q, qd, tau, active } => {
+        Command::Dynamics {
+            model,
+            states,
+            q,
+            qd,
+            tau,
+            active,
+        } => {
             let m = biped::find_model(&model).ok_or_else(|| {
                 let names: Vec<&str> = biped::models::ALL.iter().map(|m| m.module()).collect();
-                format!("--model: unknown model `{model}` (compiled: {})", names.join(", "))
+                format!(
+                    "--model: unknown model `{model}` (compiled: {})",
+                    names.join(", ")
+                )
             })?;
             let list: Vec<State> = match states {
                 Some(path) => {
-                    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-                    serde_json::from_str(&text).map_err(|e| format!("{}:{}:{}: {e}", path.display(), e.line(), e.column()))?
+                    let text = std::fs::read_to_string(&path)
+                        .map_err(|e| format!("{}: {e}", path.display()))?;
+                    serde_json::from_str(&text).map_err(|e| {
+                        format!("{}:{}:{}: {e}", path.display(), e.line(), e.column())
+                    })?
                 }
                 None => {
                     let n = m.nq();
                     // a mid-stride pose of the five-link biped; zeros for other models
-                    let sample = if n == 5 { vec![0.15, 0.3, -0.25, -0.2, -0.5] } else { vec![0.1; n] };
-                    let sample_qd = if n == 5 { vec![-0.8, 0.2, 0.3, 1.0, -0.5] } else { vec![0.0; n] };
-                    vec![State { q: q.unwrap_or(sample), qd: Some(qd.unwrap_or(sample_qd)), tau, active }]
+                    let sample = if n == 5 {
+                        vec![0.15, 0.3, -0.25, -0.2, -0.5]
+                    } else {
+                        vec![0.1; n]
+                    };
+                    let sample_qd = if n == 5 {
+                        vec![-0.8, 0.2, 0.3, 1.0, -0.5]
+                    } else {
+                        vec![0.0; n]
+                    };
+                    vec![State {
+                        q: q.unwrap_or(sample),
+                        qd: Some(qd.unwrap_or(sample_qd)),
+                        tau,
+                        active,
+                    }]
                 }
             };
             let mut out = Vec::new();
             for (i, s) in list.iter().enumerate() {
                 out.push(evaluate(m, s, &format!("state {i}"))?);
             }
-            let v = if out.len() == 1 { out.pop().unwrap() } else { serde_json::Value::Array(out) };
-            println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
+            let v = if out.len() == 1 {
+                out.pop().unwrap()
+            } else {
+                serde_json::Value::Array(out)
+            };
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+            );
             Ok(())
         }
     }

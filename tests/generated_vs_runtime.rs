@@ -20,27 +20,50 @@ fn close_tol(what: &str, got: &[f64], want: &[f64], tol: f64) {
     assert_eq!(got.len(), want.len(), "{what}: length");
     let scale = want.iter().fold(1.0f64, |a, x| a.max(x.abs()));
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
-        assert!((g - w).abs() <= tol * scale, "{what}[{i}]: generated {g} vs runtime {w} (scale {scale}, tolerance {tol:e})");
+        assert!(
+            (g - w).abs() <= tol * scale,
+            "{what}[{i}]: generated {g} vs runtime {w} (scale {scale}, tolerance {tol:e})"
+        );
     }
 }
 
 fn flat(m: &DMatrix<f64>) -> Vec<f64> {
-    (0..m.nrows()).flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>()).collect()
+    (0..m.nrows())
+        .flat_map(|r| m.row(r).iter().copied().collect::<Vec<_>>())
+        .collect()
 }
 
 /// Everything both implementations compute at one state, flattened in a fixed order.
-fn runtime_values(m: &Model, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Vec<(String, Vec<f64>)> {
+fn runtime_values(
+    m: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    active: &[bool],
+) -> Vec<(String, Vec<f64>)> {
     let mut out = vec![
         ("mass_matrix".to_string(), flat(&rt::mass_matrix(m, q))),
         ("bias".into(), rt::bias(m, q, qd).as_slice().to_vec()),
         ("qdd".into(), rt::aba(m, q, qd, tau).as_slice().to_vec()),
-        ("energy".into(), vec![rt::kinetic_energy(m, q, qd), rt::potential_energy(m, q)]),
+        (
+            "energy".into(),
+            vec![rt::kinetic_energy(m, q, qd), rt::potential_energy(m, q)],
+        ),
         ("com".into(), rt::center_of_mass(m, q).as_slice().to_vec()),
     ];
     for c in 0..m.contacts.len() {
-        out.push((format!("position {c}"), rt::contact_position(m, q, c).as_slice().to_vec()));
-        out.push((format!("jacobian {c}"), flat(&rt::contact_jacobian(m, q, c))));
-        out.push((format!("drift {c}"), rt::contact_drift(m, q, qd, c).as_slice().to_vec()));
+        out.push((
+            format!("position {c}"),
+            rt::contact_position(m, q, c).as_slice().to_vec(),
+        ));
+        out.push((
+            format!("jacobian {c}"),
+            flat(&rt::contact_jacobian(m, q, c)),
+        ));
+        out.push((
+            format!("drift {c}"),
+            rt::contact_drift(m, q, qd, c).as_slice().to_vec(),
+        ));
     }
     if !m.contacts.is_empty() {
         let dim = m.contact_dim();
@@ -56,11 +79,17 @@ fn runtime_values(m: &Model, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]
             v
         };
         match rt::constrained_dynamics(m, q, qd, tau, active) {
-            Some((qdd, f)) => out.push(("constrained".into(), [qdd.as_slice().to_vec(), full(&f)].concat())),
+            Some((qdd, f)) => out.push((
+                "constrained".into(),
+                [qdd.as_slice().to_vec(), full(&f)].concat(),
+            )),
             None => out.push(("constrained".into(), vec![])),
         }
         match rt::impulse(m, q, qd, active) {
-            Some((qdp, l)) => out.push(("impulse".into(), [qdp.as_slice().to_vec(), full(&l)].concat())),
+            Some((qdp, l)) => out.push((
+                "impulse".into(),
+                [qdp.as_slice().to_vec(), full(&l)].concat(),
+            )),
             None => out.push(("impulse".into(), vec![])),
         }
     }
@@ -70,7 +99,10 @@ fn runtime_values(m: &Model, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]
 /// Condition number of Ω_A = J_A M⁻¹ J_Aᵀ: the contact forces and impulses are solutions of
 /// Ω_A λ = b, so two exact-arithmetic-equal evaluations may differ by κ(Ω_A)·ε there.
 fn omega_condition(m: &Model, q: &[f64], active: &[bool]) -> f64 {
-    let rows: Vec<DMatrix<f64>> = (0..m.contacts.len()).filter(|c| active[*c]).map(|c| rt::contact_jacobian(m, q, c)).collect();
+    let rows: Vec<DMatrix<f64>> = (0..m.contacts.len())
+        .filter(|c| active[*c])
+        .map(|c| rt::contact_jacobian(m, q, c))
+        .collect();
     if rows.is_empty() {
         return 1.0;
     }
@@ -83,7 +115,15 @@ fn omega_condition(m: &Model, q: &[f64], active: &[bool]) -> f64 {
 }
 
 /// Compares one quantity; the contact algorithm's outputs with the tolerance scaled by κ(Ω_A).
-fn compare(module: &str, name: &str, got: &[f64], want: &[f64], m: &Model, q: &[f64], active: &[bool]) {
+fn compare(
+    module: &str,
+    name: &str,
+    got: &[f64],
+    want: &[f64],
+    m: &Model,
+    q: &[f64],
+    active: &[bool],
+) {
     let what = format!("{module} {name}");
     if name == "constrained" || name == "impulse" {
         let kappa = omega_condition(m, q, active);
@@ -96,12 +136,20 @@ fn compare(module: &str, name: &str, got: &[f64], want: &[f64], m: &Model, q: &[
     }
 }
 
-fn random_state(r: &mut Rng, n: usize, nc: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>) {
+/// q, q̇, τ and the active contacts.
+type State = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>);
+
+fn random_state(r: &mut Rng, n: usize, nc: usize) -> State {
     let mut active: Vec<bool> = (0..nc).map(|_| r.unit() < 0.6).collect();
     if nc > 0 && !active.iter().any(|a| *a) {
         active[0] = true;
     }
-    (r.vec(n, -3.0, 3.0), r.vec(n, -3.0, 3.0), r.vec(n, -10.0, 10.0), active)
+    (
+        r.vec(n, -3.0, 3.0),
+        r.vec(n, -3.0, 3.0),
+        r.vec(n, -10.0, 10.0),
+        active,
+    )
 }
 
 fn manifest() -> &'static Path {
@@ -114,7 +162,11 @@ fn compiled_models_agree_with_runtime() {
     assert!(!biped::models::ALL.is_empty());
     for gm in biped::models::ALL {
         let src = PathBuf::from(gm.source());
-        let path = if src.is_absolute() { src } else { manifest().join(src) };
+        let path = if src.is_absolute() {
+            src
+        } else {
+            manifest().join(src)
+        };
         let m = Model::from_file(&path).unwrap();
         let dim = m.contact_dim();
         for _ in 0..100 {
@@ -123,20 +175,37 @@ fn compiled_models_agree_with_runtime() {
                 ("mass_matrix".to_string(), flat(&gm.mass_matrix(&q))),
                 ("bias".into(), gm.bias(&q, &qd).as_slice().to_vec()),
                 ("qdd".into(), gm.aba(&q, &qd, &tau).as_slice().to_vec()),
-                ("energy".into(), vec![gm.kinetic_energy(&q, &qd), gm.potential_energy(&q)]),
+                (
+                    "energy".into(),
+                    vec![gm.kinetic_energy(&q, &qd), gm.potential_energy(&q)],
+                ),
                 ("com".into(), gm.center_of_mass(&q).as_slice().to_vec()),
             ];
-            let (pos, jac, drift) = (gm.contact_positions(&q), gm.contact_jacobians(&q), gm.contact_drifts(&q, &qd));
+            let (pos, jac, drift) = (
+                gm.contact_positions(&q),
+                gm.contact_jacobians(&q),
+                gm.contact_drifts(&q, &qd),
+            );
             for c in 0..m.contacts.len() {
                 got.push((format!("position {c}"), pos[c].as_slice().to_vec()));
                 got.push((format!("jacobian {c}"), flat(&jac[c])));
                 got.push((format!("drift {c}"), drift[c].as_slice().to_vec()));
             }
             if !m.contacts.is_empty() {
-                let all = |f: &[DVector<f64>]| -> Vec<f64> { f.iter().flat_map(|v| v.as_slice().to_vec()).collect() };
+                let all = |f: &[DVector<f64>]| -> Vec<f64> {
+                    f.iter().flat_map(|v| v.as_slice().to_vec()).collect()
+                };
                 let _ = dim;
-                got.push(("constrained".into(), gm.constrained_dynamics(&q, &qd, &tau, &active).map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat())));
-                got.push(("impulse".into(), gm.impulse(&q, &qd, &active).map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat())));
+                got.push((
+                    "constrained".into(),
+                    gm.constrained_dynamics(&q, &qd, &tau, &active)
+                        .map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat()),
+                ));
+                got.push((
+                    "impulse".into(),
+                    gm.impulse(&q, &qd, &active)
+                        .map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat()),
+                ));
             }
             let want = runtime_values(&m, &q, &qd, &tau, &active);
             for ((name, g), (_, w)) in got.iter().zip(&want) {
@@ -148,10 +217,15 @@ fn compiled_models_agree_with_runtime() {
 
 /// The scratch crate's main: evaluates every model at its states (a const table per model) and
 /// prints one line of numbers per quantity (or `none`).
-fn scratch_main(models: &[(String, Model, Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>)>)]) -> String {
+fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
     let mut s = String::from("use nalgebra::SVector;\n#[allow(dead_code)] // a binary uses only part of each generated module\nmod models;\nfn p(x: &[f64]) {\n    let v: Vec<String> = x.iter().map(|a| format!(\"{a:e}\")).collect();\n    println!(\"{}\", v.join(\" \"));\n}\n");
     s += "fn pm<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) {\n    let mut v = Vec::new();\n    for r in 0..R {\n        for c in 0..C {\n            v.push(m[(r, c)]);\n        }\n    }\n    p(&v);\n}\n";
-    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let mut calls = String::new();
     for (module, m, states) in models {
         let (n, nc) = (m.nq, m.contacts.len());
@@ -159,7 +233,13 @@ fn scratch_main(models: &[(String, Model, Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec
             .iter()
             .map(|(q, qd, tau, a)| {
                 let a: Vec<String> = a.iter().map(|b| b.to_string()).collect();
-                format!("([{}], [{}], [{}], [{}])", fmt(q), fmt(qd), fmt(tau), a.join(", "))
+                format!(
+                    "([{}], [{}], [{}], [{}])",
+                    fmt(q),
+                    fmt(qd),
+                    fmt(tau),
+                    a.join(", ")
+                )
             })
             .collect();
         writeln!(s, "#[allow(clippy::type_complexity)]\nconst STATES_{}: [([f64; {n}], [f64; {n}], [f64; {n}], [bool; {nc}]); {}] = [{}];", module.to_uppercase(), rows.len(), rows.join(", ")).unwrap();
@@ -192,10 +272,14 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
         let links = 2 + (seed as usize * 5) % 8;
         let yaml = random_model_yaml(seed, links, planar);
         seed += 1;
-        let Ok(m) = Model::from_yaml(&yaml, &format!("random_{seed}.yaml")) else { continue };
+        let Ok(m) = Model::from_yaml(&yaml, &format!("random_{seed}.yaml")) else {
+            continue;
+        };
         let module = format!("random_{}", models.len());
         let code = dynamics_codegen::generate_module(&m, &module, &yaml).unwrap();
-        let states: Vec<_> = (0..100).map(|_| random_state(&mut r, m.nq, m.contacts.len())).collect();
+        let states: Vec<_> = (0..100)
+            .map(|_| random_state(&mut r, m.nq, m.contacts.len()))
+            .collect();
         models.push((module, m, states, code));
     }
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("random-models");
@@ -213,7 +297,10 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
         writeln!(modrs, "include!(\"{module}.rs\");").unwrap();
     }
     std::fs::write(dir.join("src/models/mod.rs"), modrs).unwrap();
-    let spec: Vec<_> = models.iter().map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone())).collect();
+    let spec: Vec<_> = models
+        .iter()
+        .map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone()))
+        .collect();
     std::fs::write(dir.join("src/main.rs"), scratch_main(&spec)).unwrap();
     let out = std::process::Command::new(env!("CARGO"))
         .args(["run", "--release", "--quiet"])
@@ -223,7 +310,11 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
         .output()
         .expect("cargo runs");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "scratch crate failed:\n{}", err.chars().take(6000).collect::<String>());
+    assert!(
+        out.status.success(),
+        "scratch crate failed:\n{}",
+        err.chars().take(6000).collect::<String>()
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     let mut lines = text.lines();
     let mut compared = 0;
@@ -231,7 +322,11 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
         for (q, qd, tau, active) in states {
             for (name, want) in runtime_values(m, q, qd, tau, active) {
                 let line = lines.next().expect("enough output");
-                let got: Vec<f64> = if line == "none" { vec![] } else { line.split(' ').map(|x| x.parse().unwrap()).collect() };
+                let got: Vec<f64> = if line == "none" {
+                    vec![]
+                } else {
+                    line.split(' ').map(|x| x.parse().unwrap()).collect()
+                };
                 compare(module, &name, &got, &want, m, q, active);
                 compared += 1;
             }

@@ -37,7 +37,13 @@ struct Lowering<'g> {
 fn sanitize(s: &str) -> String {
     let mut out: String = s
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '_' { c.to_ascii_lowercase() } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
         .collect();
     if out.is_empty() || out.starts_with(|c: char| c.is_ascii_digit()) {
         out.insert(0, 'v');
@@ -92,7 +98,13 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
                 let d = 1 + children(node)
                     .into_iter()
                     .flatten()
-                    .map(|c| if bound[c.0 as usize] { 0 } else { depth[c.0 as usize] })
+                    .map(|c| {
+                        if bound[c.0 as usize] {
+                            0
+                        } else {
+                            depth[c.0 as usize]
+                        }
+                    })
                     .max()
                     .unwrap_or(0);
                 if uses[id] > 1 || d > MAX_INLINE_DEPTH {
@@ -105,10 +117,13 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
     }
     // names
     // argument names and the locals of the generated tails
-    let mut taken: HashSet<String> = ["q", "qd", "qdd", "tau", "active", "m", "minv_jt", "omega", "rhs", "qdd_free", "t", "lambda"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut taken: HashSet<String> = [
+        "q", "qd", "qdd", "tau", "active", "m", "minv_jt", "omega", "rhs", "qdd_free", "t",
+        "lambda",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     taken.extend((0..64).map(|c| format!("j{c}")));
     let mut unique = |base: String| -> Ident {
         let mut name = base.clone();
@@ -129,7 +144,11 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
         let base = match g.nodes[id] {
             Node::Input(k) => sanitize(&g.inputs[k as usize].1),
             Node::Sin(a) | Node::Cos(a) => {
-                let prefix = if matches!(g.nodes[id], Node::Sin(_)) { "s" } else { "c" };
+                let prefix = if matches!(g.nodes[id], Node::Sin(_)) {
+                    "s"
+                } else {
+                    "c"
+                };
                 match g.nodes[a.0 as usize] {
                     Node::Input(k) => {
                         let nm = sanitize(&g.inputs[k as usize].1);
@@ -161,7 +180,10 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
             Node::Input(k) => {
                 let src = &g.inputs[k as usize].0;
                 let (arg, idx) = src.split_once('[').ok_or("bad input")?;
-                let idx: usize = idx.trim_end_matches(']').parse().map_err(|_| "bad input index")?;
+                let idx: usize = idx
+                    .trim_end_matches(']')
+                    .parse()
+                    .map_err(|_| "bad input index")?;
                 used_args.insert(arg.to_string());
                 let arg = format_ident!("{}", arg);
                 let idx = Literal::usize_unsuffixed(idx);
@@ -177,7 +199,11 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
                     .take(n.saturating_sub(id + 1))
                     .find(|(j, nd)| {
                         reach[*j]
-                            && if is_sin { **nd == Node::Cos(a) } else { **nd == Node::Sin(a) }
+                            && if is_sin {
+                                **nd == Node::Cos(a)
+                            } else {
+                                **nd == Node::Sin(a)
+                            }
                     })
                     .map(|(j, _)| j as u32);
                 let (arg, _) = low.render(a, Prec::Atom);
@@ -198,9 +224,17 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
             }
         }
     }
-    let outs = outputs.iter().map(|o| low.render(*o, Prec::Add).0).collect();
+    let outs = outputs
+        .iter()
+        .map(|o| low.render(*o, Prec::Add).0)
+        .collect();
     let lets = stmts.len();
-    Ok(Body { stmts, outs, used_args, lets })
+    Ok(Body {
+        stmts,
+        outs,
+        used_args,
+        lets,
+    })
 }
 
 fn wrap(t: TokenStream, p: Prec, min: Prec) -> TokenStream {
@@ -276,7 +310,14 @@ impl Lowering<'_> {
 }
 
 /// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero.
-pub fn matrix_let(name: &Ident, ty: TokenStream, rows: usize, cols: usize, outs: &[TokenStream], zero: &[bool]) -> TokenStream {
+pub fn matrix_let(
+    name: &Ident,
+    ty: TokenStream,
+    rows: usize,
+    cols: usize,
+    outs: &[TokenStream],
+    zero: &[bool],
+) -> TokenStream {
     if zero.iter().all(|z| *z) {
         return quote! { let #name = #ty::zeros(); };
     }
@@ -284,7 +325,13 @@ pub fn matrix_let(name: &Ident, ty: TokenStream, rows: usize, cols: usize, outs:
     quote! { let mut #name = #ty::zeros(); #body }
 }
 
-fn assign_matrix(name: &Ident, rows: usize, cols: usize, outs: &[TokenStream], zero: &[bool]) -> TokenStream {
+fn assign_matrix(
+    name: &Ident,
+    rows: usize,
+    cols: usize,
+    outs: &[TokenStream],
+    zero: &[bool],
+) -> TokenStream {
     let mut t = TokenStream::new();
     for r in 0..rows {
         for c in 0..cols {

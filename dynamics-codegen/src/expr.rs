@@ -178,8 +178,8 @@ impl Add for Expr {
         let a = self;
         match (a.value(), b.value()) {
             (Some(x), Some(y)) => return Expr::constant(x + y),
-            (Some(x), _) if x == 0.0 => return b,
-            (_, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), _) => return b,
+            (_, Some(0.0)) => return a,
             _ => {}
         }
         if let Some(nb) = b.neg_of() {
@@ -202,8 +202,8 @@ impl Sub for Expr {
         }
         match (a.value(), b.value()) {
             (Some(x), Some(y)) => return Expr::constant(x - y),
-            (Some(x), _) if x == 0.0 => return -b,
-            (_, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), _) => return -b,
+            (_, Some(0.0)) => return a,
             (_, Some(y)) if y < 0.0 => return a + Expr::constant(-y),
             _ => {}
         }
@@ -223,11 +223,11 @@ impl Mul for Expr {
         let a = self;
         match (a.value(), b.value()) {
             (Some(x), Some(y)) => return Expr::constant(x * y),
-            (Some(x), _) | (_, Some(x)) if x == 0.0 => return Expr::constant(0.0),
-            (Some(x), _) if x == 1.0 => return b,
-            (_, Some(y)) if y == 1.0 => return a,
-            (Some(x), _) if x == -1.0 => return -b,
-            (_, Some(y)) if y == -1.0 => return -a,
+            (Some(0.0), _) | (_, Some(0.0)) => return Expr::constant(0.0),
+            (Some(1.0), _) => return b,
+            (_, Some(1.0)) => return a,
+            (Some(-1.0), _) => return -b,
+            (_, Some(-1.0)) => return -a,
             (Some(x), _) if x < 0.0 => return -(Expr::constant(-x) * b),
             (_, Some(y)) if y < 0.0 => return -(a * Expr::constant(-y)),
             _ => {}
@@ -257,9 +257,9 @@ impl Div for Expr {
         let a = self;
         match (a.value(), b.value()) {
             (Some(x), Some(y)) if y != 0.0 => return Expr::constant(x / y),
-            (Some(x), _) if x == 0.0 => return Expr::constant(0.0),
-            (_, Some(y)) if y == 1.0 => return a,
-            (_, Some(y)) if y == -1.0 => return -a,
+            (Some(0.0), _) => return Expr::constant(0.0),
+            (_, Some(1.0)) => return a,
+            (_, Some(-1.0)) => return -a,
             _ => {}
         }
         if a == b {
@@ -321,7 +321,11 @@ impl Scalar for Expr {
 
 /// Evaluates expressions numerically for given input values (used by tests of the DAG itself).
 pub fn evaluate(graph: &Graph, inputs: &[f64], outputs: &[Expr]) -> Vec<f64> {
-    let max = outputs.iter().map(|e| e.0).max().map_or(0, |m| m as usize + 1);
+    let max = outputs
+        .iter()
+        .map(|e| e.0)
+        .max()
+        .map_or(0, |m| m as usize + 1);
     let mut val = vec![0.0; max];
     for (i, node) in graph.nodes.iter().take(max).enumerate() {
         let v = |e: &Expr| val[e.0 as usize];

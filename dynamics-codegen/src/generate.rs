@@ -23,7 +23,11 @@ pub fn fingerprint(text: &str) -> u64 {
 }
 
 fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
-    let prefix = if arg == "q" { "q".to_string() } else { arg.to_string() };
+    let prefix = if arg == "q" {
+        "q".to_string()
+    } else {
+        arg.to_string()
+    };
     model
         .joint_names
         .iter()
@@ -31,6 +35,9 @@ fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
         .map(|(i, j)| Expr::input(&format!("{arg}[{i}]"), &format!("{prefix}_{j}")))
         .collect()
 }
+
+/// Turns the rendered outputs (with their structural-zero flags) into a function's tail.
+type Finish = Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>;
 
 /// A generated function: its arguments, its return type and how its outputs become the value.
 struct FnSpec {
@@ -40,8 +47,7 @@ struct FnSpec {
     ret: TokenStream,
     /// Builds the outputs inside a fresh graph.
     build: Box<dyn Fn() -> Vec<Expr>>,
-    /// Turns the rendered outputs (with their structural-zero flags) into the function's tail.
-    finish: Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>,
+    finish: Finish,
 }
 
 fn vector_ctor(len: TokenStream, outs: &[TokenStream]) -> TokenStream {
@@ -50,8 +56,16 @@ fn vector_ctor(len: TokenStream, outs: &[TokenStream]) -> TokenStream {
 
 fn emit_fn(spec: &FnSpec, model_name: &str) -> Result<(TokenStream, usize), Error> {
     let (outs, graph) = expr::record(|| (spec.build)());
-    let zero: Vec<bool> = outs.iter().map(|e| graph.constant_value(*e) == Some(0.0)).collect();
-    let Body { stmts, outs: rendered, used_args, lets } = lower(&graph, &outs).map_err(|m| Error::Generate {
+    let zero: Vec<bool> = outs
+        .iter()
+        .map(|e| graph.constant_value(*e) == Some(0.0))
+        .collect();
+    let Body {
+        stmts,
+        outs: rendered,
+        used_args,
+        lets,
+    } = lower(&graph, &outs).map_err(|m| Error::Generate {
         model: model_name.to_string(),
         message: format!("{}: {m}", spec.name),
     })?;
@@ -102,7 +116,14 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
         }),
         finish: Box::new(move |outs, zero| {
             let m = format_ident!("m");
-            let body = matrix_let(&m, quote! { nalgebra::SMatrix::<f64, NQ, NQ> }, nq, nq, outs, zero);
+            let body = matrix_let(
+                &m,
+                quote! { nalgebra::SMatrix::<f64, NQ, NQ> },
+                nq,
+                nq,
+                outs,
+                zero,
+            );
             quote! { #body m }
         }),
     });
@@ -201,7 +222,10 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
                 let q = inputs(&m8, "q");
                 let fr = kinematics::frames(&m8, &q);
                 let d = m8.contact_dim();
-                m8.contacts.iter().flat_map(|c| kinematics::contact_position(&fr, c)[..d].to_vec()).collect()
+                m8.contacts
+                    .iter()
+                    .flat_map(|c| kinematics::contact_position(&fr, c)[..d].to_vec())
+                    .collect()
             }),
             finish: Box::new(move |outs, _| point_array(outs)),
         });
@@ -216,7 +240,10 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
                 let fr = kinematics::frames(&m9, &q);
                 let (v, _) = kinematics::velocities_accelerations(&m9, &fr, &qd, None);
                 let d = m9.contact_dim();
-                m9.contacts.iter().flat_map(|c| kinematics::contact_velocity(&fr, &v, c)[..d].to_vec()).collect()
+                m9.contacts
+                    .iter()
+                    .flat_map(|c| kinematics::contact_velocity(&fr, &v, c)[..d].to_vec())
+                    .collect()
             }),
             finish: Box::new(move |outs, _| point_array(outs)),
         });
@@ -245,7 +272,14 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
                 for c in 0..nc {
                     let j = format_ident!("j{}", c);
                     let range = c * dim * nq..(c + 1) * dim * nq;
-                    lets.extend(matrix_let(&j, quote! { nalgebra::SMatrix::<f64, DIM, NQ> }, dim, nq, &outs[range.clone()], &zero[range]));
+                    lets.extend(matrix_let(
+                        &j,
+                        quote! { nalgebra::SMatrix::<f64, DIM, NQ> },
+                        dim,
+                        nq,
+                        &outs[range.clone()],
+                        &zero[range],
+                    ));
                     parts.push(j);
                 }
                 quote! { #lets [#(#parts),*] }
@@ -280,8 +314,22 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
                     kz.push(zero[a + col * nq + r]);
                 }
             }
-            let kbody = matrix_let(&k, quote! { nalgebra::SMatrix::<f64, NQ, NR> }, nq, nr, &kt, &kz);
-            let obody = matrix_let(&o, quote! { nalgebra::SMatrix::<f64, NR, NR> }, nr, nr, &outs[b..cc], &zero[b..cc]);
+            let kbody = matrix_let(
+                &k,
+                quote! { nalgebra::SMatrix::<f64, NQ, NR> },
+                nq,
+                nr,
+                &kt,
+                &kz,
+            );
+            let obody = matrix_let(
+                &o,
+                quote! { nalgebra::SMatrix::<f64, NR, NR> },
+                nr,
+                nr,
+                &outs[b..cc],
+                &zero[b..cc],
+            );
             let rhs = vector_ctor(quote! { NR }, &outs[cc..cc + nr]);
             quote! {
                 #kbody
@@ -317,9 +365,10 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
         let m13 = model.clone();
         specs.push(FnSpec {
             name: "impulse_terms",
-            doc: " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
+            doc:
+                " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
                   and the contact velocities J_c q̇⁻."
-                .into(),
+                    .into(),
             args: vec![("q", vq.clone()), ("qd", vq.clone())],
             ret: quote! { ImpulseTerms },
             build: Box::new(move || {
@@ -346,7 +395,11 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
         fns.push(f);
         stats.push(format!("{}: {lets}", s.name));
     }
-    let contact_code = if nc > 0 { contact_support() } else { TokenStream::new() };
+    let contact_code = if nc > 0 {
+        contact_support()
+    } else {
+        TokenStream::new()
+    };
     let joint_names = &model.joint_names;
     let contact_names: Vec<&String> = model.contacts.iter().map(|c| &c.name).collect();
     let actuated = model.actuated();
@@ -370,11 +423,21 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
         Literal::usize_unsuffixed(nl),
     );
     let g = model.gravity;
-    let gvec: Vec<Literal> = g[..dim].iter().map(|x| Literal::f64_unsuffixed(*x)).collect();
+    let gvec: Vec<Literal> = g[..dim]
+        .iter()
+        .map(|x| Literal::f64_unsuffixed(*x))
+        .collect();
     let gtok: Vec<TokenStream> = g[..dim]
         .iter()
         .zip(&gvec)
-        .map(|(x, l)| if *x < 0.0 { let l = Literal::f64_unsuffixed(-x); quote! { -#l } } else { quote! { #l } })
+        .map(|(x, l)| {
+            if *x < 0.0 {
+                let l = Literal::f64_unsuffixed(-x);
+                quote! { -#l }
+            } else {
+                quote! { #l }
+            }
+        })
         .collect();
     let _ = gvec;
     let planar = model.planar;
@@ -431,7 +494,12 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
          // Statements per function: {}.\n\n",
         fingerprint(source_text),
         model.joint_names.join(", "),
-        model.contacts.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", "),
+        model
+            .contacts
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
         stats.join(", "),
     );
     Ok(header + &body)

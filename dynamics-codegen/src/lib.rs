@@ -16,6 +16,9 @@
 //! // then in the crate: include!(concat!(env!("OUT_DIR"), "/five_link_biped.rs"));
 //! ```
 
+// The recursive algorithms index several per-link arrays by link number, as RBDA writes them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod algorithms;
 mod emit;
 pub mod error;
@@ -43,7 +46,9 @@ pub fn compile_file(path: &Path, module: Option<&str>) -> Result<(Model, String)
         source: e,
     })?;
     let model = Model::from_yaml(&text, &path.display().to_string())?;
-    let module = module.map(str::to_string).unwrap_or_else(|| model.name.clone());
+    let module = module
+        .map(str::to_string)
+        .unwrap_or_else(|| model.name.clone());
     let code = generate_module(&model, &module, &text)?;
     Ok((model, code))
 }
@@ -68,7 +73,10 @@ pub struct Builder {
 
 impl Builder {
     pub fn new() -> Self {
-        Builder { cargo_directives: true, ..Default::default() }
+        Builder {
+            cargo_directives: true,
+            ..Default::default()
+        }
     }
 
     /// Adds a model; its module is named after the model's `name`.
@@ -79,14 +87,18 @@ impl Builder {
 
     /// Adds a model under an explicit module name.
     pub fn model_as(mut self, path: impl AsRef<Path>, module: &str) -> Self {
-        self.models.push((path.as_ref().to_path_buf(), Some(module.to_string())));
+        self.models
+            .push((path.as_ref().to_path_buf(), Some(module.to_string())));
         self
     }
 
     /// Adds every `*.yaml` file of a directory (sorted by name).
     pub fn models_in(mut self, dir: impl AsRef<Path>) -> Result<Self, Error> {
         let dir = dir.as_ref();
-        let io = |e| Error::Io { path: dir.display().to_string(), source: e };
+        let io = |e| Error::Io {
+            path: dir.display().to_string(),
+            source: e,
+        };
         let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(io)?
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -116,7 +128,10 @@ impl Builder {
             Some(d) => d,
             None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(|| Error::Io {
                 path: "OUT_DIR".into(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "OUT_DIR is not set; call out_dir()"),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "OUT_DIR is not set; call out_dir()",
+                ),
             })?),
         };
         let mut done = Vec::new();
@@ -129,12 +144,20 @@ impl Builder {
             if done.iter().any(|c: &Compiled| c.module == module) {
                 return Err(Error::Generate {
                     model: model.name.clone(),
-                    message: format!("two models compile to the module `{module}` ({})", path.display()),
+                    message: format!(
+                        "two models compile to the module `{module}` ({})",
+                        path.display()
+                    ),
                 });
             }
             let output = out_dir.join(format!("{module}.rs"));
             write_if_changed(&output, &code)?;
-            done.push(Compiled { module, source: path.clone(), output, model });
+            done.push(Compiled {
+                module,
+                source: path.clone(),
+                output,
+                model,
+            });
         }
         Ok(done)
     }
@@ -145,5 +168,8 @@ pub fn write_if_changed(path: &Path, content: &str) -> Result<(), Error> {
     if std::fs::read_to_string(path).ok().as_deref() == Some(content) {
         return Ok(());
     }
-    std::fs::write(path, content).map_err(|e| Error::Io { path: path.display().to_string(), source: e })
+    std::fs::write(path, content).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        source: e,
+    })
 }

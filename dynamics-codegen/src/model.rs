@@ -36,11 +36,7 @@ impl Pose {
         let p = crate::spatial::mat_vec(&self.rot, other.pos);
         Pose {
             rot: mat_mul(&self.rot, &other.rot),
-            pos: [
-                self.pos[0] + p[0],
-                self.pos[1] + p[1],
-                self.pos[2] + p[2],
-            ],
+            pos: [self.pos[0] + p[0], self.pos[1] + p[1], self.pos[2] + p[2]],
         }
     }
 
@@ -110,7 +106,8 @@ impl Inertia {
         if m == 0.0 {
             return Inertia::ZERO;
         }
-        let com: [f64; 3] = std::array::from_fn(|k| (self.mass * self.com[k] + o.mass * o.com[k]) / m);
+        let com: [f64; 3] =
+            std::array::from_fn(|k| (self.mass * self.com[k] + o.mass * o.com[k]) / m);
         let shift = |i: &Inertia| -> [[f64; 3]; 3] {
             let d: [f64; 3] = std::array::from_fn(|k| i.com[k] - com[k]);
             let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -292,11 +289,7 @@ fn vector(ctx: &Ctx, field: &str, v: &[f64], planar: bool) -> Result<[f64; 3], M
     Ok([v[0], v[1], if planar { 0.0 } else { v[2] }])
 }
 
-fn number(
-    ctx: &Ctx,
-    field: &str,
-    v: &serde_yaml::Value,
-) -> Result<f64, ModelError> {
+fn number(ctx: &Ctx, field: &str, v: &serde_yaml::Value) -> Result<f64, ModelError> {
     match v.as_f64() {
         Some(x) if x.is_finite() => Ok(x),
         Some(x) => Err(ctx.err(field, format!("must be finite, got {x}"))),
@@ -345,7 +338,10 @@ fn joint_origin(ctx: &Ctx, path: &str, raw: &RawLink, planar: bool) -> Result<Po
         }
         if let Some(o) = &j.origin {
             let map = o.as_mapping().ok_or_else(|| {
-                ctx.err(&field, "expected `{ xyz: [x, y, z], rpy: [roll, pitch, yaw] }` in a spatial model")
+                ctx.err(
+                    &field,
+                    "expected `{ xyz: [x, y, z], rpy: [roll, pitch, yaw] }` in a spatial model",
+                )
             })?;
             for (k, v) in map {
                 let key = k.as_str().unwrap_or("");
@@ -355,7 +351,11 @@ fn joint_origin(ctx: &Ctx, path: &str, raw: &RawLink, planar: bool) -> Result<Po
                 match key {
                     "xyz" => pose.pos = v3,
                     "rpy" => pose.rot = rpy(v3[0], v3[1], v3[2]),
-                    _ => return Err(ctx.err(&f, format!("unknown key `{key}`, expected `xyz` or `rpy`"))),
+                    _ => {
+                        return Err(
+                            ctx.err(&f, format!("unknown key `{key}`, expected `xyz` or `rpy`"))
+                        )
+                    }
                 }
             }
         }
@@ -371,7 +371,10 @@ fn joint_axis(ctx: &Ctx, path: &str, raw: &RawLink, planar: bool) -> Result<[f64
             return Ok([0.0, 0.0, 1.0])
         }
         (Some(_), RawJointType::Revolute, true) => {
-            return Err(ctx.err(&field, "planar revolute joints turn about z and take no axis"))
+            return Err(ctx.err(
+                &field,
+                "planar revolute joints turn about z and take no axis",
+            ))
         }
         (None, _, _) => return Err(ctx.err(&format!("{path}.joint"), "missing field `axis`")),
         (Some(a), _, _) => vector(ctx, &field, a, planar)?,
@@ -418,17 +421,30 @@ fn shape_inertia(
     };
     let positive = |f: &str, v: f64| -> Result<f64, ModelError> {
         if !v.is_finite() || v <= 0.0 {
-            Err(ctx.err(&format!("{field}.{f}"), format!("must be positive, got {v}")))
+            Err(ctx.err(
+                &format!("{field}.{f}"),
+                format!("must be positive, got {v}"),
+            ))
         } else {
             Ok(v)
         }
     };
     // (length along `along`, axial moment, transverse moment) about the COM
     let (length, axial, transverse) = if let Some(e) = &shape.ellipsoid {
-        let (a, b) = (positive("ellipsoid.length", e.length)? / 2.0, positive("ellipsoid.radius", e.radius)?);
-        (e.length, mass * 2.0 * b * b / 5.0, mass * (a * a + b * b) / 5.0)
+        let (a, b) = (
+            positive("ellipsoid.length", e.length)? / 2.0,
+            positive("ellipsoid.radius", e.radius)?,
+        );
+        (
+            e.length,
+            mass * 2.0 * b * b / 5.0,
+            mass * (a * a + b * b) / 5.0,
+        )
     } else if let Some(cy) = &shape.cylinder {
-        let (l, r) = (positive("cylinder.length", cy.length)?, positive("cylinder.radius", cy.radius)?);
+        let (l, r) = (
+            positive("cylinder.length", cy.length)?,
+            positive("cylinder.radius", cy.radius)?,
+        );
         (l, mass * r * r / 2.0, mass * (3.0 * r * r + l * l) / 12.0)
     } else if let Some(r) = &shape.rod {
         let l = positive("rod.length", r.length)?;
@@ -467,7 +483,12 @@ fn shape_inertia(
     })
 }
 
-fn explicit_inertia(ctx: &Ctx, path: &str, raw: &RawLink, planar: bool) -> Result<Inertia, ModelError> {
+fn explicit_inertia(
+    ctx: &Ctx,
+    path: &str,
+    raw: &RawLink,
+    planar: bool,
+) -> Result<Inertia, ModelError> {
     let com = match &raw.com {
         Some(c) => vector(ctx, &format!("{path}.com"), c, planar)?,
         None => [0.0; 3],
@@ -485,14 +506,28 @@ fn explicit_inertia(ctx: &Ctx, path: &str, raw: &RawLink, planar: bool) -> Resul
         Some(v) => {
             let n = numbers(ctx, &field, v)?;
             if n.len() != 6 {
-                return Err(ctx.err(&field, format!("expected [ixx, iyy, izz, ixy, ixz, iyz], got {} numbers", n.len())));
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "expected [ixx, iyy, izz, ixy, ixz, iyz], got {} numbers",
+                        n.len()
+                    ),
+                ));
             }
             let m = [[n[0], n[3], n[4]], [n[3], n[1], n[5]], [n[4], n[5], n[2]]];
-            let eig = nalgebra::Matrix3::from_fn(|r, c| m[r][c]).symmetric_eigen().eigenvalues;
+            let eig = nalgebra::Matrix3::from_fn(|r, c| m[r][c])
+                .symmetric_eigen()
+                .eigenvalues;
             let mut e = [eig[0], eig[1], eig[2]];
             e.sort_by(|a, b| a.total_cmp(b));
             if e[0] < 0.0 || (raw.mass > 0.0 && e[0] <= 0.0 && e[1] <= 0.0) {
-                return Err(ctx.err(&field, format!("not positive definite (principal moments {:.6e}, {:.6e}, {:.6e})", e[0], e[1], e[2])));
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "not positive definite (principal moments {:.6e}, {:.6e}, {:.6e})",
+                        e[0], e[1], e[2]
+                    ),
+                ));
             }
             if e[0] + e[1] < e[2] * (1.0 - 1e-9) {
                 return Err(ctx.err(&field, format!("principal moments {:.6e}, {:.6e}, {:.6e} break the triangle inequality (no rigid body has them)", e[0], e[1], e[2])));
@@ -500,16 +535,29 @@ fn explicit_inertia(ctx: &Ctx, path: &str, raw: &RawLink, planar: bool) -> Resul
             m
         }
     };
-    Ok(Inertia { mass: raw.mass, com, icom })
+    Ok(Inertia {
+        mass: raw.mass,
+        com,
+        icom,
+    })
 }
 
 /// Field-by-field validation into a tree in file order.
 fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
     if raw.name.trim().is_empty()
-        || !raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        || !raw
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_')
         || raw.name.starts_with(|c: char| c.is_ascii_digit())
     {
-        return Err(ctx.err("name", format!("`{}` is not a valid identifier (letters, digits, _)", raw.name)));
+        return Err(ctx.err(
+            "name",
+            format!(
+                "`{}` is not a valid identifier (letters, digits, _)",
+                raw.name
+            ),
+        ));
     }
     if raw.links.is_empty() {
         return Err(ctx.err("links", "a model needs at least one link"));
@@ -521,17 +569,29 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
     for (i, l) in raw.links.iter().enumerate() {
         let path = format!("links[{i}]");
         if l.name == "world" {
-            return Err(ctx.err(&format!("{path}.name"), "`world` is reserved for the fixed frame"));
+            return Err(ctx.err(
+                &format!("{path}.name"),
+                "`world` is reserved for the fixed frame",
+            ));
         }
         if let Some(j) = index.insert(&l.name, i) {
-            return Err(ctx.err(&format!("{path}.name"), format!("duplicate link name `{}` (also links[{j}])", l.name)));
+            return Err(ctx.err(
+                &format!("{path}.name"),
+                format!("duplicate link name `{}` (also links[{j}])", l.name),
+            ));
         }
         if let Some(j) = joint_names.insert(&l.joint.name, i) {
-            return Err(ctx.err(&format!("{path}.joint.name"), format!("duplicate joint name `{}` (also links[{j}])", l.joint.name)));
+            return Err(ctx.err(
+                &format!("{path}.joint.name"),
+                format!("duplicate joint name `{}` (also links[{j}])", l.joint.name),
+            ));
         }
         for (what, name) in [("name", &l.name), ("joint.name", &l.joint.name)] {
             if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                return Err(ctx.err(&format!("{path}.{what}"), format!("`{name}` is not a valid identifier (letters, digits, _)")));
+                return Err(ctx.err(
+                    &format!("{path}.{what}"),
+                    format!("`{name}` is not a valid identifier (letters, digits, _)"),
+                ));
             }
         }
     }
@@ -544,19 +604,33 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
         } else {
             match index.get(l.parent.as_str()) {
                 Some(&p) => Some(p),
-                None => return Err(ctx.err(&format!("{path}.parent"), format!("unknown parent link `{}`", l.parent))),
+                None => {
+                    return Err(ctx.err(
+                        &format!("{path}.parent"),
+                        format!("unknown parent link `{}`", l.parent),
+                    ))
+                }
             }
         };
         if !l.mass.is_finite() {
-            return Err(ctx.err(&format!("{path}.mass"), format!("must be finite, got {}", l.mass)));
+            return Err(ctx.err(
+                &format!("{path}.mass"),
+                format!("must be finite, got {}", l.mass),
+            ));
         }
         if l.mass < 0.0 {
-            return Err(ctx.err(&format!("{path}.mass"), format!("must be non-negative, got {}", l.mass)));
+            return Err(ctx.err(
+                &format!("{path}.mass"),
+                format!("must be non-negative, got {}", l.mass),
+            ));
         }
         let inertia = match &l.shape {
             Some(s) => {
                 if l.inertia.is_some() || l.com.is_some() {
-                    return Err(ctx.err(&format!("{path}.shape"), "give either `shape` or `com`/`inertia`, not both"));
+                    return Err(ctx.err(
+                        &format!("{path}.shape"),
+                        "give either `shape` or `com`/`inertia`, not both",
+                    ));
                 }
                 shape_inertia(ctx, &path, l.mass, s, planar)?
             }
@@ -589,7 +663,13 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
         while let Some(p) = cur {
             seen += 1;
             if seen > links.len() {
-                return Err(ctx.err(&format!("{}.parent", paths[i]), format!("link `{}` is part of a cycle of parents and never reaches `world`", links[i].name)));
+                return Err(ctx.err(
+                    &format!("{}.parent", paths[i]),
+                    format!(
+                        "link `{}` is part of a cycle of parents and never reaches `world`",
+                        links[i].name
+                    ),
+                ));
             }
             cur = links[p].parent;
         }
@@ -599,33 +679,59 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
     for (i, c) in raw.contacts.iter().enumerate() {
         let path = format!("contacts[{i}]");
         if let Some(j) = contact_names.insert(&c.name, i) {
-            return Err(ctx.err(&format!("{path}.name"), format!("duplicate contact name `{}` (also contacts[{j}])", c.name)));
+            return Err(ctx.err(
+                &format!("{path}.name"),
+                format!("duplicate contact name `{}` (also contacts[{j}])", c.name),
+            ));
         }
-        if c.name.is_empty() || !c.name.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_') {
-            return Err(ctx.err(&format!("{path}.name"), format!("`{}` is not a valid identifier (letters, digits, _)", c.name)));
+        if c.name.is_empty()
+            || !c
+                .name
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+        {
+            return Err(ctx.err(
+                &format!("{path}.name"),
+                format!(
+                    "`{}` is not a valid identifier (letters, digits, _)",
+                    c.name
+                ),
+            ));
         }
-        let link = *index
-            .get(c.link.as_str())
-            .ok_or_else(|| ctx.err(&format!("{path}.link"), format!("unknown link `{}`", c.link)))?;
+        let link = *index.get(c.link.as_str()).ok_or_else(|| {
+            ctx.err(
+                &format!("{path}.link"),
+                format!("unknown link `{}`", c.link),
+            )
+        })?;
         contacts.push(Contact {
             name: c.name.clone(),
             link,
             point: vector(ctx, &format!("{path}.point"), &c.point, planar)?,
         });
     }
-    Ok(Tree { links, contacts, paths })
+    Ok(Tree {
+        links,
+        contacts,
+        paths,
+    })
 }
 
 /// Welds fixed joints, orders links topologically (stable in file order) and numbers the dofs
 /// in list order.
 fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
-    let Tree { mut links, mut contacts, .. } = tree;
+    let Tree {
+        mut links,
+        mut contacts,
+        ..
+    } = tree;
     let mut welded = Vec::new();
-    // Weld every fixed joint into its parent (deepest first so chains of fixed joints collapse).
-    loop {
-        let Some(i) = (0..links.len()).rev().find(|&i| links[i].joint.kind == JointKind::Fixed) else {
-            break;
-        };
+    // Weld every fixed joint into its parent, one at a time: a chain of fixed joints collapses
+    // whatever the order, since a welded link's mass and children move to its parent.
+    while let Some(i) = (0..links.len())
+        .rev()
+        .find(|&i| links[i].joint.kind == JointKind::Fixed)
+    {
         let pose = links[i].joint.origin;
         let parent = links[i].parent;
         if let Some(p) = parent {
@@ -639,11 +745,9 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
             c.point = pose.apply(c.point);
             c.link = parent.unwrap_or(usize::MAX);
         }
-        for j in 0..links.len() {
-            if links[j].parent == Some(i) {
-                links[j].parent = parent;
-                links[j].joint.origin = pose.compose(&links[j].joint.origin);
-            }
+        for l in links.iter_mut().filter(|l| l.parent == Some(i)) {
+            l.parent = parent;
+            l.joint.origin = pose.compose(&l.joint.origin);
         }
         links.remove(i);
         for l in links.iter_mut() {
@@ -663,7 +767,10 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
     if let Some(i) = contacts.iter().position(|c| c.link == usize::MAX) {
         return Err(ctx.err(
             &format!("contacts[{i}].link"),
-            format!("contact `{}` is on a link welded to the world by fixed joints; it can never move", contacts[i].name),
+            format!(
+                "contact `{}` is on a link welded to the world by fixed joints; it can never move",
+                contacts[i].name
+            ),
         ));
     }
     // dof numbering in list order
@@ -718,7 +825,9 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
 /// subtree) and numerically at a few random configurations.
 fn check_regular(model: &Model, ctx: &Ctx) -> Result<(), ModelError> {
     let field_of = |name: &str| -> String {
-        ctx.loc.path_of_link(name).unwrap_or_else(|| "links".to_string())
+        ctx.loc
+            .path_of_link(name)
+            .unwrap_or_else(|| "links".to_string())
     };
     let n = model.links.len();
     let mut subtree_mass = vec![0.0; n];
@@ -754,7 +863,10 @@ fn check_regular(model: &Model, ctx: &Ctx) -> Result<(), ModelError> {
             })
             .collect();
         let m = crate::runtime::mass_matrix(model, &q);
-        let scale = (0..model.nq).map(|i| m[(i, i)]).fold(0.0, f64::max).max(1e-300);
+        let scale = (0..model.nq)
+            .map(|i| m[(i, i)])
+            .fold(0.0, f64::max)
+            .max(1e-300);
         // pivots of an unpivoted Cholesky name the first joint that adds no inertia
         let mut a = m.clone();
         for k in 0..model.nq {

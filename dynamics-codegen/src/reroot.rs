@@ -25,13 +25,20 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
             for (k, v) in m {
                 match k.as_str() {
                     Some("link") => {
-                        name = Some(v.as_str().ok_or_else(|| ctx.err("base.link", "expected a link name"))?.to_string())
+                        name = Some(
+                            v.as_str()
+                                .ok_or_else(|| ctx.err("base.link", "expected a link name"))?
+                                .to_string(),
+                        )
                     }
                     Some("at") => at = Some(v.clone()),
                     other => {
                         return Err(ctx.err(
                             "base",
-                            format!("unknown key `{}`, expected `link` or `at`", other.unwrap_or("?")),
+                            format!(
+                                "unknown key `{}`, expected `link` or `at`",
+                                other.unwrap_or("?")
+                            ),
                         ))
                     }
                 }
@@ -39,13 +46,27 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
             let name = name.ok_or_else(|| ctx.err("base", "missing field `link`"))?;
             (name, at, "base.at")
         }
-        _ => return Err(ctx.err("base", "expected a link name or `{ link: NAME, at: CONTACT | [x, y] }`")),
+        _ => {
+            return Err(ctx.err(
+                "base",
+                "expected a link name or `{ link: NAME, at: CONTACT | [x, y] }`",
+            ))
+        }
     };
     let b = tree
         .links
         .iter()
         .position(|l| l.name == name)
-        .ok_or_else(|| ctx.err(if at_field == "base" { "base" } else { "base.link" }, format!("unknown link `{name}`")))?;
+        .ok_or_else(|| {
+            ctx.err(
+                if at_field == "base" {
+                    "base"
+                } else {
+                    "base.link"
+                },
+                format!("unknown link `{name}`"),
+            )
+        })?;
     let planar_point = |v: &serde_yaml::Value| -> Option<[f64; 3]> {
         let s = v.as_sequence()?;
         let n: Option<Vec<f64>> = s.iter().map(|x| x.as_f64()).collect();
@@ -71,12 +92,21 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
         }
         Some(v) => match planar_point(v) {
             Some(p) if p.iter().all(|x| x.is_finite()) => p,
-            _ => return Err(ctx.err(at_field, "expected a contact name or a point [x, y(, z)] in the link's frame")),
+            _ => {
+                return Err(ctx.err(
+                    at_field,
+                    "expected a contact name or a point [x, y(, z)] in the link's frame",
+                ))
+            }
         },
     };
 
     let links = &tree.links;
-    let children = |i: usize| -> Vec<usize> { (0..links.len()).filter(|&j| links[j].parent == Some(i)).collect() };
+    let children = |i: usize| -> Vec<usize> {
+        (0..links.len())
+            .filter(|&j| links[j].parent == Some(i))
+            .collect()
+    };
     // the tree root of B and its root chain of virtual links
     let mut root = b;
     while let Some(p) = links[root].parent {
@@ -101,7 +131,9 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
             None => {
                 return Err(ctx.err(
                     "base",
-                    format!("`{name}` is a massless link of the base joint chain; re-root at a body"),
+                    format!(
+                        "`{name}` is a massless link of the base joint chain; re-root at a body"
+                    ),
                 ))
             }
         }
@@ -153,10 +185,15 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
 
     // depth-first order from the roots, children in file order
     let mut order = Vec::with_capacity(new.len());
-    let mut stack: Vec<usize> = (0..new.len()).filter(|&i| new[i].parent.is_none()).rev().collect();
+    let mut stack: Vec<usize> = (0..new.len())
+        .filter(|&i| new[i].parent.is_none())
+        .rev()
+        .collect();
     while let Some(i) = stack.pop() {
         order.push(i);
-        let mut ch: Vec<usize> = (0..new.len()).filter(|&j| new[j].parent == Some(i)).collect();
+        let mut ch: Vec<usize> = (0..new.len())
+            .filter(|&j| new[j].parent == Some(i))
+            .collect();
         ch.reverse();
         stack.extend(ch);
     }
@@ -176,5 +213,9 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
         c.link = index[c.link];
     }
     let paths = order.iter().map(|&i| tree.paths[i].clone()).collect();
-    Ok(Tree { links, contacts, paths })
+    Ok(Tree {
+        links,
+        contacts,
+        paths,
+    })
 }

@@ -109,15 +109,26 @@ pub fn constrained_dynamics(
     let t = contact::contact_terms(model, &fr, &art, qd, tau);
     let rows = contact::active_rows(model, active);
     let lambda = contact::solve_active(&t.op.omega, &t.rhs, &rows)?;
-    Some((apply(&t.qdd_free, &t.op.minv_jt, &lambda), split_forces(model, &lambda, active)))
+    Some((
+        apply(&t.qdd_free, &t.op.minv_jt, &lambda),
+        split_forces(model, &lambda, active),
+    ))
 }
 
 /// The impulse map: q̇⁺ and the impulses of the active contacts.
-pub fn impulse(model: &Model, q: &[f64], qd: &[f64], active: &[bool]) -> Option<(DVector<f64>, Vec<DVector<f64>>)> {
+pub fn impulse(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    active: &[bool],
+) -> Option<(DVector<f64>, Vec<DVector<f64>>)> {
     let fr = kinematics::frames(model, q);
     let art = aba::articulated(model, &fr);
     let t = impulse::impulse_terms(model, &fr, &art, qd);
     let rows = contact::active_rows(model, active);
     let lambda = contact::solve_active(&t.op.omega, &t.rhs, &rows)?;
-    Some((apply(qd, &t.op.minv_jt, &lambda), split_forces(model, &lambda, active)))
+    Some((
+        apply(qd, &t.op.minv_jt, &lambda),
+        split_forces(model, &lambda, active),
+    ))
 }

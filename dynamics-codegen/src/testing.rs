@@ -40,7 +40,11 @@ pub fn random_model_yaml(seed: u64, links: usize, planar: bool) -> String {
     let mut r = Rng::new(seed);
     let mut y = format!(
         "name: random_{seed}\nplanar: {planar}\ngravity: {}\nlinks:\n",
-        if planar { "[0.0, -9.81]".to_string() } else { list(&[0.3, -0.2, -9.81]) }
+        if planar {
+            "[0.0, -9.81]".to_string()
+        } else {
+            list(&[0.3, -0.2, -9.81])
+        }
     );
     let dim = if planar { 2 } else { 3 };
     let mut names: Vec<String> = Vec::new();
@@ -74,7 +78,11 @@ pub fn random_model_yaml(seed: u64, links: usize, planar: bool) -> String {
                 joint += &format!(", axis: {}", list(&r.vec(2, -1.0, 1.0)));
             }
         } else {
-            joint += &format!(", origin: {{ xyz: {}, rpy: {} }}", list(&origin), list(&r.vec(3, -1.5, 1.5)));
+            joint += &format!(
+                ", origin: {{ xyz: {}, rpy: {} }}",
+                list(&origin),
+                list(&r.vec(3, -1.5, 1.5))
+            );
             if kind != "fixed" {
                 let axis = if r.unit() < 0.5 {
                     let mut a = vec![0.0; 3];
@@ -94,14 +102,29 @@ pub fn random_model_yaml(seed: u64, links: usize, planar: bool) -> String {
         let body = if r.unit() < 0.5 {
             let along = r.vec(dim, -1.0, 1.0);
             let shape = match r.below(4) {
-                0 => format!("ellipsoid: {{ length: {:?}, radius: {:?} }}", r.range(0.1, 0.8), r.range(0.02, 0.2)),
-                1 => format!("cylinder: {{ length: {:?}, radius: {:?} }}", r.range(0.1, 0.8), r.range(0.02, 0.2)),
+                0 => format!(
+                    "ellipsoid: {{ length: {:?}, radius: {:?} }}",
+                    r.range(0.1, 0.8),
+                    r.range(0.02, 0.2)
+                ),
+                1 => format!(
+                    "cylinder: {{ length: {:?}, radius: {:?} }}",
+                    r.range(0.1, 0.8),
+                    r.range(0.02, 0.2)
+                ),
                 2 => format!("rod: {{ length: {:?} }}", r.range(0.1, 0.8)),
                 _ => format!("box: {{ size: {} }}", list(&r.vec(dim, 0.05, 0.5))),
             };
-            format!("    mass: {mass:?}\n    shape: {{ {shape}, along: {} }}\n", list(&along))
+            format!(
+                "    mass: {mass:?}\n    shape: {{ {shape}, along: {} }}\n",
+                list(&along)
+            )
         } else if planar {
-            format!("    mass: {mass:?}\n    com: {}\n    inertia: {:?}\n", list(&r.vec(2, -0.3, 0.3)), r.range(0.01, 0.3))
+            format!(
+                "    mass: {mass:?}\n    com: {}\n    inertia: {:?}\n",
+                list(&r.vec(2, -0.3, 0.3)),
+                r.range(0.01, 0.3)
+            )
         } else {
             // a random rotation of random principal moments satisfying the triangle inequality
             let (a, b) = (r.range(0.01, 0.3), r.range(0.01, 0.3));
@@ -112,7 +135,10 @@ pub fn random_model_yaml(seed: u64, links: usize, planar: bool) -> String {
                 &crate::spatial::rotation_about([0.0, 0.0, 1.0], ang[2].sin(), ang[2].cos()),
                 &crate::spatial::rotation_about([1.0, 0.0, 0.0], ang[0].sin(), ang[0].cos()),
             );
-            let i = crate::spatial::mat_mul(&crate::spatial::mat_mul(&rot, &m), &crate::spatial::transpose(&rot));
+            let i = crate::spatial::mat_mul(
+                &crate::spatial::mat_mul(&rot, &m),
+                &crate::spatial::transpose(&rot),
+            );
             format!(
                 "    mass: {mass:?}\n    com: {}\n    inertia: {}\n",
                 list(&r.vec(3, -0.3, 0.3)),
@@ -121,7 +147,10 @@ pub fn random_model_yaml(seed: u64, links: usize, planar: bool) -> String {
         };
         y += &format!("  - name: {name}\n    parent: {parent}\n    joint: {joint}\n{body}");
         if r.unit() < 0.5 || names.len() + 1 == links {
-            contacts += &format!("  - {{ name: c{k}, link: {name}, point: {} }}\n", list(&r.vec(dim, -0.5, 0.5)));
+            contacts += &format!(
+                "  - {{ name: c{k}, link: {name}, point: {} }}\n",
+                list(&r.vec(dim, -0.5, 0.5))
+            );
         }
         if !fixed {
             names.push(name.clone());
@@ -135,5 +164,27 @@ pub fn random_model_yaml(seed: u64, links: usize, planar: bool) -> String {
         y += "contacts:\n";
         y += &contacts;
     }
+    y
+}
+
+/// A planar serial chain of `n` identical ellipsoid links hanging from a pin, with a tip contact
+/// (the benchmark family: forward dynamics should grow linearly in `n`).
+pub fn chain_model_yaml(n: usize) -> String {
+    let mut y = format!("name: chain_{n}\nplanar: true\ngravity: [0.0, -9.81]\nlinks:\n");
+    for i in 0..n {
+        let parent = if i == 0 {
+            "world".to_string()
+        } else {
+            format!("link{}", i - 1)
+        };
+        let origin = if i == 0 { "[0.0, 0.0]" } else { "[0.0, -0.3]" };
+        y += &format!(
+            "  - name: link{i}\n    parent: {parent}\n    joint: {{ name: joint{i}, type: revolute, origin: {origin} }}\n    mass: 1.0\n    shape: {{ ellipsoid: {{ length: 0.3, radius: 0.03 }}, along: [0.0, -1.0] }}\n"
+        );
+    }
+    y += &format!(
+        "contacts:\n  - {{ name: tip, link: link{}, point: [0.0, -0.3] }}\n",
+        n - 1
+    );
     y
 }

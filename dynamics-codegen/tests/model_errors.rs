@@ -15,28 +15,47 @@ fn err(yaml: &str) -> ModelError {
 
 /// The biped with one textual substitution (which must apply).
 fn biped_with(from: &str, to: &str) -> String {
-    assert!(BIPED.contains(from), "fixture text `{from}` not in the biped");
+    assert!(
+        BIPED.contains(from),
+        "fixture text `{from}` not in the biped"
+    );
     BIPED.replacen(from, to, 1)
 }
 
 fn line_of(yaml: &str, needle: &str) -> usize {
-    yaml.lines().position(|l| l.contains(needle)).expect("needle present") + 1
+    yaml.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle present")
+        + 1
 }
 
 fn check(e: &ModelError, yaml: &str, line_needle: &str, field: &str, reason: &str) {
     let shown = e.to_string();
     assert_eq!(e.file, "bad.yaml");
-    assert_eq!(e.line, line_of(yaml, line_needle), "line of `{line_needle}` in: {shown}");
+    assert_eq!(
+        e.line,
+        line_of(yaml, line_needle),
+        "line of `{line_needle}` in: {shown}"
+    );
     assert!(e.column > 0, "{shown}");
     assert_eq!(e.field, field, "{shown}");
     assert!(e.message.contains(reason), "`{reason}` not in: {shown}");
-    assert!(shown.starts_with(&format!("bad.yaml:{}:{}: {field}: ", e.line, e.column)), "{shown}");
+    assert!(
+        shown.starts_with(&format!("bad.yaml:{}:{}: {field}: ", e.line, e.column)),
+        "{shown}"
+    );
 }
 
 #[test]
 fn unknown_parent() {
     let y = biped_with("parent: stance_thigh", "parent: stance_thig");
-    check(&err(&y), &y, "parent: stance_thig", "links[2].parent", "unknown parent link `stance_thig`");
+    check(
+        &err(&y),
+        &y,
+        "parent: stance_thig",
+        "links[2].parent",
+        "unknown parent link `stance_thig`",
+    );
 }
 
 #[test]
@@ -50,13 +69,25 @@ fn cycle_of_parents() {
 fn duplicate_link_name() {
     let y = biped_with("- name: torso", "- name: stance_thigh");
     // the second `stance_thigh` stands where `torso` stood
-    check(&err(&y), BIPED, "- name: torso", "links[2].name", "duplicate link name `stance_thigh`");
+    check(
+        &err(&y),
+        BIPED,
+        "- name: torso",
+        "links[2].name",
+        "duplicate link name `stance_thigh`",
+    );
 }
 
 #[test]
 fn duplicate_joint_name() {
     let y = biped_with("name: swing_knee,", "name: swing_hip,");
-    check(&err(&y), &y, "swing_hip, type: revolute, origin: [0.0, -0.5]", "links[4].joint.name", "duplicate joint name");
+    check(
+        &err(&y),
+        &y,
+        "swing_hip, type: revolute, origin: [0.0, -0.5]",
+        "links[4].joint.name",
+        "duplicate joint name",
+    );
 }
 
 #[test]
@@ -69,7 +100,13 @@ fn unknown_key() {
 #[test]
 fn negative_mass() {
     let y = biped_with("mass: 20.0", "mass: -20.0");
-    check(&err(&y), &y, "mass: -20.0", "links[2].mass", "must be non-negative");
+    check(
+        &err(&y),
+        &y,
+        "mass: -20.0",
+        "links[2].mass",
+        "must be non-negative",
+    );
 }
 
 #[test]
@@ -89,32 +126,62 @@ fn zero_mass_virtual_link_is_allowed_when_m_stays_regular() {
     .replace("swing_knee, type: revolute, origin: [0.0, -0.5]", "swing_knee, type: revolute, origin: [0.0, -0.25]");
     let m = Model::from_yaml(&y, "ok.yaml").unwrap();
     assert_eq!(m.nq, 5);
-    assert_eq!(m.welded, [("knee_virtual".to_string(), "swing_thigh".to_string())]);
+    assert_eq!(
+        m.welded,
+        [("knee_virtual".to_string(), "swing_thigh".to_string())]
+    );
 }
 
 const SPATIAL: &str = "name: s\ngravity: [0.0, 0.0, -9.81]\nlinks:\n  - name: a\n    parent: world\n    joint: { name: j, type: revolute, axis: [0.0, 0.0, 1.0] }\n    mass: 1.0\n    inertia: [0.1, 0.1, 0.1, 0.0, 0.0, 0.0]\n";
 
 #[test]
 fn inertia_not_positive_definite() {
-    let y = SPATIAL.replace("[0.1, 0.1, 0.1, 0.0, 0.0, 0.0]", "[0.1, 0.1, 0.1, 0.5, 0.0, 0.0]");
-    check(&err(&y), &y, "inertia:", "links[0].inertia", "not positive definite");
+    let y = SPATIAL.replace(
+        "[0.1, 0.1, 0.1, 0.0, 0.0, 0.0]",
+        "[0.1, 0.1, 0.1, 0.5, 0.0, 0.0]",
+    );
+    check(
+        &err(&y),
+        &y,
+        "inertia:",
+        "links[0].inertia",
+        "not positive definite",
+    );
 }
 
 #[test]
 fn inertia_breaking_the_triangle_inequality() {
-    let y = SPATIAL.replace("[0.1, 0.1, 0.1, 0.0, 0.0, 0.0]", "[0.1, 0.1, 0.5, 0.0, 0.0, 0.0]");
-    check(&err(&y), &y, "inertia:", "links[0].inertia", "triangle inequality");
+    let y = SPATIAL.replace(
+        "[0.1, 0.1, 0.1, 0.0, 0.0, 0.0]",
+        "[0.1, 0.1, 0.5, 0.0, 0.0, 0.0]",
+    );
+    check(
+        &err(&y),
+        &y,
+        "inertia:",
+        "links[0].inertia",
+        "triangle inequality",
+    );
 }
 
 #[test]
 fn zero_axis() {
     let y = SPATIAL.replace("axis: [0.0, 0.0, 1.0]", "axis: [0.0, 0.0, 0.0]");
-    check(&err(&y), &y, "axis:", "links[0].joint.axis", "must not be zero");
+    check(
+        &err(&y),
+        &y,
+        "axis:",
+        "links[0].joint.axis",
+        "must not be zero",
+    );
 }
 
 #[test]
 fn nan_and_infinity() {
-    let y = biped_with("origin: [0.0, 0.5] }\n    mass: 7.0", "origin: [0.0, .nan] }\n    mass: 7.0");
+    let y = biped_with(
+        "origin: [0.0, 0.5] }\n    mass: 7.0",
+        "origin: [0.0, .nan] }\n    mass: 7.0",
+    );
     check(&err(&y), &y, ".nan", "links[1].joint.origin[1]", "finite");
     let y = biped_with("mass: 7.0", "mass: .inf");
     check(&err(&y), &y, ".inf", "links[1].mass", "finite");
@@ -123,17 +190,38 @@ fn nan_and_infinity() {
 #[test]
 fn contact_on_a_missing_link() {
     let y = biped_with("link: swing_shin,  point", "link: swing_foot,  point");
-    check(&err(&y), &y, "name: swing_foot,  link: swing_foot", "contacts[1].link", "unknown link `swing_foot`");
+    check(
+        &err(&y),
+        &y,
+        "name: swing_foot,  link: swing_foot",
+        "contacts[1].link",
+        "unknown link `swing_foot`",
+    );
 }
 
 #[test]
 fn wrong_vector_length_and_bad_base() {
     let y = biped_with("gravity: [0.0, -9.81]", "gravity: [0.0, -9.81, 0.0]");
-    check(&err(&y), &y, "gravity:", "gravity", "expected 2 numbers in a planar model");
+    check(
+        &err(&y),
+        &y,
+        "gravity:",
+        "gravity",
+        "expected 2 numbers in a planar model",
+    );
     let y = biped_with("base: stance_shin", "base: ankle");
     check(&err(&y), &y, "base: ankle", "base", "unknown link `ankle`");
-    let y = biped_with("base: stance_shin", "base: { link: swing_shin, at: stance_foot }");
-    check(&err(&y), &y, "base: {", "base.at", "not on link `swing_shin`");
+    let y = biped_with(
+        "base: stance_shin",
+        "base: { link: swing_shin, at: stance_foot }",
+    );
+    check(
+        &err(&y),
+        &y,
+        "base: {",
+        "base.at",
+        "not on link `swing_shin`",
+    );
 }
 
 #[test]
@@ -150,7 +238,34 @@ fn syntax_errors_carry_a_position() {
 #[test]
 fn mutated_yaml_never_panics() {
     let seeds = [BIPED, SPATIAL];
-    let tokens = ["-", "0", "1e308", ".nan", "[", "]", "{", "}", ":", ",", " ", "\n", "world", "torso", "fixed", "prismatic", "axis: [0, 0]", "mass: 0", "base: torso", "- ", "'", "\"", "#", "&a", "*a", "!!str"];
+    let tokens = [
+        "-",
+        "0",
+        "1e308",
+        ".nan",
+        "[",
+        "]",
+        "{",
+        "}",
+        ":",
+        ",",
+        " ",
+        "\n",
+        "world",
+        "torso",
+        "fixed",
+        "prismatic",
+        "axis: [0, 0]",
+        "mass: 0",
+        "base: torso",
+        "- ",
+        "'",
+        "\"",
+        "#",
+        "&a",
+        "*a",
+        "!!str",
+    ];
     let mut r = Rng::new(99);
     let mut rejected = 0;
     let mut n = 0;
@@ -178,14 +293,21 @@ fn mutated_yaml_never_panics() {
                     let s: String = text.iter().collect();
                     let lines: Vec<&str> = s.lines().collect();
                     let k = r.below(lines.len().max(1));
-                    let kept: Vec<&str> = lines.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, l)| *l).collect();
+                    let kept: Vec<&str> = lines
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| *i != k)
+                        .map(|(_, l)| *l)
+                        .collect();
                     text = (kept.join("\n") + "\n").chars().collect();
                 }
             }
         }
         let y: String = text.iter().collect();
         let result = std::panic::catch_unwind(|| match Model::from_yaml(&y, "fuzz.yaml") {
-            Ok(m) => dynamics_codegen::generate_module(&m, "fuzz", &y).map(|_| ()).map_err(|e| e.to_string()),
+            Ok(m) => dynamics_codegen::generate_module(&m, "fuzz", &y)
+                .map(|_| ())
+                .map_err(|e| e.to_string()),
             Err(e) => {
                 assert!(!e.message.is_empty());
                 Err(e.to_string())
@@ -198,5 +320,8 @@ fn mutated_yaml_never_panics() {
         }
         n += 1;
     }
-    assert!(rejected > n / 4, "mutations should mostly break the model ({rejected}/{n})");
+    assert!(
+        rejected > n / 4,
+        "mutations should mostly break the model ({rejected}/{n})"
+    );
 }

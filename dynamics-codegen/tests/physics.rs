@@ -8,7 +8,11 @@ use dynamics_codegen::Model;
 use nalgebra::{DMatrix, DVector};
 
 fn biped() -> Model {
-    Model::from_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/five_link_biped.yaml"))).unwrap()
+    Model::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/five_link_biped.yaml"
+    )))
+    .unwrap()
 }
 
 /// At least `n` accepted random models (planar and spatial, 1–9 links).
@@ -34,7 +38,11 @@ fn models() -> Vec<Model> {
 }
 
 fn state(r: &mut Rng, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    (r.vec(n, -2.0, 2.0), r.vec(n, -2.0, 2.0), r.vec(n, -5.0, 5.0))
+    (
+        r.vec(n, -2.0, 2.0),
+        r.vec(n, -2.0, 2.0),
+        r.vec(n, -5.0, 5.0),
+    )
 }
 
 fn rel(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
@@ -48,13 +56,25 @@ fn mass_matrix_is_symmetric_positive_definite_and_gives_kinetic_energy() {
         for _ in 0..10 {
             let (q, qd, _) = state(&mut r, m.nq);
             let mm = rt::mass_matrix(&m, &q);
-            assert!((&mm - mm.transpose()).amax() <= 1e-12 * mm.amax(), "{}: M not symmetric", m.name);
+            assert!(
+                (&mm - mm.transpose()).amax() <= 1e-12 * mm.amax(),
+                "{}: M not symmetric",
+                m.name
+            );
             let eig = mm.clone().symmetric_eigen().eigenvalues;
-            assert!(eig.min() > 0.0, "{}: M not positive definite, eigenvalues {eig}", m.name);
+            assert!(
+                eig.min() > 0.0,
+                "{}: M not positive definite, eigenvalues {eig}",
+                m.name
+            );
             let qdv = DVector::from_vec(qd.clone());
             let t = 0.5 * qdv.dot(&(&mm * &qdv));
             let ke = rt::kinetic_energy(&m, &q, &qd);
-            assert!((t - ke).abs() <= 1e-11 * (1.0 + ke.abs()), "{}: ½q̇ᵀMq̇ = {t}, Σ½vᵀIv = {ke}", m.name);
+            assert!(
+                (t - ke).abs() <= 1e-11 * (1.0 + ke.abs()),
+                "{}: ½q̇ᵀMq̇ = {t}, Σ½vᵀIv = {ke}",
+                m.name
+            );
         }
     }
 }
@@ -67,11 +87,23 @@ fn aba_equals_minv_tau_minus_h_and_rnea_inverts_it() {
             let (q, qd, tau) = state(&mut r, m.nq);
             let mm = rt::mass_matrix(&m, &q);
             let h = rt::bias(&m, &q, &qd);
-            let want = mm.clone().lu().solve(&(DVector::from_vec(tau.clone()) - &h)).unwrap();
+            let want = mm
+                .clone()
+                .lu()
+                .solve(&(DVector::from_vec(tau.clone()) - &h))
+                .unwrap();
             let qdd = rt::aba(&m, &q, &qd, &tau);
-            assert!(rel(&qdd, &want) < 1e-9 * mm.clone().try_inverse().unwrap().amax().max(1.0), "{}: ABA {qdd} vs M⁻¹(τ−h) {want}", m.name);
+            assert!(
+                rel(&qdd, &want) < 1e-9 * mm.clone().try_inverse().unwrap().amax().max(1.0),
+                "{}: ABA {qdd} vs M⁻¹(τ−h) {want}",
+                m.name
+            );
             let back = rt::rnea(&m, &q, &qd, qdd.as_slice());
-            assert!(rel(&back, &DVector::from_vec(tau.clone())) < 1e-9, "{}: RNEA(ABA(τ)) = {back} ≠ τ", m.name);
+            assert!(
+                rel(&back, &DVector::from_vec(tau.clone())) < 1e-9,
+                "{}: RNEA(ABA(τ)) = {back} ≠ τ",
+                m.name
+            );
         }
     }
 }
@@ -86,12 +118,16 @@ fn rk4_step(m: &Model, x: &[f64], tau: &dyn Fn(f64) -> Vec<f64>, t: f64, h: f64)
         let qdd = rt::aba(m, &x[..n], &x[n..], &tau(t));
         x[n..].iter().copied().chain(qdd.iter().copied()).collect()
     };
-    let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> { x.iter().zip(k).map(|(a, b)| a + s * b).collect() };
+    let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+        x.iter().zip(k).map(|(a, b)| a + s * b).collect()
+    };
     let k1 = f(t, x);
     let k2 = f(t + h / 2.0, &add(x, &k1, h / 2.0));
     let k3 = f(t + h / 2.0, &add(x, &k2, h / 2.0));
     let k4 = f(t + h, &add(x, &k3, h));
-    (0..2 * n).map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])).collect()
+    (0..2 * n)
+        .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+        .collect()
 }
 
 #[test]
@@ -111,13 +147,24 @@ fn energy_is_conserved_without_torques_and_power_balances_with_them() {
         }
         let e1 = energy(&m, &x[..n], &x[n..]);
         let scale = 1.0 + e0.abs() + rt::kinetic_energy(&m, &x[..n], &x[n..]);
-        assert!((e1 - e0).abs() < 1e-7 * scale, "{}: energy drift {} over 0.3 s", m.name, e1 - e0);
+        assert!(
+            (e1 - e0).abs() < 1e-7 * scale,
+            "{}: energy drift {} over 0.3 s",
+            m.name,
+            e1 - e0
+        );
         // τ(t) smooth: E(T) − E(0) = ∫ q̇ᵀτ dt (Simpson on the RK4 grid)
         let amp = r.vec(n, -3.0, 3.0);
-        let tau = move |t: f64| -> Vec<f64> { amp.iter().enumerate().map(|(i, a)| a * (3.0 * t + i as f64).cos()).collect() };
+        let tau = move |t: f64| -> Vec<f64> {
+            amp.iter()
+                .enumerate()
+                .map(|(i, a)| a * (3.0 * t + i as f64).cos())
+                .collect()
+        };
         let mut x: Vec<f64> = q.iter().chain(&qd).copied().collect();
         let e0 = energy(&m, &x[..n], &x[n..]);
-        let power = |t: f64, x: &[f64]| -> f64 { x[n..].iter().zip(tau(t)).map(|(v, f)| v * f).sum() };
+        let power =
+            |t: f64, x: &[f64]| -> f64 { x[n..].iter().zip(tau(t)).map(|(v, f)| v * f).sum() };
         let steps = 200;
         let mut work = 0.0;
         let mut p_prev = power(0.0, &x);
@@ -131,7 +178,12 @@ fn energy_is_conserved_without_torques_and_power_balances_with_them() {
             x = next;
         }
         let e1 = energy(&m, &x[..n], &x[n..]);
-        assert!((e1 - e0 - work).abs() < 1e-6 * (1.0 + work.abs() + e0.abs()), "{}: ΔE = {} but ∫q̇ᵀτ = {work}", m.name, e1 - e0);
+        assert!(
+            (e1 - e0 - work).abs() < 1e-6 * (1.0 + work.abs() + e0.abs()),
+            "{}: ΔE = {} but ∫q̇ᵀτ = {work}",
+            m.name,
+            e1 - e0
+        );
     }
 }
 
@@ -143,17 +195,28 @@ fn contact_jacobian_and_drift_match_finite_differences() {
             let (q, qd, _) = state(&mut r, m.nq);
             let h = 1e-6;
             let at = |s: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(a, b)| a + s * b).collect() };
-            let fd_vel = (rt::contact_position(&m, &at(h), c) - rt::contact_position(&m, &at(-h), c)) / (2.0 * h);
+            let fd_vel = (rt::contact_position(&m, &at(h), c)
+                - rt::contact_position(&m, &at(-h), c))
+                / (2.0 * h);
             let j = rt::contact_jacobian(&m, &q, c);
             let jqd = &j * DVector::from_vec(qd.clone());
-            assert!(rel(&jqd, &fd_vel) < 1e-7, "{} contact {c}: J q̇ {jqd} vs FD {fd_vel}", m.name);
+            assert!(
+                rel(&jqd, &fd_vel) < 1e-7,
+                "{} contact {c}: J q̇ {jqd} vs FD {fd_vel}",
+                m.name
+            );
             let v = rt::contact_velocity(&m, &q, &qd, c);
             assert!(rel(&v, &jqd) < 1e-12, "{}: contact velocity ≠ J q̇", m.name);
             // at q̈ = 0 the point accelerates by d/dt (J(q + t q̇) q̇) = J̇ q̇
-            let vel_at = |s: f64| rt::contact_jacobian(&m, &at(s), c) * DVector::from_vec(qd.clone());
+            let vel_at =
+                |s: f64| rt::contact_jacobian(&m, &at(s), c) * DVector::from_vec(qd.clone());
             let fd_acc = (vel_at(h) - vel_at(-h)) / (2.0 * h);
             let drift = rt::contact_drift(&m, &q, &qd, c);
-            assert!(rel(&drift, &fd_acc) < 1e-6, "{} contact {c}: J̇q̇ {drift} vs FD {fd_acc}", m.name);
+            assert!(
+                rel(&drift, &fd_acc) < 1e-6,
+                "{} contact {c}: J̇q̇ {drift} vs FD {fd_acc}",
+                m.name
+            );
         }
     }
 }
@@ -182,15 +245,22 @@ fn contact_algorithm_holds_the_contacts() {
         }
         for active in active_sets(&m, &mut r) {
             let (q, qd, tau) = state(&mut r, m.nq);
-            let Some((qdd, forces)) = rt::constrained_dynamics(&m, &q, &qd, &tau, &active) else { continue };
+            let Some((qdd, forces)) = rt::constrained_dynamics(&m, &q, &qd, &tau, &active) else {
+                continue;
+            };
             solved += 1;
             let mut k = 0;
             for (c, on) in active.iter().enumerate() {
                 if !on {
                     continue;
                 }
-                let acc = rt::contact_jacobian(&m, &q, c) * &qdd + rt::contact_drift(&m, &q, &qd, c);
-                assert!(acc.amax() < 1e-8 * (1.0 + qdd.amax()), "{} contact {c}: J q̈ + J̇ q̇ = {acc}", m.name);
+                let acc =
+                    rt::contact_jacobian(&m, &q, c) * &qdd + rt::contact_drift(&m, &q, &qd, c);
+                assert!(
+                    acc.amax() < 1e-8 * (1.0 + qdd.amax()),
+                    "{} contact {c}: J q̈ + J̇ q̇ = {acc}",
+                    m.name
+                );
                 k += 1;
             }
             assert_eq!(forces.len(), k);
@@ -216,16 +286,33 @@ fn impulse_zeroes_contact_velocity_never_adds_energy_and_is_idempotent() {
         }
         for active in active_sets(&m, &mut r) {
             let (q, qd, _) = state(&mut r, m.nq);
-            let Some((qdp, _)) = rt::impulse(&m, &q, &qd, &active) else { continue };
+            let Some((qdp, _)) = rt::impulse(&m, &q, &qd, &active) else {
+                continue;
+            };
             solved += 1;
             for c in (0..m.contacts.len()).filter(|c| active[*c]) {
                 let v = rt::contact_velocity(&m, &q, qdp.as_slice(), c);
-                assert!(v.amax() < 1e-9 * (1.0 + qdp.amax()), "{} contact {c}: velocity after impact {v}", m.name);
+                assert!(
+                    v.amax() < 1e-9 * (1.0 + qdp.amax()),
+                    "{} contact {c}: velocity after impact {v}",
+                    m.name
+                );
             }
-            let (t0, t1) = (rt::kinetic_energy(&m, &q, &qd), rt::kinetic_energy(&m, &q, qdp.as_slice()));
-            assert!(t1 <= t0 * (1.0 + 1e-12) + 1e-12, "{}: impact added energy {t0} → {t1}", m.name);
+            let (t0, t1) = (
+                rt::kinetic_energy(&m, &q, &qd),
+                rt::kinetic_energy(&m, &q, qdp.as_slice()),
+            );
+            assert!(
+                t1 <= t0 * (1.0 + 1e-12) + 1e-12,
+                "{}: impact added energy {t0} → {t1}",
+                m.name
+            );
             let (again, _) = rt::impulse(&m, &q, qdp.as_slice(), &active).unwrap();
-            assert!(rel(&again, &qdp) < 1e-9, "{}: impulse map not idempotent", m.name);
+            assert!(
+                rel(&again, &qdp) < 1e-9,
+                "{}: impulse map not idempotent",
+                m.name
+            );
         }
     }
     assert!(solved >= 20, "only {solved} non-degenerate impact cases");

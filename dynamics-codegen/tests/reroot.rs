@@ -10,21 +10,49 @@ use nalgebra::{DMatrix, DVector};
 const BIPED: &str = include_str!("../../models/five_link_biped.yaml");
 
 fn swapped() -> Model {
-    let y = BIPED.replace("base: stance_shin ", "base: { link: swing_shin, at: swing_foot } ");
+    let y = BIPED.replace(
+        "base: stance_shin ",
+        "base: { link: swing_shin, at: swing_foot } ",
+    );
     assert_ne!(y, BIPED);
     Model::from_yaml(&y, "swapped.yaml").unwrap()
 }
 
 /// The leg swap of DESIGN.md §2: q' = A q.
 fn swap_matrix() -> DMatrix<f64> {
-    DMatrix::from_row_slice(5, 5, &[1., 1., 1., 1., 1., 0., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0.])
+    DMatrix::from_row_slice(
+        5,
+        5,
+        &[
+            1., 1., 1., 1., 1., 0., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0.,
+            -1., 0., 0., 0.,
+        ],
+    )
 }
 
 #[test]
 fn rerooted_biped_orders_joints_from_the_new_base() {
     let b = swapped();
-    assert_eq!(b.joint_names, ["stance_ankle", "swing_knee", "swing_hip", "stance_hip", "stance_knee"]);
-    assert_eq!(b.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(), ["swing_shin", "swing_thigh", "torso", "stance_thigh", "stance_shin"]);
+    assert_eq!(
+        b.joint_names,
+        [
+            "stance_ankle",
+            "swing_knee",
+            "swing_hip",
+            "stance_hip",
+            "stance_knee"
+        ]
+    );
+    assert_eq!(
+        b.links.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(),
+        [
+            "swing_shin",
+            "swing_thigh",
+            "torso",
+            "stance_thigh",
+            "stance_shin"
+        ]
+    );
 }
 
 #[test]
@@ -39,9 +67,15 @@ fn rerooting_at_the_swing_shin_gives_the_leg_swapped_robot() {
         let (qs, qds) = (&s * &q, &s * &qd);
         // the swapped robot has the same mass properties: at the mirrored state its M and h are
         // those of the original at that state
-        let (ma, mb) = (rt::mass_matrix(&a, qs.as_slice()), rt::mass_matrix(&b, qs.as_slice()));
+        let (ma, mb) = (
+            rt::mass_matrix(&a, qs.as_slice()),
+            rt::mass_matrix(&b, qs.as_slice()),
+        );
         assert!((&ma - &mb).amax() < 1e-12, "M differs:\n{ma}\n{mb}");
-        let (ha, hb) = (rt::bias(&a, qs.as_slice(), qds.as_slice()), rt::bias(&b, qs.as_slice(), qds.as_slice()));
+        let (ha, hb) = (
+            rt::bias(&a, qs.as_slice(), qds.as_slice()),
+            rt::bias(&b, qs.as_slice(), qds.as_slice()),
+        );
         assert!((&ha - &hb).amax() < 1e-11, "h differs: {ha} vs {hb}");
         // and (Aq) is the same physical pose pinned at the other foot: the feet swap places
         let pa = rt::contact_position(&a, q.as_slice(), 1); // swing foot relative to stance foot
@@ -69,15 +103,41 @@ fn double_support_is_the_same_closed_chain_from_either_foot() {
         let tau_int = r.vec(4, -20.0, 20.0);
         let tau_a = DVector::from_vec([vec![0.0], tau_int.clone()].concat());
         // parent-on-child torques of reversed joints change sign
-        let tau_b = DVector::from_vec(vec![0.0, -tau_int[3], -tau_int[2], -tau_int[1], -tau_int[0]]);
+        let tau_b = DVector::from_vec(vec![
+            0.0,
+            -tau_int[3],
+            -tau_int[2],
+            -tau_int[1],
+            -tau_int[0],
+        ]);
         let (qs, qds) = (&s * &q, &s * &qd);
         let ka = rt::kinetic_energy(&a, q.as_slice(), qd.as_slice());
         let kb = rt::kinetic_energy(&b, qs.as_slice(), qds.as_slice());
-        assert!((ka - kb).abs() < 1e-11 * (1.0 + ka), "kinetic energy {ka} vs {kb}");
-        let (qdd_a, _) = rt::constrained_dynamics(&a, q.as_slice(), qd.as_slice(), tau_a.as_slice(), &[false, true]).unwrap();
-        let (qdd_b, _) = rt::constrained_dynamics(&b, qs.as_slice(), qds.as_slice(), tau_b.as_slice(), &[true, false]).unwrap();
+        assert!(
+            (ka - kb).abs() < 1e-11 * (1.0 + ka),
+            "kinetic energy {ka} vs {kb}"
+        );
+        let (qdd_a, _) = rt::constrained_dynamics(
+            &a,
+            q.as_slice(),
+            qd.as_slice(),
+            tau_a.as_slice(),
+            &[false, true],
+        )
+        .unwrap();
+        let (qdd_b, _) = rt::constrained_dynamics(
+            &b,
+            qs.as_slice(),
+            qds.as_slice(),
+            tau_b.as_slice(),
+            &[true, false],
+        )
+        .unwrap();
         let want = &s * &qdd_a;
-        assert!((&qdd_b - &want).amax() < 1e-8 * (1.0 + want.amax()), "q̈ {qdd_b} vs A q̈ {want}");
+        assert!(
+            (&qdd_b - &want).amax() < 1e-8 * (1.0 + want.amax()),
+            "q̈ {qdd_b} vs A q̈ {want}"
+        );
     }
 }
 
@@ -119,8 +179,18 @@ contacts:
 #[test]
 fn rerooting_a_floating_base_keeps_kinetic_energy_and_contact_accelerations() {
     let a = Model::from_yaml(FLOATING, "floating.yaml").unwrap();
-    let b = Model::from_yaml(&FLOATING.replace("links:\n", "base: { link: hand, at: [0.02, 0.03] }\nlinks:\n"), "floating_rerooted.yaml").unwrap();
-    assert_eq!(b.joint_names, ["base_x", "base_y", "base_theta", "wrist", "shoulder", "hip"]);
+    let b = Model::from_yaml(
+        &FLOATING.replace(
+            "links:\n",
+            "base: { link: hand, at: [0.02, 0.03] }\nlinks:\n",
+        ),
+        "floating_rerooted.yaml",
+    )
+    .unwrap();
+    assert_eq!(
+        b.joint_names,
+        ["base_x", "base_y", "base_theta", "wrist", "shoulder", "hip"]
+    );
     let reversed = ["shoulder", "wrist"];
     let hand_b = b.links.iter().position(|l| l.name == "hand").unwrap();
     let hand_a = a.links.iter().position(|l| l.name == "hand").unwrap();
@@ -140,7 +210,11 @@ fn rerooting_a_floating_base_keeps_kinetic_energy_and_contact_accelerations() {
                 "base_theta" => theta,
                 other => {
                     let k = a.joint_names.iter().position(|x| x == other).unwrap();
-                    if reversed.contains(&other) { -q[k] } else { q[k] }
+                    if reversed.contains(&other) {
+                        -q[k]
+                    } else {
+                        q[k]
+                    }
                 }
             })
             .collect()
@@ -152,32 +226,84 @@ fn rerooting_a_floating_base_keeps_kinetic_energy_and_contact_accelerations() {
         let qb = map(&q);
         let h = 1e-6;
         let shifted = |s: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(x, v)| x + s * v).collect() };
-        let qdb: Vec<f64> = map(&shifted(h)).iter().zip(map(&shifted(-h))).map(|(p, m)| (p - m) / (2.0 * h)).collect();
+        let qdb: Vec<f64> = map(&shifted(h))
+            .iter()
+            .zip(map(&shifted(-h)))
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect();
         for (ca, contact) in a.contacts.iter().enumerate() {
-            let cb = b.contacts.iter().position(|c| c.name == contact.name).unwrap();
-            let (pa, pb) = (rt::contact_position(&a, &q, ca), rt::contact_position(&b, &qb, cb));
-            assert!((&pa - &pb).amax() < 1e-12, "{}: position {pa} vs {pb} (q' = {qb:?})", contact.name);
+            let cb = b
+                .contacts
+                .iter()
+                .position(|c| c.name == contact.name)
+                .unwrap();
+            let (pa, pb) = (
+                rt::contact_position(&a, &q, ca),
+                rt::contact_position(&b, &qb, cb),
+            );
+            assert!(
+                (&pa - &pb).amax() < 1e-12,
+                "{}: position {pa} vs {pb} (q' = {qb:?})",
+                contact.name
+            );
         }
         let (pa, pb) = (rt::potential_energy(&a, &q), rt::potential_energy(&b, &qb));
-        assert!((pa - pb).abs() < 1e-10 * (1.0 + pa.abs()), "potential energy {pa} vs {pb}");
-        let (ka, kb) = (rt::kinetic_energy(&a, &q, &qd), rt::kinetic_energy(&b, &qb, &qdb));
-        assert!((ka - kb).abs() < 1e-7 * (1.0 + ka), "kinetic energy {ka} vs {kb}");
+        assert!(
+            (pa - pb).abs() < 1e-10 * (1.0 + pa.abs()),
+            "potential energy {pa} vs {pb}"
+        );
+        let (ka, kb) = (
+            rt::kinetic_energy(&a, &q, &qd),
+            rt::kinetic_energy(&b, &qb, &qdb),
+        );
+        assert!(
+            (ka - kb).abs() < 1e-7 * (1.0 + ka),
+            "kinetic energy {ka} vs {kb}"
+        );
         // the same internal torques (sign flipped on reversed joints), passive base
-        let tau_a: Vec<f64> = a.joint_names.iter().map(|n| if n.starts_with("base") { 0.0 } else { r.range(-3.0, 3.0) }).collect();
-        let tau_b: Vec<f64> = b.joint_names.iter().map(|n| match a.joint_names.iter().position(|x| x == n) {
-            Some(k) if reversed.contains(&n.as_str()) => -tau_a[k],
-            Some(k) => tau_a[k],
-            None => 0.0,
-        }).collect();
+        let tau_a: Vec<f64> = a
+            .joint_names
+            .iter()
+            .map(|n| {
+                if n.starts_with("base") {
+                    0.0
+                } else {
+                    r.range(-3.0, 3.0)
+                }
+            })
+            .collect();
+        let tau_b: Vec<f64> = b
+            .joint_names
+            .iter()
+            .map(|n| match a.joint_names.iter().position(|x| x == n) {
+                Some(k) if reversed.contains(&n.as_str()) => -tau_a[k],
+                Some(k) => tau_a[k],
+                None => 0.0,
+            })
+            .collect();
         let (qdd_a, qdd_b) = (rt::aba(&a, &q, &qd, &tau_a), rt::aba(&b, &qb, &qdb, &tau_b));
         for (ca, contact) in a.contacts.iter().enumerate() {
-            let cb = b.contacts.iter().position(|c| c.name == contact.name).unwrap();
+            let cb = b
+                .contacts
+                .iter()
+                .position(|c| c.name == contact.name)
+                .unwrap();
             let pa = rt::contact_position(&a, &q, ca);
             let pb = rt::contact_position(&b, &qb, cb);
-            assert!((&pa - &pb).amax() < 1e-12, "{}: position {pa} vs {pb}", contact.name);
-            let acc_a = rt::contact_jacobian(&a, &q, ca) * &qdd_a + rt::contact_drift(&a, &q, &qd, ca);
-            let acc_b = rt::contact_jacobian(&b, &qb, cb) * &qdd_b + rt::contact_drift(&b, &qb, &qdb, cb);
-            assert!((&acc_a - &acc_b).amax() < 1e-5 * (1.0 + acc_a.amax()), "{}: acceleration {acc_a} vs {acc_b}", contact.name);
+            assert!(
+                (&pa - &pb).amax() < 1e-12,
+                "{}: position {pa} vs {pb}",
+                contact.name
+            );
+            let acc_a =
+                rt::contact_jacobian(&a, &q, ca) * &qdd_a + rt::contact_drift(&a, &q, &qd, ca);
+            let acc_b =
+                rt::contact_jacobian(&b, &qb, cb) * &qdd_b + rt::contact_drift(&b, &qb, &qdb, cb);
+            assert!(
+                (&acc_a - &acc_b).amax() < 1e-5 * (1.0 + acc_a.amax()),
+                "{}: acceleration {acc_a} vs {acc_b}",
+                contact.name
+            );
         }
     }
 }

@@ -20,7 +20,10 @@ pub struct Articulated<S> {
 
 pub fn articulated<S: Scalar>(model: &Model, fr: &Frames<S>) -> Articulated<S> {
     let n = model.links.len();
-    let mut ia: Vec<Mat6<S>> = link_inertias::<S>(model).iter().map(|i| i.matrix()).collect();
+    let mut ia: Vec<Mat6<S>> = link_inertias::<S>(model)
+        .iter()
+        .map(|i| i.matrix())
+        .collect();
     let mut ia_pass = vec![[[S::zero(); 6]; 6]; n];
     let mut u = vec![zero6::<S>(); n];
     let mut d_inv = vec![S::zero(); n];
@@ -116,13 +119,32 @@ pub fn velocity_terms<S: Scalar>(
 }
 
 /// Forward dynamics q̈ = ABA(q, q̇, τ) with gravity.
-pub fn aba<S: Scalar>(model: &Model, fr: &Frames<S>, art: &Articulated<S>, qd: &[S], tau: &[S]) -> Vec<S> {
+pub fn aba<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    art: &Articulated<S>,
+    qd: &[S],
+    tau: &[S],
+) -> Vec<S> {
     let (c_acc, pa) = velocity_terms(model, fr, qd);
     solve(model, fr, art, &c_acc, pa, tau, gravity_acceleration(model))
 }
 
 /// M⁻¹ τ (no velocity, no gravity), reusing the articulated inertias.
-pub fn minv_times<S: Scalar>(model: &Model, fr: &Frames<S>, art: &Articulated<S>, tau: &[S]) -> Vec<S> {
+pub fn minv_times<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    art: &Articulated<S>,
+    tau: &[S],
+) -> Vec<S> {
     let n = model.links.len();
-    solve(model, fr, art, &vec![zero6(); n], vec![zero6(); n], tau, zero6())
+    solve(
+        model,
+        fr,
+        art,
+        &vec![zero6(); n],
+        vec![zero6(); n],
+        tau,
+        zero6(),
+    )
 }

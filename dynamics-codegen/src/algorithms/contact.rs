@@ -20,7 +20,11 @@ pub struct Operational<S> {
     pub omega: Vec<Vec<S>>,
 }
 
-pub fn operational<S: Scalar>(model: &Model, fr: &Frames<S>, art: &Articulated<S>) -> Operational<S> {
+pub fn operational<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    art: &Articulated<S>,
+) -> Operational<S> {
     let dim = model.contact_dim();
     let mut jac = Vec::new();
     for c in &model.contacts {
@@ -29,12 +33,19 @@ pub fn operational<S: Scalar>(model: &Model, fr: &Frames<S>, art: &Articulated<S
             jac.push(cols.iter().map(|col| col[k]).collect::<Vec<S>>());
         }
     }
-    let minv_jt: Vec<Vec<S>> = jac.iter().map(|row| minv_times(model, fr, art, row)).collect();
+    let minv_jt: Vec<Vec<S>> = jac
+        .iter()
+        .map(|row| minv_times(model, fr, art, row))
+        .collect();
     let omega = jac
         .iter()
         .map(|row| minv_jt.iter().map(|col| dot(row, col)).collect())
         .collect();
-    Operational { jac, minv_jt, omega }
+    Operational {
+        jac,
+        minv_jt,
+        omega,
+    }
 }
 
 pub fn dot<S: Scalar>(a: &[S], b: &[S]) -> S {
@@ -70,7 +81,12 @@ pub fn contact_terms<S: Scalar>(
     let qdd_free = aba(model, fr, art, qd, tau);
     let op = operational(model, fr, art);
     let d = drift(model, fr, qd);
-    let rhs = op.jac.iter().zip(&d).map(|(row, dr)| dot(row, &qdd_free) + *dr).collect();
+    let rhs = op
+        .jac
+        .iter()
+        .zip(&d)
+        .map(|(row, dr)| dot(row, &qdd_free) + *dr)
+        .collect();
     ContactTerms { qdd_free, op, rhs }
 }
 
@@ -97,5 +113,8 @@ pub fn solve_active(omega: &[Vec<f64>], rhs: &[f64], active_rows: &[bool]) -> Op
 /// Rows belonging to the active contacts.
 pub fn active_rows(model: &Model, active: &[bool]) -> Vec<bool> {
     let dim = model.contact_dim();
-    active.iter().flat_map(|&a| std::iter::repeat_n(a, dim)).collect()
+    active
+        .iter()
+        .flat_map(|&a| std::iter::repeat_n(a, dim))
+        .collect()
 }

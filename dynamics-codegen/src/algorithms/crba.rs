@@ -19,7 +19,9 @@ pub fn crba<S: Scalar>(model: &Model, fr: &Frames<S>) -> Vec<Vec<S>> {
     }
     let mut m = vec![vec![S::zero(); model.nq]; model.nq];
     for i in 0..n {
-        let Some(ki) = model.links[i].joint.index else { continue };
+        let Some(ki) = model.links[i].joint.index else {
+            continue;
+        };
         let mut force = ic[i].apply(&fr.s[i]);
         m[ki][ki] = dot6(&fr.s[i], &force);
         let mut j = i;

@@ -13,7 +13,12 @@ pub struct ImpulseTerms<S> {
     pub rhs: Vec<S>,
 }
 
-pub fn impulse_terms<S: Scalar>(model: &Model, fr: &Frames<S>, art: &Articulated<S>, qd: &[S]) -> ImpulseTerms<S> {
+pub fn impulse_terms<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    art: &Articulated<S>,
+    qd: &[S],
+) -> ImpulseTerms<S> {
     let op = operational(model, fr, art);
     let rhs = op.jac.iter().map(|row| dot(row, qd)).collect();
     ImpulseTerms { op, rhs }

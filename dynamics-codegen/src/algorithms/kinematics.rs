@@ -30,7 +30,9 @@ pub fn motion_subspace<S: Scalar>(joint: &Joint) -> Vec6<S> {
 pub fn joint_transform<S: Scalar>(joint: &Joint, q: S) -> Transform<S> {
     let xt = Transform::from_pose(&mat3(joint.origin.rot), vec3(joint.origin.pos));
     let xj = match joint.kind {
-        JointKind::Revolute => Transform::from_pose(&rotation_about(joint.axis, q.sin(), q.cos()), zero3()),
+        JointKind::Revolute => {
+            Transform::from_pose(&rotation_about(joint.axis, q.sin(), q.cos()), zero3())
+        }
         JointKind::Prismatic => Transform::from_pose(&identity3(), scale3(q, vec3(joint.axis))),
         JointKind::Fixed => Transform::identity(),
     };
@@ -73,7 +75,10 @@ pub fn velocities_accelerations<S: Scalar>(
     for (i, l) in model.links.iter().enumerate() {
         let vj = scale6(dof(qd, model, i), &fr.s[i]);
         let (vp, ap) = match l.parent {
-            Some(p) => (fr.x_up[i].apply_motion(&v[p]), fr.x_up[i].apply_motion(&a[p])),
+            Some(p) => (
+                fr.x_up[i].apply_motion(&v[p]),
+                fr.x_up[i].apply_motion(&a[p]),
+            ),
             None => (zero6(), zero6()),
         };
         let vi = add6(&vp, &vj);

@@ -22,10 +22,20 @@ pub fn gravity_acceleration<S: Scalar>(model: &Model) -> Vec6<S> {
 }
 
 /// τ = RNEA(q, q̇, q̈); with `gravity = false` the gravity term is left out.
-pub fn rnea<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], qdd: &[S], gravity: bool) -> Vec<S> {
+pub fn rnea<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    qd: &[S],
+    qdd: &[S],
+    gravity: bool,
+) -> Vec<S> {
     let n = model.links.len();
     let inertia = link_inertias::<S>(model);
-    let a0 = if gravity { gravity_acceleration(model) } else { zero6() };
+    let a0 = if gravity {
+        gravity_acceleration(model)
+    } else {
+        zero6()
+    };
     let mut v: Vec<Vec6<S>> = Vec::with_capacity(n);
     let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
     let mut f: Vec<Vec6<S>> = Vec::with_capacity(n);
@@ -33,7 +43,10 @@ pub fn rnea<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], qdd: &[S], gravi
     for (i, l) in model.links.iter().enumerate() {
         let vj = scale6(dof(qd, model, i), &fr.s[i]);
         let (vp, ap) = match l.parent {
-            Some(p) => (fr.x_up[i].apply_motion(&v[p]), fr.x_up[i].apply_motion(&a[p])),
+            Some(p) => (
+                fr.x_up[i].apply_motion(&v[p]),
+                fr.x_up[i].apply_motion(&a[p]),
+            ),
             None => (zero6(), fr.x_up[i].apply_motion(&a0)),
         };
         let vi = add6(&vp, &vj);
@@ -41,7 +54,10 @@ pub fn rnea<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], qdd: &[S], gravi
             &add6(&ap, &scale6(dof(qdd, model, i), &fr.s[i])),
             &cross_motion(&vi, &vj),
         );
-        let fi = add6(&inertia[i].apply(&ai), &cross_force(&vi, &inertia[i].apply(&vi)));
+        let fi = add6(
+            &inertia[i].apply(&ai),
+            &cross_force(&vi, &inertia[i].apply(&vi)),
+        );
         v.push(vi);
         a.push(ai);
         f.push(fi);

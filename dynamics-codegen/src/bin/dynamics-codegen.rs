@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(version, about = "Compile a YAML link description to straight-line Rust dynamics")]
+#[command(
+    version,
+    about = "Compile a YAML link description to straight-line Rust dynamics"
+)]
 struct Cli {
     /// The model file (YAML, see docs/model-format.md).
     model: PathBuf,
@@ -23,14 +26,24 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Some(m) = &cli.module {
-        if m.is_empty() || !m.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') || m.starts_with(|c: char| c.is_ascii_digit()) {
+        if m.is_empty()
+            || !m.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || m.starts_with(|c: char| c.is_ascii_digit())
+        {
             eprintln!("error: --module `{m}` is not a valid Rust identifier");
             return ExitCode::from(2);
         }
     }
     let result = if cli.check {
         dynamics_codegen::Model::from_file(&cli.model).map(|m| {
-            eprintln!("{}: ok: model `{}`, {} dofs, {} links, {} contacts", cli.model.display(), m.name, m.nq, m.links.len(), m.contacts.len());
+            eprintln!(
+                "{}: ok: model `{}`, {} dofs, {} links, {} contacts",
+                cli.model.display(),
+                m.name,
+                m.nq,
+                m.links.len(),
+                m.contacts.len()
+            );
         })
     } else {
         dynamics_codegen::compile_file(&cli.model, cli.module.as_deref()).and_then(|(_, code)| {

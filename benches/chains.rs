@@ -1,0 +1,58 @@
+//! ABA on serial chains of n = 2, 5, 10, 20, 50 links, generated vs runtime (linear growth), and
+//! the generator's own time. `cargo bench --features bench-models --bench chains`.
+
+use biped::models::{chain_10, chain_2, chain_20, chain_5, chain_50};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use dynamics_codegen::runtime as rt;
+use dynamics_codegen::testing::chain_model_yaml;
+use nalgebra::SVector;
+use std::hint::black_box;
+
+macro_rules! chain {
+    ($g:expr, $m:ident, $n:expr) => {{
+        let q = SVector::<f64, $n>::from_fn(|i, _| 0.1 * (i as f64 + 1.0).sin());
+        let qd = SVector::<f64, $n>::from_fn(|i, _| 0.3 * (i as f64).cos());
+        let tau = SVector::<f64, $n>::from_fn(|i, _| (0.5 * i as f64).sin());
+        let model =
+            dynamics_codegen::Model::from_yaml(&chain_model_yaml($n), "chain.yaml").unwrap();
+        $g.bench_with_input(BenchmarkId::new("generated", $n), &$n, |b, _| {
+            b.iter(|| $m::aba(black_box(&q), black_box(&qd), black_box(&tau)))
+        });
+        $g.bench_with_input(BenchmarkId::new("runtime", $n), &$n, |b, _| {
+            b.iter(|| {
+                rt::aba(
+                    &model,
+                    black_box(q.as_slice()),
+                    black_box(qd.as_slice()),
+                    black_box(tau.as_slice()),
+                )
+            })
+        });
+    }};
+}
+
+fn aba_chains(c: &mut Criterion) {
+    let mut g = c.benchmark_group("aba_chain");
+    chain!(g, chain_2, 2);
+    chain!(g, chain_5, 5);
+    chain!(g, chain_10, 10);
+    chain!(g, chain_20, 20);
+    chain!(g, chain_50, 50);
+    g.finish();
+}
+
+fn generation(c: &mut Criterion) {
+    let mut g = c.benchmark_group("generate_module");
+    g.sample_size(10);
+    for n in [5usize, 20, 50] {
+        let y = chain_model_yaml(n);
+        let model = dynamics_codegen::Model::from_yaml(&y, "chain.yaml").unwrap();
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| dynamics_codegen::generate_module(&model, "chain", &y).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, aba_chains, generation);
+criterion_main!(benches);
