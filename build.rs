@@ -16,16 +16,7 @@ fn case_models(dir: &Path, prefix: &str) -> Vec<(PathBuf, String)> {
     dirs.sort();
     for d in dirs {
         let case = d.file_name().unwrap().to_string_lossy().to_string();
-        let module: String = case
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() {
-                    c.to_ascii_lowercase()
-                } else {
-                    '_'
-                }
-            })
-            .collect();
+        let module = dynamics_codegen::module_ident(&case);
         out.push((d.join("model.yaml"), format!("{prefix}{module}")));
     }
     out

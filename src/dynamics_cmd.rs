@@ -13,7 +13,7 @@ pub struct State {
     pub qd: Option<Vec<f64>>,
     #[serde(default)]
     pub tau: Option<Vec<f64>>,
-    /// Contacts held for the contact algorithm and the impact (default: all).
+    /// Contacts held for the contact algorithm and the impact (default: all that can move).
     #[serde(default)]
     pub active: Option<Vec<String>>,
 }
@@ -55,7 +55,13 @@ pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Chec
     check("tau", &tau)?;
     let names = model.contact_names();
     let active = match &s.active {
-        None => vec![true; names.len()],
+        // default: every contact that can move (one fixed to the world, such as the stance foot
+        // of a pinned biped, would make the contact algorithm degenerate)
+        None => model
+            .contact_jacobians(&s.q)
+            .iter()
+            .map(|j| j.amax() > 0.0)
+            .collect(),
         Some(list) => {
             let mut a = vec![false; names.len()];
             for c in list {

@@ -32,7 +32,7 @@ enum Command {
         qd: Option<Vec<f64>>,
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         tau: Option<Vec<f64>>,
-        /// Contacts held by the contact algorithm and the impact (default: all).
+        /// Contacts held by the contact algorithm and the impact (default: all that can move).
         #[arg(long, value_delimiter = ',')]
         active: Option<Vec<String>>,
     },

@@ -230,18 +230,11 @@ fn case_dirs(dir: &Path) -> Vec<PathBuf> {
 }
 
 fn module_name(prefix: &str, dir: &Path) -> String {
-    let case = dir.file_name().unwrap().to_string_lossy();
-    let m: String = case
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    format!("{prefix}{m}")
+    // the same name build.rs gives the case's compiled model
+    format!(
+        "{prefix}{}",
+        dynamics_codegen::module_ident(&dir.file_name().unwrap().to_string_lossy())
+    )
 }
 
 #[test]

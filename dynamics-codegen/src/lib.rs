@@ -39,6 +39,24 @@ pub use model::Model;
 
 use std::path::{Path, PathBuf};
 
+/// A Rust module identifier from any name (`my-case` → `my_case`), for generated module names.
+pub fn module_ident(name: &str) -> String {
+    let mut m: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if m.is_empty() || m.starts_with(|c: char| c.is_ascii_digit()) {
+        m.insert(0, '_');
+    }
+    m
+}
+
 /// Reads, checks and compiles one model file to module source.
 pub fn compile_file(path: &Path, module: Option<&str>) -> Result<(Model, String), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {

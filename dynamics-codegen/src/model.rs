@@ -792,21 +792,7 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
             }
         }
     }
-    let mut new_index = vec![0; links.len()];
-    for (k, &i) in order.iter().enumerate() {
-        new_index[i] = k;
-    }
-    let sorted: Vec<Link> = order
-        .iter()
-        .map(|&i| {
-            let mut l = links[i].clone();
-            l.parent = l.parent.map(|p| new_index[p]);
-            l
-        })
-        .collect();
-    for c in contacts.iter_mut() {
-        c.link = new_index[c.link];
-    }
+    let sorted = reorder(&links, &mut contacts, &order);
     let g = &raw.gravity;
     Ok(Model {
         name: raw.name.clone(),
@@ -819,6 +805,25 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
         joint_names,
         welded,
     })
+}
+
+/// The links in `order` (old indices), with parents and contacts renumbered.
+pub(crate) fn reorder(links: &[Link], contacts: &mut [Contact], order: &[usize]) -> Vec<Link> {
+    let mut index = vec![0; links.len()];
+    for (k, &i) in order.iter().enumerate() {
+        index[i] = k;
+    }
+    for c in contacts.iter_mut() {
+        c.link = index[c.link];
+    }
+    order
+        .iter()
+        .map(|&i| {
+            let mut l = links[i].clone();
+            l.parent = l.parent.map(|p| index[p]);
+            l
+        })
+        .collect()
 }
 
 /// M(q) must be regular: every joint must move some mass. Checked structurally (a massless

@@ -14,7 +14,7 @@
 //!   file order.
 
 use crate::error::ModelError;
-use crate::model::{Ctx, JointKind, Link, Pose, Tree};
+use crate::model::{reorder, Ctx, JointKind, Pose, Tree};
 
 pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<Tree, ModelError> {
     let (name, at, at_field) = match base {
@@ -197,21 +197,7 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
         ch.reverse();
         stack.extend(ch);
     }
-    let mut index = vec![0; new.len()];
-    for (n, &i) in order.iter().enumerate() {
-        index[i] = n;
-    }
-    let links: Vec<Link> = order
-        .iter()
-        .map(|&i| {
-            let mut l = new[i].clone();
-            l.parent = l.parent.map(|p| index[p]);
-            l
-        })
-        .collect();
-    for c in contacts.iter_mut() {
-        c.link = index[c.link];
-    }
+    let links = reorder(&new, &mut contacts, &order);
     let paths = order.iter().map(|&i| tree.paths[i].clone()).collect();
     Ok(Tree {
         links,

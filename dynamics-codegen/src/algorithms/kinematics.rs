@@ -69,6 +69,17 @@ pub fn velocities_accelerations<S: Scalar>(
     qd: &[S],
     qdd: Option<&[S]>,
 ) -> (Vec<Vec6<S>>, Vec<Vec6<S>>) {
+    velocities_accelerations_from(model, fr, qd, qdd, zero6())
+}
+
+/// The same with the world accelerating at `a0` (`−g` puts gravity into RNEA).
+pub fn velocities_accelerations_from<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    qd: &[S],
+    qdd: Option<&[S]>,
+    a0: Vec6<S>,
+) -> (Vec<Vec6<S>>, Vec<Vec6<S>>) {
     let n = model.links.len();
     let mut v: Vec<Vec6<S>> = Vec::with_capacity(n);
     let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
@@ -79,7 +90,7 @@ pub fn velocities_accelerations<S: Scalar>(
                 fr.x_up[i].apply_motion(&v[p]),
                 fr.x_up[i].apply_motion(&a[p]),
             ),
-            None => (zero6(), zero6()),
+            None => (zero6(), fr.x_up[i].apply_motion(&a0)),
         };
         let vi = add6(&vp, &vj);
         let mut ai = add6(&ap, &cross_motion(&vi, &vj));

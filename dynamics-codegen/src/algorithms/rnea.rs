@@ -1,6 +1,6 @@
 //! Recursive Newton–Euler inverse dynamics (RBDA Table 5.1): τ = M(q) q̈ + h(q, q̇).
 
-use super::kinematics::{dof, Frames};
+use super::kinematics::{velocities_accelerations_from, Frames};
 use crate::model::Model;
 use crate::scalar::Scalar;
 use crate::spatial::*;
@@ -36,32 +36,16 @@ pub fn rnea<S: Scalar>(
     } else {
         zero6()
     };
-    let mut v: Vec<Vec6<S>> = Vec::with_capacity(n);
-    let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
-    let mut f: Vec<Vec6<S>> = Vec::with_capacity(n);
     // forward pass: velocities, accelerations, body forces
-    for (i, l) in model.links.iter().enumerate() {
-        let vj = scale6(dof(qd, model, i), &fr.s[i]);
-        let (vp, ap) = match l.parent {
-            Some(p) => (
-                fr.x_up[i].apply_motion(&v[p]),
-                fr.x_up[i].apply_motion(&a[p]),
-            ),
-            None => (zero6(), fr.x_up[i].apply_motion(&a0)),
-        };
-        let vi = add6(&vp, &vj);
-        let ai = add6(
-            &add6(&ap, &scale6(dof(qdd, model, i), &fr.s[i])),
-            &cross_motion(&vi, &vj),
-        );
-        let fi = add6(
-            &inertia[i].apply(&ai),
-            &cross_force(&vi, &inertia[i].apply(&vi)),
-        );
-        v.push(vi);
-        a.push(ai);
-        f.push(fi);
-    }
+    let (v, a) = velocities_accelerations_from(model, fr, qd, Some(qdd), a0);
+    let mut f: Vec<Vec6<S>> = (0..n)
+        .map(|i| {
+            add6(
+                &inertia[i].apply(&a[i]),
+                &cross_force(&v[i], &inertia[i].apply(&v[i])),
+            )
+        })
+        .collect();
     // backward pass: joint forces
     let mut tau = vec![S::zero(); model.nq];
     for i in (0..n).rev() {

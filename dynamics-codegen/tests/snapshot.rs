@@ -1,0 +1,60 @@
+//! Golden snapshot of the generated code for a tiny fixture robot (prost-build style): a diff in
+//! review shows what a generator change does to the output. Refresh with
+//! `UPDATE_SNAPSHOTS=1 cargo test --release -p dynamics-codegen --test snapshot`.
+
+const FIXTURE: &str = "name: pendulum_cart
+planar: true
+gravity: [0.0, -9.81]
+links:
+  - name: cart
+    parent: world
+    joint: { name: slide, type: prismatic, axis: [1.0, 0.0] }
+    mass: 2.0
+  - name: pole
+    parent: cart
+    joint: { name: hinge, type: revolute, actuated: false }
+    mass: 0.5
+    shape: { rod: { length: 1.0 }, along: [0.0, -1.0] }
+contacts:
+  - { name: tip, link: pole, point: [0.0, -1.0] }
+";
+
+#[test]
+fn generated_code_matches_the_snapshot() {
+    let model = dynamics_codegen::Model::from_yaml(FIXTURE, "fixture/pendulum_cart.yaml").unwrap();
+    let code = dynamics_codegen::generate_module(&model, "pendulum_cart", FIXTURE).unwrap();
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots/pendulum_cart.rs");
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(&path, &code).unwrap();
+    }
+    let want =
+        std::fs::read_to_string(&path).expect("snapshot exists (UPDATE_SNAPSHOTS=1 writes it)");
+    if code != want {
+        let first = code
+            .lines()
+            .zip(want.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(code.lines().count().min(want.lines().count()));
+        panic!(
+            "generated code differs from tests/snapshots/pendulum_cart.rs from line {}:\n  got:  {}\n  want: {}\n(UPDATE_SNAPSHOTS=1 to accept)",
+            first + 1,
+            code.lines().nth(first).unwrap_or(""),
+            want.lines().nth(first).unwrap_or("")
+        );
+    }
+    // a prismatic joint needs no trigonometry; the hinge gets one sin_cos per function at most
+    assert!(!code.contains("s_slide") && !code.contains("c_slide"));
+    for f in code.split("pub fn ").skip(1) {
+        assert!(
+            f.matches(".sin_cos()").count() <= 1,
+            "more than one sin_cos in `{}`",
+            &f[..f.find('(').unwrap()]
+        );
+        // a function needing both sin and cos of the hinge gets them from one sin_cos
+        assert!(
+            !(f.contains(".sin()") && f.contains(".cos()")),
+            "sin and cos computed separately"
+        );
+    }
+}
