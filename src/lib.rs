@@ -43,13 +43,49 @@ pub trait DynamicsModel: Sync {
         qd: &[f64],
         active: &[bool],
     ) -> Option<(DVector<f64>, Vec<DVector<f64>>)>;
+    /// q̈ and [∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ]; `None` if the module has no derivatives.
+    fn aba_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Option<(DVector<f64>, Vec<DMatrix<f64>>)>;
+    /// [∂(J̇q̇)/∂q, ∂(J̇q̇)/∂q̇] of all contact rows; `None` without derivatives or contacts.
+    fn contact_drift_derivatives(&self, q: &[f64], qd: &[f64]) -> Option<Vec<DMatrix<f64>>>;
+    /// The contact algorithm with derivatives w.r.t. q, q̇, τ (forces stacked per row).
+    fn constrained_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        active: &[bool],
+    ) -> Option<ContactDerivatives>;
+    /// The impulse map with derivatives w.r.t. q, q̇⁻ (impulses stacked per row).
+    fn impulse_derivatives(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        active: &[bool],
+    ) -> Option<ContactDerivatives>;
+}
+
+pub use dynamics_codegen::runtime::ContactDerivatives;
+
+#[doc(hidden)]
+pub fn dm<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_column_slice(R, C, m.as_slice())
+}
+
+#[doc(hidden)]
+pub fn dv<const R: usize>(v: &nalgebra::SVector<f64, R>) -> DVector<f64> {
+    DVector::from_column_slice(v.as_slice())
 }
 
 /// Implements [`DynamicsModel`] for a generated module (used by the generated registry).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! dyn_model {
-    ($m:ident, $kind:ident, $src:expr) => {
+    ($m:ident, $kind:ident, $derivs:ident, $src:expr) => {
         impl $m::Handle {
             fn v(x: &[f64]) -> nalgebra::SVector<f64, { $m::NQ }> {
                 nalgebra::SVector::<f64, { $m::NQ }>::from_column_slice(x)
@@ -82,6 +118,52 @@ macro_rules! dyn_model {
                 nalgebra::DVector::from_column_slice($m::center_of_mass(&Self::v(q)).as_slice())
             }
             $crate::dyn_model!(@contacts $m, $kind);
+            $crate::dyn_model!(@derivs $m, $kind, $derivs);
+        }
+    };
+    (@derivs $m:ident, $kind:ident, no_derivatives) => {
+        fn aba_derivatives(&self, _q: &[f64], _qd: &[f64], _tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)> { None }
+        fn contact_drift_derivatives(&self, _q: &[f64], _qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> { None }
+        fn constrained_dynamics_derivatives(&self, _q: &[f64], _qd: &[f64], _tau: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
+        fn impulse_derivatives(&self, _q: &[f64], _qd: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
+    };
+    (@derivs $m:ident, no_contacts, derivatives) => {
+        fn aba_derivatives(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)> {
+            let d = $m::aba_derivatives(&Self::v(q), &Self::v(qd), &Self::v(tau));
+            Some(($crate::dv(&d.qdd), vec![$crate::dm(&d.dq), $crate::dm(&d.dqd), $crate::dm(&d.dtau)]))
+        }
+        fn contact_drift_derivatives(&self, _q: &[f64], _qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> { None }
+        fn constrained_dynamics_derivatives(&self, _q: &[f64], _qd: &[f64], _tau: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
+        fn impulse_derivatives(&self, _q: &[f64], _qd: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
+    };
+    (@derivs $m:ident, contacts, derivatives) => {
+        fn aba_derivatives(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)> {
+            let d = $m::aba_derivatives(&Self::v(q), &Self::v(qd), &Self::v(tau));
+            Some(($crate::dv(&d.qdd), vec![$crate::dm(&d.dq), $crate::dm(&d.dqd), $crate::dm(&d.dtau)]))
+        }
+        fn contact_drift_derivatives(&self, q: &[f64], qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> {
+            let (a, b) = $m::contact_drift_derivatives(&Self::v(q), &Self::v(qd));
+            Some(vec![$crate::dm(&a), $crate::dm(&b)])
+        }
+        fn constrained_dynamics_derivatives(&self, q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<$crate::ContactDerivatives> {
+            let a: [bool; $m::NC] = core::array::from_fn(|i| active[i]);
+            let d = $m::constrained_dynamics_derivatives(&Self::v(q), &Self::v(qd), &Self::v(tau), &a)?;
+            Some((
+                $crate::dv(&d.qdd),
+                $crate::dv(&d.forces),
+                vec![$crate::dm(&d.dqdd_dq), $crate::dm(&d.dqdd_dqd), $crate::dm(&d.dqdd_dtau)],
+                vec![$crate::dm(&d.dforces_dq), $crate::dm(&d.dforces_dqd), $crate::dm(&d.dforces_dtau)],
+            ))
+        }
+        fn impulse_derivatives(&self, q: &[f64], qd: &[f64], active: &[bool]) -> Option<$crate::ContactDerivatives> {
+            let a: [bool; $m::NC] = core::array::from_fn(|i| active[i]);
+            let d = $m::impulse_derivatives(&Self::v(q), &Self::v(qd), &a)?;
+            Some((
+                $crate::dv(&d.qd_plus),
+                $crate::dv(&d.impulses),
+                vec![$crate::dm(&d.dqd_plus_dq), $crate::dm(&d.dqd_plus_dqd)],
+                vec![$crate::dm(&d.dimpulses_dq), $crate::dm(&d.dimpulses_dqd)],
+            ))
         }
     };
     (@contacts $m:ident, contacts) => {

@@ -59,6 +59,7 @@ fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<f64> {
 }
 
 /// ∂q̈/∂x of the generated forward dynamics by Richardson-extrapolated central differences
+/// (for modules generated without derivatives)
 /// (error O(h⁶)), column by column.
 fn qdd_jacobian(m: &dyn DynamicsModel, q: &[f64], qd: &[f64], tau: &[f64], wrt: usize) -> Vec<f64> {
     let n = m.nq();

@@ -11,6 +11,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 const TOL: f64 = 1e-12;
+/// Generated derivatives vs forward-mode dual numbers of the runtime.
+const DTOL: f64 = 1e-10;
 
 fn close(what: &str, got: &[f64], want: &[f64]) {
     close_tol(what, got, want, TOL)
@@ -93,6 +95,36 @@ fn runtime_values(
             None => out.push(("impulse".into(), vec![])),
         }
     }
+    // exact first derivatives (generated) vs forward-mode dual numbers (runtime)
+    let (_, d) = rt::aba_derivatives(m, q, qd, tau);
+    out.push(("aba_derivatives".into(), d.iter().flat_map(flat).collect()));
+    if !m.contacts.is_empty() {
+        out.push((
+            "drift_derivatives".into(),
+            rt::contact_drift_derivatives(m, q, qd)
+                .iter()
+                .flat_map(flat)
+                .collect(),
+        ));
+        let pack = |r: Option<rt::ContactDerivatives>| -> Vec<f64> {
+            r.map_or(vec![], |(x, f, dx, df)| {
+                let mut v = [x.as_slice(), f.as_slice()].concat();
+                for k in 0..dx.len() {
+                    v.extend(flat(&dx[k]));
+                    v.extend(flat(&df[k]));
+                }
+                v
+            })
+        };
+        out.push((
+            "constrained_derivatives".into(),
+            pack(rt::constrained_dynamics_derivatives(m, q, qd, tau, active)),
+        ));
+        out.push((
+            "impulse_derivatives".into(),
+            pack(rt::impulse_derivatives(m, q, qd, active)),
+        ));
+    }
     out
 }
 
@@ -125,12 +157,19 @@ fn compare(
     active: &[bool],
 ) {
     let what = format!("{module} {name}");
-    if name == "constrained" || name == "impulse" {
+    if name.starts_with("constrained") || name.starts_with("impulse") {
         let kappa = omega_condition(m, q, active);
         if kappa > 1e8 {
             return; // numerically degenerate active set: nothing meaningful to compare
         }
-        close_tol(&what, got, want, TOL * kappa.max(1.0) * 10.0);
+        let tol = if name.ends_with("derivatives") {
+            DTOL
+        } else {
+            TOL
+        };
+        close_tol(&what, got, want, tol * kappa.max(1.0) * 10.0);
+    } else if name.ends_with("derivatives") {
+        close_tol(&what, got, want, DTOL);
     } else {
         close(&what, got, want);
     }
@@ -207,7 +246,43 @@ fn compiled_models_agree_with_runtime() {
                         .map_or(vec![], |(a, f)| [a.as_slice().to_vec(), all(&f)].concat()),
                 ));
             }
+            let d = gm
+                .aba_derivatives(&q, &qd, &tau)
+                .expect("derivatives generated");
+            got.push((
+                "aba_derivatives".into(),
+                d.1.iter().flat_map(flat).collect(),
+            ));
+            if !m.contacts.is_empty() {
+                got.push((
+                    "drift_derivatives".into(),
+                    gm.contact_drift_derivatives(&q, &qd)
+                        .unwrap()
+                        .iter()
+                        .flat_map(flat)
+                        .collect(),
+                ));
+                let pack = |r: Option<biped::ContactDerivatives>| -> Vec<f64> {
+                    r.map_or(vec![], |(x, f, dx, df)| {
+                        let mut v = [x.as_slice(), f.as_slice()].concat();
+                        for k in 0..dx.len() {
+                            v.extend(flat(&dx[k]));
+                            v.extend(flat(&df[k]));
+                        }
+                        v
+                    })
+                };
+                got.push((
+                    "constrained_derivatives".into(),
+                    pack(gm.constrained_dynamics_derivatives(&q, &qd, &tau, &active)),
+                ));
+                got.push((
+                    "impulse_derivatives".into(),
+                    pack(gm.impulse_derivatives(&q, &qd, &active)),
+                ));
+            }
             let want = runtime_values(&m, &q, &qd, &tau, &active);
+            assert_eq!(got.len(), want.len());
             for ((name, g), (_, w)) in got.iter().zip(&want) {
                 compare(gm.module(), name, g, w, &m, &q, &active);
             }
@@ -252,6 +327,13 @@ fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
             s += "        let flat = |a: nalgebra::SVector<f64, { m::NQ }>, f: [nalgebra::SVector<f64, { m::DIM }>; m::NC]| {\n            let mut v = a.as_slice().to_vec();\n            for x in f.iter() {\n                v.extend_from_slice(x.as_slice());\n            }\n            p(&v)\n        };\n";
             s += "        match m::constrained_dynamics(&q, &qd, &tau, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
             s += "        match m::impulse(&q, &qd, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
+        }
+        s += "        let d = m::aba_derivatives(&q, &qd, &tau);\n        let mut v = Vec::new();\n        for x in [&d.dq, &d.dqd, &d.dtau] {\n            for r in 0..m::NQ {\n                for c in 0..m::NQ {\n                    v.push(x[(r, c)]);\n                }\n            }\n        }\n        p(&v);\n";
+        if nc > 0 {
+            s += "        let (a, b) = m::contact_drift_derivatives(&q, &qd);\n        let mut v = Vec::new();\n        for x in [&a, &b] {\n            for r in 0..m::NR {\n                for c in 0..m::NQ {\n                    v.push(x[(r, c)]);\n                }\n            }\n        }\n        p(&v);\n";
+            s += "        let rows = |v: &mut Vec<f64>, x: &dyn Fn(usize, usize) -> f64, r: usize| {\n            for i in 0..r {\n                for c in 0..m::NQ {\n                    v.push(x(i, c));\n                }\n            }\n        };\n";
+            s += "        match m::constrained_dynamics_derivatives(&q, &qd, &tau, active) {\n            Some(d) => {\n                let mut v = [d.qdd.as_slice(), d.forces.as_slice()].concat();\n                for (a, b) in [(&d.dqdd_dq, &d.dforces_dq), (&d.dqdd_dqd, &d.dforces_dqd), (&d.dqdd_dtau, &d.dforces_dtau)] {\n                    rows(&mut v, &|i, c| a[(i, c)], m::NQ);\n                    rows(&mut v, &|i, c| b[(i, c)], m::NR);\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
+            s += "        match m::impulse_derivatives(&q, &qd, active) {\n            Some(d) => {\n                let mut v = [d.qd_plus.as_slice(), d.impulses.as_slice()].concat();\n                for (a, b) in [(&d.dqd_plus_dq, &d.dimpulses_dq), (&d.dqd_plus_dqd, &d.dimpulses_dqd)] {\n                    rows(&mut v, &|i, c| a[(i, c)], m::NQ);\n                    rows(&mut v, &|i, c| b[(i, c)], m::NR);\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
         }
         s += "    }\n}\n";
         writeln!(calls, "    run_{module}();").unwrap();

@@ -22,7 +22,7 @@ pub fn fingerprint(text: &str) -> u64 {
     h
 }
 
-fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
+pub(crate) fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
     let prefix = if arg == "q" {
         "q".to_string()
     } else {
@@ -37,20 +37,20 @@ fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
 }
 
 /// Turns the rendered outputs (with their structural-zero flags) into a function's tail.
-type Finish = Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>;
+pub(crate) type Finish = Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>;
 
 /// A generated function: its arguments, its return type and how its outputs become the value.
-struct FnSpec {
-    name: &'static str,
-    doc: String,
-    args: Vec<(&'static str, TokenStream)>,
-    ret: TokenStream,
+pub(crate) struct FnSpec {
+    pub name: &'static str,
+    pub doc: String,
+    pub args: Vec<(&'static str, TokenStream)>,
+    pub ret: TokenStream,
     /// Builds the outputs inside a fresh graph.
-    build: Box<dyn Fn() -> Vec<Expr>>,
-    finish: Finish,
+    pub build: Box<dyn Fn() -> Vec<Expr>>,
+    pub finish: Finish,
 }
 
-fn vector_ctor(len: TokenStream, outs: &[TokenStream]) -> TokenStream {
+pub(crate) fn vector_ctor(len: TokenStream, outs: &[TokenStream]) -> TokenStream {
     quote! { nalgebra::SVector::<f64, #len>::from([#(#outs),*]) }
 }
 
@@ -93,8 +93,32 @@ fn emit_fn(spec: &FnSpec, model_name: &str) -> Result<(TokenStream, usize), Erro
     ))
 }
 
+/// What to generate beyond the dynamics themselves.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Exact first derivatives of forward dynamics, the contact algorithm, the impulse map and
+    /// the contact drifts (code grows with NQ × the dynamics; off for very large models).
+    pub derivatives: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { derivatives: true }
+    }
+}
+
 /// Generates the module source (formatted, with header) for a checked model.
 pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result<String, Error> {
+    generate_module_with(model, module, source_text, Options::default())
+}
+
+/// [`generate_module`] with [`Options`].
+pub fn generate_module_with(
+    model: &Model,
+    module: &str,
+    source_text: &str,
+    options: Options,
+) -> Result<String, Error> {
     let nq = model.nq;
     let nc = model.contacts.len();
     let dim = model.contact_dim();
@@ -388,6 +412,9 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
         });
     }
 
+    if options.derivatives {
+        specs.extend(crate::generate_derivatives::specs(model));
+    }
     let mut fns = Vec::new();
     let mut stats = Vec::new();
     for s in &specs {
@@ -395,11 +422,16 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
         fns.push(f);
         stats.push(format!("{}: {lets}", s.name));
     }
-    let contact_code = if nc > 0 {
-        contact_support()
-    } else {
-        TokenStream::new()
-    };
+    let mut contact_code = TokenStream::new();
+    if options.derivatives {
+        contact_code.extend(crate::generate_derivatives::support());
+    }
+    if nc > 0 {
+        contact_code.extend(contact_support());
+        if options.derivatives {
+            contact_code.extend(crate::generate_derivatives::contact_support());
+        }
+    }
     let joint_names = &model.joint_names;
     let contact_names: Vec<&String> = model.contacts.iter().map(|c| &c.name).collect();
     let actuated = model.actuated();
@@ -526,15 +558,13 @@ fn contact_support() -> TokenStream {
             pub rhs: nalgebra::SVector<f64, NR>,
         }
 
-        /// λ = −Ω_A⁻¹ rhs_A on the rows of the active contacts (zero elsewhere); `None` if the
-        /// active contacts are degenerate (Ω_A not positive definite).
-        pub fn solve_active(
+        /// Cholesky factor of Ω restricted to the active contacts' rows (identity on the
+        /// others); `None` if the active contacts are degenerate (Ω_A not positive definite).
+        pub fn masked_cholesky(
             omega: &nalgebra::SMatrix<f64, NR, NR>,
-            rhs: &nalgebra::SVector<f64, NR>,
             active: &[bool; NC],
-        ) -> Option<nalgebra::SVector<f64, NR>> {
+        ) -> Option<nalgebra::Cholesky<f64, nalgebra::Const<NR>>> {
             let mut a = *omega;
-            let mut b = -rhs;
             let mut scale: f64 = 0.0;
             for r in 0..NR {
                 if active[r / DIM] {
@@ -545,7 +575,6 @@ fn contact_support() -> TokenStream {
                         a[(k, r)] = 0.0;
                     }
                     a[(r, r)] = 1.0;
-                    b[r] = 0.0;
                 }
             }
             let chol = nalgebra::Cholesky::new(a)?;
@@ -554,10 +583,34 @@ fn contact_support() -> TokenStream {
                     return None;
                 }
             }
-            Some(chol.solve(&b))
+            Some(chol)
         }
 
-        fn split(lambda: &nalgebra::SVector<f64, NR>) -> [nalgebra::SVector<f64, DIM>; NC] {
+        /// Zeroes the rows of inactive contacts.
+        pub fn mask_rows<const C: usize>(
+            mut m: nalgebra::SMatrix<f64, NR, C>,
+            active: &[bool; NC],
+        ) -> nalgebra::SMatrix<f64, NR, C> {
+            for r in 0..NR {
+                if !active[r / DIM] {
+                    m.row_mut(r).fill(0.0);
+                }
+            }
+            m
+        }
+
+        /// λ = −Ω_A⁻¹ rhs_A on the rows of the active contacts (zero elsewhere); `None` if the
+        /// active contacts are degenerate.
+        pub fn solve_active(
+            omega: &nalgebra::SMatrix<f64, NR, NR>,
+            rhs: &nalgebra::SVector<f64, NR>,
+            active: &[bool; NC],
+        ) -> Option<nalgebra::SVector<f64, NR>> {
+            let chol = masked_cholesky(omega, active)?;
+            Some(-chol.solve(&mask_rows(*rhs, active)))
+        }
+
+        pub fn split(lambda: &nalgebra::SVector<f64, NR>) -> [nalgebra::SVector<f64, DIM>; NC] {
             core::array::from_fn(|c| lambda.fixed_rows::<DIM>(c * DIM).into_owned())
         }
 

@@ -20,11 +20,14 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod algorithms;
+pub mod derivative;
+pub mod dual;
 mod emit;
 pub mod error;
 pub mod expr;
 mod format;
 pub mod generate;
+mod generate_derivatives;
 mod locate;
 pub mod model;
 mod reroot;
@@ -34,7 +37,7 @@ pub mod spatial;
 pub mod testing;
 
 pub use error::{Error, ModelError};
-pub use generate::{generate_module, GENERATOR};
+pub use generate::{generate_module, generate_module_with, Options, GENERATOR};
 pub use model::Model;
 
 use std::path::{Path, PathBuf};
@@ -59,6 +62,15 @@ pub fn module_ident(name: &str) -> String {
 
 /// Reads, checks and compiles one model file to module source.
 pub fn compile_file(path: &Path, module: Option<&str>) -> Result<(Model, String), Error> {
+    compile_file_with(path, module, Options::default())
+}
+
+/// [`compile_file`] with generator [`Options`].
+pub fn compile_file_with(
+    path: &Path,
+    module: Option<&str>,
+    options: Options,
+) -> Result<(Model, String), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
         path: path.display().to_string(),
         source: e,
@@ -67,7 +79,7 @@ pub fn compile_file(path: &Path, module: Option<&str>) -> Result<(Model, String)
     let module = module
         .map(str::to_string)
         .unwrap_or_else(|| model.name.clone());
-    let code = generate_module(&model, &module, &text)?;
+    let code = generate_module_with(&model, &module, &text, options)?;
     Ok((model, code))
 }
 
@@ -78,6 +90,8 @@ pub struct Compiled {
     pub source: PathBuf,
     pub output: PathBuf,
     pub model: Model,
+    /// Whether the module has the derivative functions.
+    pub derivatives: bool,
 }
 
 /// The build.rs helper (prost-build style): compiles models into `OUT_DIR`, writes a file only
@@ -87,6 +101,7 @@ pub struct Builder {
     models: Vec<(PathBuf, Option<String>)>,
     out_dir: Option<PathBuf>,
     cargo_directives: bool,
+    options: Options,
 }
 
 impl Builder {
@@ -135,6 +150,12 @@ impl Builder {
         self
     }
 
+    /// Whether to generate the derivative functions (default on).
+    pub fn derivatives(mut self, on: bool) -> Self {
+        self.options.derivatives = on;
+        self
+    }
+
     /// Whether to print `cargo:` directives (on by default; off outside build scripts).
     pub fn cargo_directives(mut self, on: bool) -> Self {
         self.cargo_directives = on;
@@ -157,7 +178,7 @@ impl Builder {
             if self.cargo_directives {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
-            let (model, code) = compile_file(path, module.as_deref())?;
+            let (model, code) = compile_file_with(path, module.as_deref(), self.options)?;
             let module = module.clone().unwrap_or_else(|| model.name.clone());
             if done.iter().any(|c: &Compiled| c.module == module) {
                 return Err(Error::Generate {
@@ -175,6 +196,7 @@ impl Builder {
                 source: path.clone(),
                 output,
                 model,
+                derivatives: self.options.derivatives,
             });
         }
         Ok(done)

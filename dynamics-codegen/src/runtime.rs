@@ -132,3 +132,143 @@ pub fn impulse(
         split_forces(model, &lambda, active),
     ))
 }
+
+// ---- derivatives, by forward-mode dual numbers (one tangent per evaluation) ----
+
+use crate::dual::{seed, Dual};
+
+/// Runs `f` once per input entry of the groups selected by `wrt` (0 = q, 1 = q̇, 2 = τ) with that
+/// entry's tangent seeded, and returns the tangents of its outputs as one matrix per group
+/// (rows = outputs, columns = entries).
+fn jacobians(
+    n: usize,
+    inputs: [&[f64]; 3],
+    groups: &[usize],
+    f: &dyn Fn(&[Dual], &[Dual], &[Dual]) -> Vec<Dual>,
+) -> Vec<DMatrix<f64>> {
+    groups
+        .iter()
+        .map(|&g| {
+            let cols: Vec<Vec<f64>> = (0..n)
+                .map(|k| {
+                    let x: Vec<Vec<Dual>> = (0..3)
+                        .map(|i| seed(inputs[i], if i == g { Some(k) } else { None }))
+                        .collect();
+                    f(&x[0], &x[1], &x[2]).iter().map(|d| d.d).collect()
+                })
+                .collect();
+            DMatrix::from_fn(cols[0].len(), n, |r, c| cols[c][r])
+        })
+        .collect()
+}
+
+/// q̈ and ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ.
+pub fn aba_derivatives(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> (DVector<f64>, Vec<DMatrix<f64>>) {
+    let f = |q: &[Dual], qd: &[Dual], tau: &[Dual]| {
+        let fr = kinematics::frames(model, q);
+        let art = aba::articulated(model, &fr);
+        aba::aba(model, &fr, &art, qd, tau)
+    };
+    (
+        aba(model, q, qd, tau),
+        jacobians(model.nq, [q, qd, tau], &[0, 1, 2], &f),
+    )
+}
+
+/// ∂(J̇ q̇)/∂q and ∂(J̇ q̇)/∂q̇ of all contact rows.
+pub fn contact_drift_derivatives(model: &Model, q: &[f64], qd: &[f64]) -> Vec<DMatrix<f64>> {
+    let f = |q: &[Dual], qd: &[Dual], _tau: &[Dual]| {
+        contact::drift(model, &kinematics::frames(model, q), qd)
+    };
+    jacobians(model.nq, [q, qd, qd], &[0, 1], &f)
+}
+
+/// The contact algorithm's q̈ and stacked forces (zero rows for inactive contacts) with their
+/// derivatives with respect to q, q̇, τ: `(qdd, forces, [dqdd..], [dforces..])`.
+pub type ContactDerivatives = (
+    DVector<f64>,
+    DVector<f64>,
+    Vec<DMatrix<f64>>,
+    Vec<DMatrix<f64>>,
+);
+
+pub fn constrained_dynamics_derivatives(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    active: &[bool],
+) -> Option<ContactDerivatives> {
+    constrained_dynamics(model, q, qd, tau, active)?;
+    let rows = contact::active_rows(model, active);
+    let f = |q: &[Dual], qd: &[Dual], tau: &[Dual]| {
+        let fr = kinematics::frames(model, q);
+        let art = aba::articulated(model, &fr);
+        let t = contact::contact_terms(model, &fr, &art, qd, tau);
+        let lambda = contact::solve_active_generic(&t.op.omega, &t.rhs, &rows);
+        let mut out = t.qdd_free.clone();
+        for (col, l) in t.op.minv_jt.iter().zip(&lambda) {
+            for (o, x) in out.iter_mut().zip(col) {
+                *o = *o + *x * *l;
+            }
+        }
+        out.extend(lambda);
+        out
+    };
+    let value: Vec<f64> = f(&seed(q, None), &seed(qd, None), &seed(tau, None))
+        .iter()
+        .map(|d| d.v)
+        .collect();
+    let jac = jacobians(model.nq, [q, qd, tau], &[0, 1, 2], &f);
+    let n = model.nq;
+    let nr = value.len() - n;
+    Some((
+        DVector::from_column_slice(&value[..n]),
+        DVector::from_column_slice(&value[n..]),
+        jac.iter().map(|j| j.rows(0, n).into_owned()).collect(),
+        jac.iter().map(|j| j.rows(n, nr).into_owned()).collect(),
+    ))
+}
+
+/// The impulse map's q̇⁺ and stacked impulses with their derivatives with respect to q, q̇⁻.
+pub fn impulse_derivatives(
+    model: &Model,
+    q: &[f64],
+    qd: &[f64],
+    active: &[bool],
+) -> Option<ContactDerivatives> {
+    impulse(model, q, qd, active)?;
+    let rows = contact::active_rows(model, active);
+    let f = |q: &[Dual], qd: &[Dual], _tau: &[Dual]| {
+        let fr = kinematics::frames(model, q);
+        let art = aba::articulated(model, &fr);
+        let t = impulse::impulse_terms(model, &fr, &art, qd);
+        let lambda = contact::solve_active_generic(&t.op.omega, &t.rhs, &rows);
+        let mut out = qd.to_vec();
+        for (col, l) in t.op.minv_jt.iter().zip(&lambda) {
+            for (o, x) in out.iter_mut().zip(col) {
+                *o = *o + *x * *l;
+            }
+        }
+        out.extend(lambda);
+        out
+    };
+    let value: Vec<f64> = f(&seed(q, None), &seed(qd, None), &seed(qd, None))
+        .iter()
+        .map(|d| d.v)
+        .collect();
+    let jac = jacobians(model.nq, [q, qd, qd], &[0, 1], &f);
+    let n = model.nq;
+    let nr = value.len() - n;
+    Some((
+        DVector::from_column_slice(&value[..n]),
+        DVector::from_column_slice(&value[n..]),
+        jac.iter().map(|j| j.rows(0, n).into_owned()).collect(),
+        jac.iter().map(|j| j.rows(n, nr).into_owned()).collect(),
+    ))
+}

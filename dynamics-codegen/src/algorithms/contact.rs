@@ -118,3 +118,49 @@ pub fn active_rows(model: &Model, active: &[bool]) -> Vec<bool> {
         .flat_map(|&a| std::iter::repeat_n(a, dim))
         .collect()
 }
+
+/// λ = −Ω_A⁻¹ rhs_A by an unpivoted Cholesky over any scalar (Ω_A is symmetric positive
+/// definite); used with dual numbers for the runtime derivatives. No degeneracy check: callers
+/// check the f64 problem with [`solve_active`] first.
+pub fn solve_active_generic<S: Scalar>(
+    omega: &[Vec<S>],
+    rhs: &[S],
+    active_rows: &[bool],
+) -> Vec<S> {
+    let idx: Vec<usize> = (0..rhs.len()).filter(|&r| active_rows[r]).collect();
+    let m = idx.len();
+    let mut l = vec![vec![S::zero(); m]; m];
+    for j in 0..m {
+        let mut d = omega[idx[j]][idx[j]];
+        for k in 0..j {
+            d = d - l[j][k] * l[j][k];
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        for i in j + 1..m {
+            let mut s = omega[idx[i]][idx[j]];
+            for k in 0..j {
+                s = s - l[i][k] * l[j][k];
+            }
+            l[i][j] = s / ljj;
+        }
+    }
+    let mut y: Vec<S> = idx.iter().map(|&r| -rhs[r]).collect();
+    for i in 0..m {
+        for k in 0..i {
+            y[i] = y[i] - l[i][k] * y[k];
+        }
+        y[i] = y[i] / l[i][i];
+    }
+    for i in (0..m).rev() {
+        for k in i + 1..m {
+            y[i] = y[i] - l[k][i] * y[k];
+        }
+        y[i] = y[i] / l[i][i];
+    }
+    let mut out = vec![S::zero(); rhs.len()];
+    for (i, &r) in idx.iter().enumerate() {
+        out[r] = y[i];
+    }
+    out
+}

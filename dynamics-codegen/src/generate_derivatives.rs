@@ -1,0 +1,349 @@
+//! Generated first derivatives: each function builds the value and differentiates the DAG
+//! ([`crate::derivative`]) in the same graph, so value and derivative share all common work.
+//!
+//! The contact and collision algorithms end in a small numeric solve Ω_A λ = −r_A over the active
+//! rows. Their derivatives follow from the implicit function theorem with λ held as an input:
+//! for F(x, λ) = Ω(x) λ + r(x) and G(x, λ) = q̈_f(x) + M⁻¹Jᵀ(x) λ the generated code gives
+//! ∂F/∂x and ∂G/∂x; then dλ/dx = −Ω_A⁻¹ (∂F/∂x)_A and dq̈/dx = ∂G/∂x + M⁻¹Jᵀ dλ/dx.
+
+use crate::algorithms::{aba, contact, impulse, kinematics};
+use crate::derivative::jacobian;
+use crate::emit::matrix_let;
+use crate::expr::Expr;
+use crate::generate::{inputs, vector_ctor, FnSpec};
+use crate::model::Model;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+/// `let name = <rows×cols matrix>` from row-major outputs.
+fn mat(
+    name: &str,
+    rows: usize,
+    cols: usize,
+    r: TokenStream,
+    c: TokenStream,
+    outs: &[TokenStream],
+    zero: &[bool],
+) -> TokenStream {
+    let id = format_ident!("{}", name);
+    matrix_let(
+        &id,
+        quote! { nalgebra::SMatrix::<f64, #r, #c> },
+        rows,
+        cols,
+        outs,
+        zero,
+    )
+}
+
+/// Row-major blocks of a Jacobian `jac[i][j]` split by variable groups of `nq` columns.
+fn blocks(jac: &[Vec<Expr>], groups: usize, nq: usize) -> Vec<Expr> {
+    let mut out = Vec::new();
+    for g in 0..groups {
+        for row in jac {
+            out.extend_from_slice(&row[g * nq..(g + 1) * nq]);
+        }
+    }
+    out
+}
+
+pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
+    let nq = model.nq;
+    let nc = model.contacts.len();
+    let nr = nc * model.contact_dim();
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let mut specs = Vec::new();
+
+    let m = model.clone();
+    specs.push(FnSpec {
+        name: "aba_derivatives",
+        doc: " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹), sharing one evaluation.".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
+        ret: quote! { AbaDerivatives },
+        build: Box::new(move || {
+            let (q, qd, tau) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "tau"));
+            let fr = kinematics::frames(&m, &q);
+            let art = aba::articulated(&m, &fr);
+            let qdd = aba::aba(&m, &fr, &art, &qd, &tau);
+            let vars: Vec<Expr> = q.iter().chain(&qd).chain(&tau).copied().collect();
+            let jac = jacobian(&qdd, &vars);
+            let mut out = qdd;
+            out.extend(blocks(&jac, 3, m.nq));
+            out
+        }),
+        finish: Box::new(move |outs, zero| {
+            let qdd = vector_ctor(quote! { NQ }, &outs[..nq]);
+            let s = nq * nq;
+            let (a, b, c) = (nq, nq + s, nq + 2 * s);
+            let dq = mat("dq", nq, nq, quote! { NQ }, quote! { NQ }, &outs[a..b], &zero[a..b]);
+            let dqd = mat("dqd", nq, nq, quote! { NQ }, quote! { NQ }, &outs[b..c], &zero[b..c]);
+            let dtau = mat("dtau", nq, nq, quote! { NQ }, quote! { NQ }, &outs[c..c + s], &zero[c..c + s]);
+            quote! { let qdd = #qdd; #dq #dqd #dtau AbaDerivatives { qdd, dq, dqd, dtau } }
+        }),
+    });
+    if nc == 0 {
+        return specs;
+    }
+
+    let m = model.clone();
+    specs.push(FnSpec {
+        name: "contact_drift_derivatives",
+        doc: " ∂(J̇_c q̇)/∂q and ∂(J̇_c q̇)/∂q̇ of all contact rows (NR × NQ each).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone())],
+        ret: quote! { (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) },
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m, "q"), inputs(&m, "qd"));
+            let fr = kinematics::frames(&m, &q);
+            let d = contact::drift(&m, &fr, &qd);
+            let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
+            blocks(&jacobian(&d, &vars), 2, m.nq)
+        }),
+        finish: Box::new(move |outs, zero| {
+            let s = nr * nq;
+            let dq = mat(
+                "dq",
+                nr,
+                nq,
+                quote! { NR },
+                quote! { NQ },
+                &outs[..s],
+                &zero[..s],
+            );
+            let dqd = mat(
+                "dqd",
+                nr,
+                nq,
+                quote! { NR },
+                quote! { NQ },
+                &outs[s..2 * s],
+                &zero[s..2 * s],
+            );
+            quote! { #dq #dqd (dq, dqd) }
+        }),
+    });
+
+    let lambda = |m: &Model| -> Vec<Expr> {
+        (0..m.contacts.len() * m.contact_dim())
+            .map(|r| Expr::input(&format!("lambda[{r}]"), &format!("lambda_{r}")))
+            .collect()
+    };
+    // F = Ω λ + r and G = base + M⁻¹Jᵀ λ
+    let fg =
+        |op: &contact::Operational<Expr>, r: &[Expr], base: &[Expr], l: &[Expr]| -> Vec<Expr> {
+            let mut out: Vec<Expr> = op
+                .omega
+                .iter()
+                .zip(r)
+                .map(|(row, ri)| contact::dot(row, l) + *ri)
+                .collect();
+            for (i, b) in base.iter().enumerate() {
+                out.push(
+                    op.minv_jt
+                        .iter()
+                        .zip(l)
+                        .fold(*b, |acc, (col, li)| acc + col[i] * *li),
+                );
+            }
+            out
+        };
+    let partial_tail = move |outs: &[TokenStream],
+                             zero: &[bool],
+                             groups: &[&str],
+                             ty: TokenStream|
+          -> TokenStream {
+        // outputs: for each group, F rows (nr) then G rows (nq), row-major over nq columns
+        let mut lets = TokenStream::new();
+        let mut fields = Vec::new();
+        let mut k = 0;
+        for g in groups {
+            let (f, gname) = (format!("df_d{g}"), format!("dg_d{g}"));
+            let (fs, gs) = (nr * nq, nq * nq);
+            lets.extend(mat(
+                &f,
+                nr,
+                nq,
+                quote! { NR },
+                quote! { NQ },
+                &outs[k..k + fs],
+                &zero[k..k + fs],
+            ));
+            k += fs;
+            lets.extend(mat(
+                &gname,
+                nq,
+                nq,
+                quote! { NQ },
+                quote! { NQ },
+                &outs[k..k + gs],
+                &zero[k..k + gs],
+            ));
+            k += gs;
+            fields.push(format_ident!("{}", f));
+            fields.push(format_ident!("{}", gname));
+        }
+        quote! { #lets #ty { #(#fields),* } }
+    };
+    let m = model.clone();
+    specs.push(FnSpec {
+        name: "contact_partials",
+        doc: " ∂F/∂(q, q̇, τ) and ∂G/∂(q, q̇, τ) at fixed λ for F = Ω λ + J q̈_f + J̇ q̇ and G = q̈_f + M⁻¹Jᵀ λ (the contact algorithm's implicit derivatives).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
+        ret: quote! { ContactPartials },
+        build: Box::new(move || {
+            let (q, qd, tau) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "tau"));
+            let l = lambda(&m);
+            let fr = kinematics::frames(&m, &q);
+            let art = aba::articulated(&m, &fr);
+            let t = contact::contact_terms(&m, &fr, &art, &qd, &tau);
+            let out = fg(&t.op, &t.rhs, &t.qdd_free, &l);
+            let vars: Vec<Expr> = q.iter().chain(&qd).chain(&tau).copied().collect();
+            let jac = jacobian(&out, &vars);
+            let mut flat = Vec::new();
+            for g in 0..3 {
+                for row in &jac {
+                    flat.extend_from_slice(&row[g * m.nq..(g + 1) * m.nq]);
+                }
+            }
+            flat
+        }),
+        finish: Box::new(move |outs, zero| partial_tail(outs, zero, &["q", "qd", "tau"], quote! { ContactPartials })),
+    });
+    let m = model.clone();
+    specs.push(FnSpec {
+        name: "impulse_partials",
+        doc: " ∂F/∂(q, q̇⁻) and ∂G/∂(q, q̇⁻) at fixed Λ for F = Ω Λ + J q̇⁻ and G = q̇⁻ + M⁻¹Jᵀ Λ (the impulse map's implicit derivatives).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
+        ret: quote! { ImpulsePartials },
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m, "q"), inputs(&m, "qd"));
+            let l = lambda(&m);
+            let fr = kinematics::frames(&m, &q);
+            let art = aba::articulated(&m, &fr);
+            let t = impulse::impulse_terms(&m, &fr, &art, &qd);
+            let out = fg(&t.op, &t.rhs, &qd, &l);
+            let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
+            let jac = jacobian(&out, &vars);
+            let mut flat = Vec::new();
+            for g in 0..2 {
+                for row in &jac {
+                    flat.extend_from_slice(&row[g * m.nq..(g + 1) * m.nq]);
+                }
+            }
+            flat
+        }),
+        finish: Box::new(move |outs, zero| partial_tail(outs, zero, &["q", "qd"], quote! { ImpulsePartials })),
+    });
+    specs
+}
+
+/// Types and numeric tails of the derivative functions (need contacts).
+pub(crate) fn contact_support() -> TokenStream {
+    quote! {
+        /// Output of [`contact_partials`] (F rows: NR, G rows: NQ).
+        #[derive(Clone, Debug)]
+        pub struct ContactPartials {
+            pub df_dq: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dg_dq: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub df_dqd: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dg_dqd: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub df_dtau: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dg_dtau: nalgebra::SMatrix<f64, NQ, NQ>,
+        }
+
+        /// Output of [`impulse_partials`].
+        #[derive(Clone, Debug)]
+        pub struct ImpulsePartials {
+            pub df_dq: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dg_dq: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub df_dqd: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dg_dqd: nalgebra::SMatrix<f64, NQ, NQ>,
+        }
+
+        /// The contact algorithm with its exact first derivatives. Forces are stacked per contact
+        /// row (zero rows for inactive contacts).
+        #[derive(Clone, Debug)]
+        pub struct ConstrainedDerivatives {
+            pub qdd: nalgebra::SVector<f64, NQ>,
+            pub forces: nalgebra::SVector<f64, NR>,
+            pub dqdd_dq: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dqdd_dqd: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dqdd_dtau: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dforces_dq: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dforces_dqd: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dforces_dtau: nalgebra::SMatrix<f64, NR, NQ>,
+        }
+
+        /// The impulse map with its exact first derivatives (impulses stacked per contact row).
+        #[derive(Clone, Debug)]
+        pub struct ImpulseDerivatives {
+            pub qd_plus: nalgebra::SVector<f64, NQ>,
+            pub impulses: nalgebra::SVector<f64, NR>,
+            pub dqd_plus_dq: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dqd_plus_dqd: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dimpulses_dq: nalgebra::SMatrix<f64, NR, NQ>,
+            pub dimpulses_dqd: nalgebra::SMatrix<f64, NR, NQ>,
+        }
+
+        /// [`constrained_dynamics`] and its derivatives ∂/∂q, ∂/∂q̇, ∂/∂τ; `None` if degenerate.
+        pub fn constrained_dynamics_derivatives(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd: &nalgebra::SVector<f64, NQ>,
+            tau: &nalgebra::SVector<f64, NQ>,
+            active: &[bool; NC],
+        ) -> Option<ConstrainedDerivatives> {
+            let t = contact_terms(q, qd, tau);
+            let chol = masked_cholesky(&t.omega, active)?;
+            let lambda = -chol.solve(&mask_rows(t.rhs, active));
+            let p = contact_partials(q, qd, tau, &lambda);
+            let dl_dq = -chol.solve(&mask_rows(p.df_dq, active));
+            let dl_dqd = -chol.solve(&mask_rows(p.df_dqd, active));
+            let dl_dtau = -chol.solve(&mask_rows(p.df_dtau, active));
+            Some(ConstrainedDerivatives {
+                qdd: t.qdd_free + t.minv_jt * lambda,
+                forces: lambda,
+                dqdd_dq: p.dg_dq + t.minv_jt * dl_dq,
+                dqdd_dqd: p.dg_dqd + t.minv_jt * dl_dqd,
+                dqdd_dtau: p.dg_dtau + t.minv_jt * dl_dtau,
+                dforces_dq: dl_dq,
+                dforces_dqd: dl_dqd,
+                dforces_dtau: dl_dtau,
+            })
+        }
+
+        /// [`impulse`] and its derivatives ∂/∂q, ∂/∂q̇⁻; `None` if degenerate.
+        pub fn impulse_derivatives(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd_minus: &nalgebra::SVector<f64, NQ>,
+            active: &[bool; NC],
+        ) -> Option<ImpulseDerivatives> {
+            let t = impulse_terms(q, qd_minus);
+            let chol = masked_cholesky(&t.omega, active)?;
+            let lambda = -chol.solve(&mask_rows(t.rhs, active));
+            let p = impulse_partials(q, qd_minus, &lambda);
+            let dl_dq = -chol.solve(&mask_rows(p.df_dq, active));
+            let dl_dqd = -chol.solve(&mask_rows(p.df_dqd, active));
+            Some(ImpulseDerivatives {
+                qd_plus: qd_minus + t.minv_jt * lambda,
+                impulses: lambda,
+                dqd_plus_dq: p.dg_dq + t.minv_jt * dl_dq,
+                dqd_plus_dqd: p.dg_dqd + t.minv_jt * dl_dqd,
+                dimpulses_dq: dl_dq,
+                dimpulses_dqd: dl_dqd,
+            })
+        }
+    }
+}
+
+/// Types of the derivative functions that exist for every model.
+pub(crate) fn support() -> TokenStream {
+    quote! {
+        /// Output of [`aba_derivatives`].
+        #[derive(Clone, Debug)]
+        pub struct AbaDerivatives {
+            pub qdd: nalgebra::SVector<f64, NQ>,
+            pub dq: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dqd: nalgebra::SMatrix<f64, NQ, NQ>,
+            pub dtau: nalgebra::SMatrix<f64, NQ, NQ>,
+        }
+    }
+}
