@@ -41,6 +41,42 @@ fn aba_chains(c: &mut Criterion) {
     g.finish();
 }
 
+macro_rules! chain_derivatives {
+    ($g:expr, $m:ident, $n:expr) => {{
+        let q = SVector::<f64, $n>::from_fn(|i, _| 0.1 * (i as f64 + 1.0).sin());
+        let qd = SVector::<f64, $n>::from_fn(|i, _| 0.3 * (i as f64).cos());
+        let tau = SVector::<f64, $n>::from_fn(|i, _| (0.5 * i as f64).sin());
+        $g.bench_with_input(BenchmarkId::new("aba", $n), &$n, |b, _| {
+            b.iter(|| $m::aba(black_box(&q), black_box(&qd), black_box(&tau)))
+        });
+        $g.bench_with_input(BenchmarkId::new("aba_derivatives", $n), &$n, |b, _| {
+            b.iter(|| $m::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+        });
+        // central differences: 2·3N + 1 evaluations of the generated ABA
+        $g.bench_with_input(BenchmarkId::new("finite_differences", $n), &$n, |b, _| {
+            b.iter(|| {
+                let mut acc = $m::aba(&q, &qd, &tau);
+                let h = 1e-6;
+                for k in 0..$n {
+                    let e = SVector::<f64, $n>::from_fn(|i, _| if i == k { h } else { 0.0 });
+                    acc += $m::aba(&(q + e), &qd, &tau) - $m::aba(&(q - e), &qd, &tau);
+                    acc += $m::aba(&q, &(qd + e), &tau) - $m::aba(&q, &(qd - e), &tau);
+                    acc += $m::aba(&q, &qd, &(tau + e)) - $m::aba(&q, &qd, &(tau - e));
+                }
+                black_box(acc)
+            })
+        });
+    }};
+}
+
+fn derivatives(c: &mut Criterion) {
+    let mut g = c.benchmark_group("aba_derivatives_chain");
+    chain_derivatives!(g, chain_5, 5);
+    chain_derivatives!(g, chain_10, 10);
+    chain_derivatives!(g, chain_20, 20);
+    g.finish();
+}
+
 fn generation(c: &mut Criterion) {
     let mut g = c.benchmark_group("generate_module");
     g.sample_size(10);
@@ -54,5 +90,5 @@ fn generation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, aba_chains, generation);
+criterion_group!(benches, aba_chains, derivatives, generation);
 criterion_main!(benches);

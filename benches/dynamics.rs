@@ -66,7 +66,58 @@ fn bench(c: &mut Criterion) {
     g.bench_function("impulse/runtime", |b| {
         b.iter(|| rt::impulse(&model, black_box(qs), black_box(qds), &active))
     });
+    // derivatives: value + exact Jacobians vs the value alone vs central differences (2N+1 calls)
+    g.bench_function("aba_derivatives/generated", |b| {
+        b.iter(|| gen::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("aba_derivatives/finite_differences", |b| {
+        b.iter(|| fd_aba(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("aba_derivatives/runtime_dual", |b| {
+        b.iter(|| rt::aba_derivatives(&model, black_box(qs), black_box(qds), black_box(taus)))
+    });
+    g.bench_function("constrained_dynamics_derivatives/generated", |b| {
+        b.iter(|| {
+            gen::constrained_dynamics_derivatives(
+                black_box(&q),
+                black_box(&qd),
+                black_box(&tau),
+                &active,
+            )
+        })
+    });
+    g.bench_function("impulse_derivatives/generated", |b| {
+        b.iter(|| gen::impulse_derivatives(black_box(&q), black_box(&qd), &active))
+    });
     g.finish();
+}
+
+/// ∂q̈/∂(q, q̇, τ) by central differences of the generated ABA: 2·3N + 1 calls.
+fn fd_aba(
+    q: &SVector<f64, 5>,
+    qd: &SVector<f64, 5>,
+    tau: &SVector<f64, 5>,
+) -> [nalgebra::SMatrix<f64, 5, 5>; 3] {
+    let f0 = gen::aba(q, qd, tau);
+    let mut out = [nalgebra::SMatrix::<f64, 5, 5>::zeros(); 3];
+    let h = 1e-6;
+    for k in 0..5 {
+        let e = SVector::<f64, 5>::from_fn(|i, _| if i == k { h } else { 0.0 });
+        out[0].set_column(
+            k,
+            &((gen::aba(&(q + e), qd, tau) - gen::aba(&(q - e), qd, tau)) / (2.0 * h)),
+        );
+        out[1].set_column(
+            k,
+            &((gen::aba(q, &(qd + e), tau) - gen::aba(q, &(qd - e), tau)) / (2.0 * h)),
+        );
+        out[2].set_column(
+            k,
+            &((gen::aba(q, qd, &(tau + e)) - gen::aba(q, qd, &(tau - e))) / (2.0 * h)),
+        );
+    }
+    black_box(f0);
+    out
 }
 
 criterion_group!(benches, bench);

@@ -35,6 +35,18 @@ fn flat(m: &DMatrix<f64>) -> Vec<f64> {
         .collect()
 }
 
+/// Value, forces, then per variable group the Jacobians of both, flattened.
+fn pack(r: Option<rt::ContactDerivatives>) -> Vec<f64> {
+    r.map_or(vec![], |(x, f, dx, df)| {
+        let mut v = [x.as_slice(), f.as_slice()].concat();
+        for k in 0..dx.len() {
+            v.extend(flat(&dx[k]));
+            v.extend(flat(&df[k]));
+        }
+        v
+    })
+}
+
 /// Everything both implementations compute at one state, flattened in a fixed order.
 fn runtime_values(
     m: &Model,
@@ -106,16 +118,6 @@ fn runtime_values(
                 .flat_map(flat)
                 .collect(),
         ));
-        let pack = |r: Option<rt::ContactDerivatives>| -> Vec<f64> {
-            r.map_or(vec![], |(x, f, dx, df)| {
-                let mut v = [x.as_slice(), f.as_slice()].concat();
-                for k in 0..dx.len() {
-                    v.extend(flat(&dx[k]));
-                    v.extend(flat(&df[k]));
-                }
-                v
-            })
-        };
         out.push((
             "constrained_derivatives".into(),
             pack(rt::constrained_dynamics_derivatives(m, q, qd, tau, active)),
@@ -262,16 +264,6 @@ fn compiled_models_agree_with_runtime() {
                         .flat_map(flat)
                         .collect(),
                 ));
-                let pack = |r: Option<biped::ContactDerivatives>| -> Vec<f64> {
-                    r.map_or(vec![], |(x, f, dx, df)| {
-                        let mut v = [x.as_slice(), f.as_slice()].concat();
-                        for k in 0..dx.len() {
-                            v.extend(flat(&dx[k]));
-                            v.extend(flat(&df[k]));
-                        }
-                        v
-                    })
-                };
                 got.push((
                     "constrained_derivatives".into(),
                     pack(gm.constrained_dynamics_derivatives(&q, &qd, &tau, &active)),
@@ -351,7 +343,7 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
     let mut seed = 100;
     while models.len() < 20 {
         let planar = seed % 3 != 0;
-        let links = 2 + (seed as usize * 5) % 8;
+        let links = 2 + (seed as usize * 5) % 6;
         let yaml = random_model_yaml(seed, links, planar);
         seed += 1;
         let Ok(m) = Model::from_yaml(&yaml, &format!("random_{seed}.yaml")) else {

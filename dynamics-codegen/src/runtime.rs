@@ -197,6 +197,30 @@ pub type ContactDerivatives = (
     Vec<DMatrix<f64>>,
 );
 
+/// `base + Σ_r (M⁻¹Jᵀ)_r λ_r` followed by λ: the outputs whose tangents the contact and impulse
+/// derivatives report.
+fn with_lambda(mut base: Vec<Dual>, minv_jt: &[Vec<Dual>], lambda: Vec<Dual>) -> Vec<Dual> {
+    for (col, l) in minv_jt.iter().zip(&lambda) {
+        for (o, x) in base.iter_mut().zip(col) {
+            *o = *o + *x * *l;
+        }
+    }
+    base.extend(lambda);
+    base
+}
+
+/// Splits the value and Jacobians of [`with_lambda`]'s outputs into (x, λ) parts.
+fn split_derivatives(n: usize, value: Vec<Dual>, jac: Vec<DMatrix<f64>>) -> ContactDerivatives {
+    let value: Vec<f64> = value.iter().map(|d| d.v).collect();
+    let nr = value.len() - n;
+    (
+        DVector::from_column_slice(&value[..n]),
+        DVector::from_column_slice(&value[n..]),
+        jac.iter().map(|j| j.rows(0, n).into_owned()).collect(),
+        jac.iter().map(|j| j.rows(n, nr).into_owned()).collect(),
+    )
+}
+
 pub fn constrained_dynamics_derivatives(
     model: &Model,
     q: &[f64],
@@ -211,27 +235,13 @@ pub fn constrained_dynamics_derivatives(
         let art = aba::articulated(model, &fr);
         let t = contact::contact_terms(model, &fr, &art, qd, tau);
         let lambda = contact::solve_active_generic(&t.op.omega, &t.rhs, &rows);
-        let mut out = t.qdd_free.clone();
-        for (col, l) in t.op.minv_jt.iter().zip(&lambda) {
-            for (o, x) in out.iter_mut().zip(col) {
-                *o = *o + *x * *l;
-            }
-        }
-        out.extend(lambda);
-        out
+        with_lambda(t.qdd_free, &t.op.minv_jt, lambda)
     };
-    let value: Vec<f64> = f(&seed(q, None), &seed(qd, None), &seed(tau, None))
-        .iter()
-        .map(|d| d.v)
-        .collect();
-    let jac = jacobians(model.nq, [q, qd, tau], &[0, 1, 2], &f);
-    let n = model.nq;
-    let nr = value.len() - n;
-    Some((
-        DVector::from_column_slice(&value[..n]),
-        DVector::from_column_slice(&value[n..]),
-        jac.iter().map(|j| j.rows(0, n).into_owned()).collect(),
-        jac.iter().map(|j| j.rows(n, nr).into_owned()).collect(),
+    let value = f(&seed(q, None), &seed(qd, None), &seed(tau, None));
+    Some(split_derivatives(
+        model.nq,
+        value,
+        jacobians(model.nq, [q, qd, tau], &[0, 1, 2], &f),
     ))
 }
 
@@ -249,26 +259,12 @@ pub fn impulse_derivatives(
         let art = aba::articulated(model, &fr);
         let t = impulse::impulse_terms(model, &fr, &art, qd);
         let lambda = contact::solve_active_generic(&t.op.omega, &t.rhs, &rows);
-        let mut out = qd.to_vec();
-        for (col, l) in t.op.minv_jt.iter().zip(&lambda) {
-            for (o, x) in out.iter_mut().zip(col) {
-                *o = *o + *x * *l;
-            }
-        }
-        out.extend(lambda);
-        out
+        with_lambda(qd.to_vec(), &t.op.minv_jt, lambda)
     };
-    let value: Vec<f64> = f(&seed(q, None), &seed(qd, None), &seed(qd, None))
-        .iter()
-        .map(|d| d.v)
-        .collect();
-    let jac = jacobians(model.nq, [q, qd, qd], &[0, 1], &f);
-    let n = model.nq;
-    let nr = value.len() - n;
-    Some((
-        DVector::from_column_slice(&value[..n]),
-        DVector::from_column_slice(&value[n..]),
-        jac.iter().map(|j| j.rows(0, n).into_owned()).collect(),
-        jac.iter().map(|j| j.rows(n, nr).into_owned()).collect(),
+    let value = f(&seed(q, None), &seed(qd, None), &seed(qd, None));
+    Some(split_derivatives(
+        model.nq,
+        value,
+        jacobians(model.nq, [q, qd, qd], &[0, 1], &f),
     ))
 }

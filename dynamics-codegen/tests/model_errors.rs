@@ -304,8 +304,12 @@ fn mutated_yaml_never_panics() {
             }
         }
         let y: String = text.iter().collect();
+        // the derivative generator too, on every tenth accepted mutant (it is the slow part)
+        let options = dynamics_codegen::Options {
+            derivatives: round % 10 == 0,
+        };
         let result = std::panic::catch_unwind(|| match Model::from_yaml(&y, "fuzz.yaml") {
-            Ok(m) => dynamics_codegen::generate_module(&m, "fuzz", &y)
+            Ok(m) => dynamics_codegen::generate_module_with(&m, "fuzz", &y, options)
                 .map(|_| ())
                 .map_err(|e| e.to_string()),
             Err(e) => {

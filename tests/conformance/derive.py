@@ -42,7 +42,8 @@ def rpy(r, p, y):
 
 
 def num(x):
-    return sp.nsimplify(x, rational=True) if isinstance(x, float) else sp.Integer(x)
+    # 40-digit floats: exact enough, and they fold (sin(0.1) becomes a number, not a symbol)
+    return sp.Float(repr(x), 40) if isinstance(x, float) else sp.Integer(x)
 
 
 def vec(v, planar):
