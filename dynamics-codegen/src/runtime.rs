@@ -137,15 +137,13 @@ pub fn impulse(
 
 use crate::dual::{seed, Dual};
 
+/// A function of (q, q̇, τ) in dual numbers.
+type DualFn<'a> = dyn Fn(&[Dual], &[Dual], &[Dual]) -> Vec<Dual> + 'a;
+
 /// Runs `f` once per input entry of the groups selected by `wrt` (0 = q, 1 = q̇, 2 = τ) with that
 /// entry's tangent seeded, and returns the tangents of its outputs as one matrix per group
 /// (rows = outputs, columns = entries).
-fn jacobians(
-    n: usize,
-    inputs: [&[f64]; 3],
-    groups: &[usize],
-    f: &dyn Fn(&[Dual], &[Dual], &[Dual]) -> Vec<Dual>,
-) -> Vec<DMatrix<f64>> {
+fn jacobians(n: usize, inputs: [&[f64]; 3], groups: &[usize], f: &DualFn) -> Vec<DMatrix<f64>> {
     groups
         .iter()
         .map(|&g| {
