@@ -245,7 +245,7 @@ fn conformance_cases() {
             .into_iter()
             .map(|d| (module_name("conformance_", &d), d))
             .collect();
-    assert!(dirs.len() >= 2, "the project's own cases are missing");
+    assert!(dirs.len() >= 5, "the project's own cases are missing");
     if let Some(user) = std::env::var_os("BIPED_CONFORMANCE_DIR") {
         let user = PathBuf::from(user);
         let found = case_dirs(&user);

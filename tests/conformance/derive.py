@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
 """Independent derivation of the conformance cases (DESIGN.md §3).
 
-Nothing here shares code or method with the Rust project: the YAML is read by PyYAML, the
-kinematics are homogeneous transforms built in sympy, the dynamics come from Lagrange's equations
-(M from the link Jacobians, h from the derivative of the Lagrangian), contact forces and impulses
-from an explicit KKT solve, all evaluated in 40-digit mpmath arithmetic.
+Nothing here shares code or method with the Rust project: the YAML is read by PyYAML, the link
+poses are homogeneous transforms built in sympy (then evaluated in 80-digit mpmath arithmetic),
+and the dynamics come from Lagrange's equations: M(q) = Σ m Jvᵀ Jv + Jωᵀ I Jω from the link
+Jacobians, h from the Christoffel symbols of M and the gradient of V, contact Jacobians and
+drifts from the contact points' positions — every derivative by central differences at 80 digits
+(nested steps of 1e-25, 1e-15, 1e-8, so each level keeps ≥ 15 correct digits) — and contact forces
+and impulses from an explicit KKT solve.
 
     python3 tests/conformance/derive.py tests/conformance/<case>    # rewrites <case>/cases.json
 
@@ -20,7 +23,7 @@ import mpmath as mp
 import sympy as sp
 import yaml
 
-mp.mp.dps = 40
+mp.mp.dps = 80
 
 
 def rot_z(a):
@@ -42,8 +45,8 @@ def rpy(r, p, y):
 
 
 def num(x):
-    # 40-digit floats: exact enough, and they fold (sin(0.1) becomes a number, not a symbol)
-    return sp.Float(repr(x), 40) if isinstance(x, float) else sp.Integer(x)
+    # exact rationals: the decimal in the file is the value meant
+    return sp.Rational(repr(x)) if isinstance(x, float) else sp.Integer(x)
 
 
 def vec(v, planar):
@@ -92,6 +95,17 @@ def inertia_of(link, planar):
     return m, com, I
 
 
+def diff(f, x, k, h):
+    """Central difference of f (numbers or mp matrices) along entry k of x."""
+    xp, xm = list(x), list(x)
+    xp[k] += h
+    xm[k] -= h
+    return (f(xp) - f(xm)) / (2 * h)
+
+
+H1, H2, H3 = mp.mpf("1e-25"), mp.mpf("1e-15"), mp.mpf("1e-8")
+
+
 def derive(case_dir):
     model = yaml.safe_load((case_dir / "model.yaml").read_text())
     planar = model.get("planar", False)
@@ -100,14 +114,12 @@ def derive(case_dir):
     moving = [l for l in links if l["joint"]["type"] != "fixed"]
     n = len(moving)
     q = sp.symbols(f"q0:{n}")
-    qd = sp.symbols(f"qd0:{n}")
     dof = {l["name"]: i for i, l in enumerate(moving)}
-    g = vec(model["gravity"], planar)
-
+    g = mp.matrix([mp.mpf(sp.Rational(repr(float(x)))) for x in model["gravity"]] + ([0] if planar else []))
     pose = {}
 
     def world(name):
-        """(R, p) of the link frame in the world."""
+        """(R, p) of the link frame in the world, symbolic in q."""
         if name in pose:
             return pose[name]
         l = by_name[name]
@@ -138,118 +150,126 @@ def derive(case_dir):
         pose[name] = (R, p)
         return pose[name]
 
-    qv = sp.Matrix(q)
-    qdv = sp.Matrix(qd)
-    M = sp.zeros(n, n)
-    T = 0
-    V = 0
+    lam = lambda e: sp.lambdify([q], e, modules="mpmath")
+    bodies = []
     for l in links:
         m, com, Ic = inertia_of(l, planar)
         if m == 0:
             continue
         R, p = world(l["name"])
-        c = p + R * com
-        Jv = c.jacobian(qv)
-        # angular velocity: ω× = Ṙ Rᵀ
-        Rdot = sp.zeros(3, 3)
-        for k in range(n):
-            Rdot += sp.diff(R, q[k]) * qd[k]
-        W = Rdot * R.T
-        w = sp.Matrix([W[2, 1], W[0, 2], W[1, 0]])
-        Jw = w.jacobian(qdv)
-        Iw = R * Ic * R.T
-        M += m * Jv.T * Jv + Jw.T * Iw * Jw
-        V += -m * (g.T * c)[0]
-    M = M.applyfunc(sp.simplify) if n <= 3 else M
-    T = (qdv.T * M * qdv)[0] / 2
-    # Lagrange: M q̈ + h = τ with h = (∂(M q̇)/∂q) q̇ − ∂T/∂q + ∂V/∂q
-    Mqd = M * qdv
-    h = Mqd.jacobian(qv) * qdv - sp.Matrix([sp.diff(T, qk) for qk in q]) + sp.Matrix([sp.diff(V, qk) for qk in q])
+        bodies.append((mp.mpf(m), lam(p + R * com), lam(R), mp.matrix(Ic.tolist())))
     contacts = model.get("contacts", [])
     dim = 2 if planar else 3
-    cpos, cjac, cdrift = {}, {}, {}
+    cpoint = {}
     for c in contacts:
         R, p = world(c["link"])
-        x = (p + R * vec(c["point"], planar))[:dim, :]
-        J = x.jacobian(qv)
-        drift = (J * qdv).jacobian(qv) * qdv
-        cpos[c["name"]], cjac[c["name"]], cdrift[c["name"]] = x, J, drift
-    # ∂M/∂q_k and ∂h/∂q, ∂h/∂q̇ for the q̈ Jacobian
-    dM = [sp.diff(M, qk) for qk in q]
-    dh_dq = h.jacobian(qv)
-    dh_dqd = h.jacobian(qdv)
+        cpoint[c["name"]] = lam((p + R * vec(c["point"], planar))[:dim, :])
 
-    syms = list(q) + list(qd)
-    lam = lambda e: sp.lambdify(syms, e, modules="mpmath")
-    fM, fh, fT, fV = lam(M), lam(h), lam(T), lam(V)
-    fdM = [lam(d) for d in dM]
-    fdhq, fdhqd = lam(dh_dq), lam(dh_dqd)
-    fc = {k: (lam(cpos[k]), lam(cjac[k]), lam(cdrift[k])) for k in cpos}
+    def mass_matrix(x):
+        M = mp.zeros(n, n)
+        for m, fc, fR, Ic in bodies:
+            Jv = mp.zeros(3, n)
+            Jw = mp.zeros(3, n)
+            R = mp.matrix(fR(x))
+            for k in range(n):
+                dc = diff(lambda y: mp.matrix(fc(y)), x, k, H1)
+                W = diff(lambda y: mp.matrix(fR(y)), x, k, H1) * R.T  # [ω_k]×
+                for r in range(3):
+                    Jv[r, k] = dc[r]
+                Jw[0, k], Jw[1, k], Jw[2, k] = W[2, 1], W[0, 2], W[1, 0]
+            M += m * (Jv.T * Jv) + Jw.T * (R * Ic * R.T) * Jw
+        return M
+
+    def potential(x):
+        return sum(-m * (g.T * mp.matrix(fc(x)))[0] for m, fc, _, _ in bodies)
+
+    def bias(x, v):
+        # h_i = Σ_jk (∂M_ij/∂q_k − ½ ∂M_jk/∂q_i) v_j v_k + ∂V/∂q_i
+        dM = [diff(mass_matrix, x, k, H2) for k in range(n)]
+        h = mp.zeros(n, 1)
+        for i in range(n):
+            acc = diff(potential, x, i, H2)
+            for j in range(n):
+                for k in range(n):
+                    acc += (dM[k][i, j] - dM[i][j, k] / 2) * v[j] * v[k]
+            h[i] = acc
+        return h
+
+    def forward(x, v, t):
+        return mp.lu_solve(mass_matrix(x), mp.matrix(t) - bias(x, v))
 
     spec = json.loads((case_dir / "states.json").read_text())
     rng = random.Random(spec.get("seed", 1))
     out = []
+    tolist = lambda v: [float(v[i]) for i in range(v.rows)]
+    tomat = lambda A: [[float(A[i, j]) for j in range(A.cols)] for i in range(A.rows)]
     for st in spec["states"]:
         qs = st.get("q") or [round(rng.uniform(-1.2, 1.2), 6) for _ in range(n)]
         qds = st.get("qd") or [round(rng.uniform(-2, 2), 6) for _ in range(n)]
         taus = st.get("tau") or [round(rng.uniform(-10, 10), 6) for _ in range(n)]
-        args = [mp.mpf(x) for x in qs + qds]
-        Mn = mp.matrix(fM(*args))
-        hn = mp.matrix(fh(*args))
-        tau = mp.matrix(taus)
+        x = [mp.mpf(sp.Rational(repr(float(a)))) for a in qs]
+        v = [mp.mpf(sp.Rational(repr(float(a)))) for a in qds]
+        t = [mp.mpf(sp.Rational(repr(float(a)))) for a in taus]
+        Mn = mass_matrix(x)
+        hn = bias(x, v)
+        tau = mp.matrix(t)
         qdd = mp.lu_solve(Mn, tau - hn)
-        tolist = lambda v: [float(v[i]) for i in range(v.rows)]
-        tomat = lambda A: [[float(A[i, j]) for j in range(A.cols)] for i in range(A.rows)]
+        vm = mp.matrix(v)
         exp = {
             "mass_matrix": tomat(Mn),
             "bias": tolist(hn),
             "qdd": tolist(qdd),
-            "kinetic_energy": float(fT(*args)),
-            "potential_energy": float(fV(*args)),
+            "kinetic_energy": float((vm.T * Mn * vm)[0] / 2),
+            "potential_energy": float(potential(x)),
         }
-        # q̈ Jacobians: ∂q̈/∂q_k = −M⁻¹ (∂M/∂q_k q̈ + ∂h/∂q_k), ∂q̈/∂q̇ = −M⁻¹ ∂h/∂q̇, ∂q̈/∂τ = M⁻¹
-        Minv = Mn ** -1
-        dhq = mp.matrix(fdhq(*args))
-        dq = mp.matrix(n, n)
+        # q̈ Jacobians by differences of the whole forward map
+        jq = mp.zeros(n, n)
+        jv = mp.zeros(n, n)
         for k in range(n):
-            col = -(Minv * (mp.matrix(fdM[k](*args)) * qdd + dhq[:, k]))
+            cq = diff(lambda y: forward(y, v, t), x, k, H3)
+            cv = diff(lambda y: forward(x, y, t), v, k, H3)
             for i in range(n):
-                dq[i, k] = col[i]
-        exp["qdd_jacobian"] = {"q": tomat(dq), "qd": tomat(-(Minv * mp.matrix(fdhqd(*args)))), "tau": tomat(Minv)}
+                jq[i, k], jv[i, k] = cq[i], cv[i]
+        exp["qdd_jacobian"] = {"q": tomat(jq), "qd": tomat(jv), "tau": tomat(Mn ** -1)}
         if contacts:
             exp["contacts"] = {}
-            for k, (fp, fj, fd) in fc.items():
-                exp["contacts"][k] = {"position": tolist(mp.matrix(fp(*args))), "jacobian": tomat(mp.matrix(fj(*args))), "drift": tolist(mp.matrix(fd(*args)))}
+            jac, drift = {}, {}
+            for name, fp in cpoint.items():
+                P = lambda y: mp.matrix(fp(y))
+                J = mp.zeros(dim, n)
+                for k in range(n):
+                    col = diff(P, x, k, H1)
+                    for r in range(dim):
+                        J[r, k] = col[r]
+                # J̇ q̇ = d²/ds² x(q + s q̇) at s = 0
+                s = H1
+                xp = [a + s * b for a, b in zip(x, v)]
+                xm = [a - s * b for a, b in zip(x, v)]
+                d = (P(xp) - 2 * P(x) + P(xm)) / (s * s)
+                jac[name], drift[name] = J, d
+                exp["contacts"][name] = {"position": tolist(P(x)), "jacobian": tomat(J), "drift": tolist(d)}
             active = st.get("active", [c["name"] for c in contacts])
-            J = mp.matrix(len(active) * dim, n)
-            drift = mp.matrix(len(active) * dim, 1)
-            for a, name in enumerate(active):
-                Ja = mp.matrix(fc[name][1](*args))
-                da = mp.matrix(fc[name][2](*args))
-                for r in range(dim):
-                    drift[a * dim + r] = da[r]
-                    for col in range(n):
-                        J[a * dim + r, col] = Ja[r, col]
             m = len(active) * dim
-            K = mp.matrix(n + m, n + m)
+            K = mp.zeros(n + m, n + m)
             for i in range(n):
                 for j in range(n):
                     K[i, j] = Mn[i, j]
-            for r in range(m):
-                for col in range(n):
-                    K[n + r, col] = J[r, col]
-                    K[col, n + r] = -J[r, col]
-            rhs = mp.matrix(n + m, 1)
+            for a, name in enumerate(active):
+                for r in range(dim):
+                    for col in range(n):
+                        K[n + a * dim + r, col] = jac[name][r, col]
+                        K[col, n + a * dim + r] = -jac[name][r, col]
+            split = lambda sol: [[float(sol[n + a * dim + r]) for r in range(dim)] for a in range(len(active))]
+            rhs = mp.zeros(n + m, 1)
             for i in range(n):
                 rhs[i] = tau[i] - hn[i]
-            for r in range(m):
-                rhs[n + r] = -drift[r]
+            for a, name in enumerate(active):
+                for r in range(dim):
+                    rhs[n + a * dim + r] = -drift[name][r]
             sol = mp.lu_solve(K, rhs)
-            split = lambda s: [[float(s[n + a * dim + r]) for r in range(dim)] for a in range(len(active))]
             exp["constrained"] = {"active": active, "qdd": [float(sol[i]) for i in range(n)], "forces": split(sol)}
-            qdm = mp.matrix(qds)
-            rhs = mp.matrix(n + m, 1)
-            Mq = Mn * qdm
+            rhs = mp.zeros(n + m, 1)
+            Mq = Mn * vm
             for i in range(n):
                 rhs[i] = Mq[i]
             sol = mp.lu_solve(K, rhs)
