@@ -83,6 +83,10 @@ pub fn compile_file_with(
     Ok((model, code))
 }
 
+/// Generated statements beyond which a build warns (rustc needs about 0.1 ms per statement in
+/// release at this size, and more as functions grow).
+const LARGE_MODULE: usize = 20_000;
+
 /// One compiled model, as reported by [`Builder::compile`].
 #[derive(Debug, Clone)]
 pub struct Compiled {
@@ -188,6 +192,14 @@ impl Builder {
                         path.display()
                     ),
                 });
+            }
+            let statements = code.matches("let ").count();
+            if self.cargo_directives && statements > LARGE_MODULE {
+                println!(
+                    "cargo:warning={}: the generated module has {statements} statements and will take long to compile{}",
+                    path.display(),
+                    if self.options.derivatives { "; Builder::derivatives(false) leaves out the derivative functions" } else { "" }
+                );
             }
             let output = out_dir.join(format!("{module}.rs"));
             write_if_changed(&output, &code)?;
