@@ -93,6 +93,12 @@ pub fn evaluate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Valu
     out.insert("kinetic_energy".into(), json!(model.kinetic_energy(q, &qd)));
     out.insert("potential_energy".into(), json!(model.potential_energy(q)));
     out.insert("center_of_mass".into(), vec_json(&model.center_of_mass(q)));
+    if let Some((_, d)) = model.aba_derivatives(q, &qd, &tau) {
+        out.insert(
+            "qdd_jacobian".into(),
+            json!({ "q": mat_json(&d[0]), "qd": mat_json(&d[1]), "tau": mat_json(&d[2]) }),
+        );
+    }
     let names = model.contact_names();
     if !names.is_empty() {
         let pos = model.contact_positions(q);

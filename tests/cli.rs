@@ -1,0 +1,85 @@
+//! The `biped` command line: the main job's output, and clear errors with a non-zero exit.
+
+use std::process::Command;
+
+fn biped(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_biped"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn dynamics_prints_the_conformance_keys() {
+    let (ok, out, err) = biped(&["dynamics"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let e = &v["expect"];
+    for key in [
+        "mass_matrix",
+        "bias",
+        "qdd",
+        "kinetic_energy",
+        "potential_energy",
+        "contacts",
+        "constrained",
+        "impact",
+        "qdd_jacobian",
+    ] {
+        assert!(!e[key].is_null(), "missing {key}");
+    }
+    // the pinned stance foot cannot move, so by default only the swing foot is held
+    assert_eq!(
+        e["constrained"]["active"],
+        serde_json::json!(["swing_foot"])
+    );
+    assert_eq!(e["mass_matrix"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn states_file_in_the_conformance_format_is_accepted() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/conformance/double_pendulum/cases.json"
+    );
+    let (ok, out, err) = biped(&[
+        "dynamics",
+        "--model",
+        "conformance_double_pendulum",
+        "--states",
+        path,
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn bad_input_gives_a_clear_error_and_a_nonzero_exit() {
+    for (args, needle) in [
+        (
+            vec!["dynamics", "--q", "1,2"],
+            "`q` has 2 entries, model `five_link_biped` has 5 joints",
+        ),
+        (vec!["dynamics", "--model", "nope"], "unknown model `nope`"),
+        (
+            vec!["dynamics", "--active", "left_foot"],
+            "unknown contact `left_foot`",
+        ),
+        (
+            vec!["dynamics", "--states", "/nonexistent.json"],
+            "/nonexistent.json",
+        ),
+        (vec!["dynamics", "--q", "1,2,x,4,5"], "invalid value"),
+    ] {
+        let (ok, out, err) = biped(&args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(out.is_empty(), "{args:?} printed output");
+        assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
+    }
+}
