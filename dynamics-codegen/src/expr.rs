@@ -182,6 +182,12 @@ impl Add for Expr {
             (_, Some(0.0)) => return a,
             _ => {}
         }
+        // gather constants: c + (d + x) = (c + d) + x, c + (x − d) = (c − d) + x
+        for (c, other) in [(a, b), (b, a)] {
+            if let (Some(cv), Some((dv, x))) = (c.value(), other.constant_term()) {
+                return Expr::constant(cv + dv) + x;
+            }
+        }
         if let Some(nb) = b.neg_of() {
             return a - nb;
         }
@@ -190,6 +196,21 @@ impl Add for Expr {
         }
         let (a, b) = Expr::ordered(a, b);
         Expr::make(Node::Add(a, b))
+    }
+}
+
+impl Expr {
+    /// `(d, x)` when this node is `d + x` or `x − d` (as `−d + x`) with a constant d.
+    fn constant_term(self) -> Option<(f64, Expr)> {
+        match self.node() {
+            Node::Add(p, q) => match (p.value(), q.value()) {
+                (Some(d), None) => Some((d, q)),
+                (None, Some(d)) => Some((d, p)),
+                _ => None,
+            },
+            Node::Sub(p, q) => q.value().filter(|_| p.value().is_none()).map(|d| (-d, p)),
+            _ => None,
+        }
     }
 }
 
@@ -206,6 +227,10 @@ impl Sub for Expr {
             (_, Some(0.0)) => return a,
             (_, Some(y)) if y < 0.0 => return a + Expr::constant(-y),
             _ => {}
+        }
+        // (d + x) − c = (d − c) + x
+        if let (Some(cv), Some((dv, x))) = (b.value(), a.constant_term()) {
+            return Expr::constant(dv - cv) + x;
         }
         if let Some(nb) = b.neg_of() {
             return a + nb;
@@ -366,6 +391,22 @@ mod tests {
         assert!(matches!(g.node(b), Node::Add(p, q) if p == q));
         assert_eq!(g.constant_value(c), Some(0.0));
         assert_eq!(g.node(d), Node::Input(0));
+    }
+
+    #[test]
+    fn gathers_constants_of_sums() {
+        let ((a, b), g) = record(|| {
+            let x = Expr::input("x", "x");
+            let a = (Expr::constant(20.0) + x) - Expr::constant(16.0); // 4 + x
+            let b = Expr::constant(1.0) + (x - Expr::constant(3.0)); // −2 + x
+            (a, b)
+        });
+        let consts = |p: Expr, q: Expr| [g.constant_value(p), g.constant_value(q)];
+        assert!(
+            matches!(g.node(a), Node::Add(p, q) if consts(p, q).contains(&Some(4.0))),
+            "one addition of 4"
+        );
+        assert!(matches!(g.node(b), Node::Sub(_, q) if g.constant_value(q) == Some(2.0)));
     }
 
     #[test]
