@@ -188,6 +188,12 @@ impl Add for Expr {
                 return Expr::constant(cv + dv) + x;
             }
         }
+        // x + (−c) is written x − c
+        match (a.value(), b.value()) {
+            (Some(c), _) if c < 0.0 => return Expr::make(Node::Sub(b, Expr::constant(-c))),
+            (_, Some(c)) if c < 0.0 => return Expr::make(Node::Sub(a, Expr::constant(-c))),
+            _ => {}
+        }
         if let Some(nb) = b.neg_of() {
             return a - nb;
         }
