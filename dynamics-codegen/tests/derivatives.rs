@@ -40,6 +40,17 @@ fn fd(x: &[f64], f: &dyn Fn(&[f64]) -> DVector<f64>) -> DMatrix<f64> {
     DMatrix::from_fn(cols[0].len(), x.len(), |r, c| cols[c][r])
 }
 
+/// [a; b]: the Jacobians of (q̈ or q̇⁺) above those of the forces or impulses.
+fn stacked(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(a.nrows() + b.nrows(), a.ncols(), |r, c| {
+        if r < a.nrows() {
+            a[(r, c)]
+        } else {
+            b[(r - a.nrows(), c)]
+        }
+    })
+}
+
 fn close(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) {
     let scale = want.amax().max(1.0);
     let err = (got - want).amax() / scale;
@@ -140,13 +151,7 @@ fn contact_and_impulse_derivatives_match_finite_differences() {
                     .unwrap()
                 };
                 let want = fd(x, &f);
-                let got = DMatrix::from_fn(want.nrows(), m.nq, |r, c| {
-                    if r < m.nq {
-                        dx[k][(r, c)]
-                    } else {
-                        df[k][(r - m.nq, c)]
-                    }
-                });
+                let got = stacked(&dx[k], &df[k]);
                 close(&format!("{} constrained ∂/∂{name}", m.name), &got, &want);
             }
             let (_, _, dx, df) = rt::impulse_derivatives(&m, &q, &qd, &active).unwrap();
@@ -157,13 +162,7 @@ fn contact_and_impulse_derivatives_match_finite_differences() {
                     stack(rt::impulse_derivatives(&m, &a[0], &a[1], &active)).unwrap()
                 };
                 let want = fd(x, &f);
-                let got = DMatrix::from_fn(want.nrows(), m.nq, |r, c| {
-                    if r < m.nq {
-                        dx[k][(r, c)]
-                    } else {
-                        df[k][(r - m.nq, c)]
-                    }
-                });
+                let got = stacked(&dx[k], &df[k]);
                 close(&format!("{} impulse ∂/∂{name}", m.name), &got, &want);
             }
             checked += 1;
