@@ -455,23 +455,17 @@ pub fn generate_module_with(
         Literal::usize_unsuffixed(nl),
     );
     let g = model.gravity;
-    let gvec: Vec<Literal> = g[..dim]
-        .iter()
-        .map(|x| Literal::f64_unsuffixed(*x))
-        .collect();
     let gtok: Vec<TokenStream> = g[..dim]
         .iter()
-        .zip(&gvec)
-        .map(|(x, l)| {
+        .map(|x| {
+            let l = Literal::f64_unsuffixed(x.abs());
             if *x < 0.0 {
-                let l = Literal::f64_unsuffixed(-x);
                 quote! { -#l }
             } else {
                 quote! { #l }
             }
         })
         .collect();
-    let _ = gvec;
     let planar = model.planar;
     let name = &model.name;
     let source = &model.source;

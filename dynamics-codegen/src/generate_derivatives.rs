@@ -198,13 +198,7 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
             let out = fg(&t.op, &t.rhs, &t.qdd_free, &l);
             let vars: Vec<Expr> = q.iter().chain(&qd).chain(&tau).copied().collect();
             let jac = jacobian(&out, &vars);
-            let mut flat = Vec::new();
-            for g in 0..3 {
-                for row in &jac {
-                    flat.extend_from_slice(&row[g * m.nq..(g + 1) * m.nq]);
-                }
-            }
-            flat
+            blocks(&jac, 3, m.nq)
         }),
         finish: Box::new(move |outs, zero| partial_tail(outs, zero, &["q", "qd", "tau"], quote! { ContactPartials })),
     });
@@ -223,13 +217,7 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
             let out = fg(&t.op, &t.rhs, &qd, &l);
             let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
             let jac = jacobian(&out, &vars);
-            let mut flat = Vec::new();
-            for g in 0..2 {
-                for row in &jac {
-                    flat.extend_from_slice(&row[g * m.nq..(g + 1) * m.nq]);
-                }
-            }
-            flat
+            blocks(&jac, 2, m.nq)
         }),
         finish: Box::new(move |outs, zero| partial_tail(outs, zero, &["q", "qd"], quote! { ImpulsePartials })),
     });
