@@ -286,7 +286,7 @@ fn compiled_models_agree_with_runtime() {
 /// prints one line of numbers per quantity (or `none`).
 fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
     let mut s = String::from("use nalgebra::SVector;\n#[allow(dead_code)] // a binary uses only part of each generated module\nmod models;\nfn p(x: &[f64]) {\n    let v: Vec<String> = x.iter().map(|a| format!(\"{a:e}\")).collect();\n    println!(\"{}\", v.join(\" \"));\n}\n");
-    s += "fn pm<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) {\n    let mut v = Vec::new();\n    for r in 0..R {\n        for c in 0..C {\n            v.push(m[(r, c)]);\n        }\n    }\n    p(&v);\n}\n";
+    s += "/// Entries of a matrix, row by row.\nfn rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> Vec<f64> {\n    (0..R).flat_map(|r| (0..C).map(move |c| m[(r, c)])).collect()\n}\nfn pm<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) {\n    p(&rows(m));\n}\n";
     let fmt = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:?}"))
@@ -320,12 +320,11 @@ fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
             s += "        match m::constrained_dynamics(&q, &qd, &tau, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
             s += "        match m::impulse(&q, &qd, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
         }
-        s += "        let d = m::aba_derivatives(&q, &qd, &tau);\n        let mut v = Vec::new();\n        for x in [&d.dq, &d.dqd, &d.dtau] {\n            for r in 0..m::NQ {\n                for c in 0..m::NQ {\n                    v.push(x[(r, c)]);\n                }\n            }\n        }\n        p(&v);\n";
+        s += "        let d = m::aba_derivatives(&q, &qd, &tau);\n        p(&[rows(&d.dq), rows(&d.dqd), rows(&d.dtau)].concat());\n";
         if nc > 0 {
-            s += "        let (a, b) = m::contact_drift_derivatives(&q, &qd);\n        let mut v = Vec::new();\n        for x in [&a, &b] {\n            for r in 0..m::NR {\n                for c in 0..m::NQ {\n                    v.push(x[(r, c)]);\n                }\n            }\n        }\n        p(&v);\n";
-            s += "        let rows = |v: &mut Vec<f64>, x: &dyn Fn(usize, usize) -> f64, r: usize| {\n            for i in 0..r {\n                for c in 0..m::NQ {\n                    v.push(x(i, c));\n                }\n            }\n        };\n";
-            s += "        match m::constrained_dynamics_derivatives(&q, &qd, &tau, active) {\n            Some(d) => {\n                let mut v = [d.qdd.as_slice(), d.forces.as_slice()].concat();\n                for (a, b) in [(&d.dqdd_dq, &d.dforces_dq), (&d.dqdd_dqd, &d.dforces_dqd), (&d.dqdd_dtau, &d.dforces_dtau)] {\n                    rows(&mut v, &|i, c| a[(i, c)], m::NQ);\n                    rows(&mut v, &|i, c| b[(i, c)], m::NR);\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
-            s += "        match m::impulse_derivatives(&q, &qd, active) {\n            Some(d) => {\n                let mut v = [d.qd_plus.as_slice(), d.impulses.as_slice()].concat();\n                for (a, b) in [(&d.dqd_plus_dq, &d.dimpulses_dq), (&d.dqd_plus_dqd, &d.dimpulses_dqd)] {\n                    rows(&mut v, &|i, c| a[(i, c)], m::NQ);\n                    rows(&mut v, &|i, c| b[(i, c)], m::NR);\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
+            s += "        let (a, b) = m::contact_drift_derivatives(&q, &qd);\n        p(&[rows(&a), rows(&b)].concat());\n";
+            s += "        match m::constrained_dynamics_derivatives(&q, &qd, &tau, active) {\n            Some(d) => {\n                let mut v = [d.qdd.as_slice(), d.forces.as_slice()].concat();\n                for (a, b) in [(&d.dqdd_dq, &d.dforces_dq), (&d.dqdd_dqd, &d.dforces_dqd), (&d.dqdd_dtau, &d.dforces_dtau)] {\n                    v.extend(rows(a));\n                    v.extend(rows(b));\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
+            s += "        match m::impulse_derivatives(&q, &qd, active) {\n            Some(d) => {\n                let mut v = [d.qd_plus.as_slice(), d.impulses.as_slice()].concat();\n                for (a, b) in [(&d.dqd_plus_dq, &d.dimpulses_dq), (&d.dqd_plus_dqd, &d.dimpulses_dqd)] {\n                    v.extend(rows(a));\n                    v.extend(rows(b));\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
         }
         s += "    }\n}\n";
         writeln!(calls, "    run_{module}();").unwrap();
