@@ -1,3 +1,20 @@
-//! Model-agnostic nonlinear programming: the NLP interface, a sparse SQP on faer's LDLᵀ, and
-//! direct collocation (Hermite–Simpson, trapezoidal) over multi-phase problems. It knows nothing
-//! of robots. Its contents arrive with the SQP and collocation issues.
+//! Model-agnostic nonlinear programming: a sparse SQP solver (and direct collocation on top).
+//!
+//! - [`nlp`]: the problem interface (bounds, sparse Jacobian, optional exact Hessian).
+//! - [`sqp`]: the SQP driver — ℓ1 merit line search, second-order correction, KKT tests, log.
+//! - [`qp_interior_point`]: the elastic QP subproblem, Mehrotra predictor–corrector.
+//! - [`kkt`] / [`ldlt`]: the sparse KKT system and faer's LDLᵀ with inertia.
+//! - [`bfgs`]: damped (block) BFGS when no exact Hessian is given.
+//! - [`scaling`]: gradient-based scaling and timed, checked evaluations.
+//! - [`derivative_check`]: finite-difference test of user derivatives.
+pub mod bfgs;
+pub mod derivative_check;
+pub mod kkt;
+pub mod ldlt;
+pub mod nlp;
+pub mod qp_interior_point;
+pub mod scaling;
+pub mod sqp;
+
+pub use nlp::{EvalError, EvalResult, Nlp};
+pub use sqp::{solve, solve_with_observer, IterationInfo, SolveResult, SqpOptions, Status, Timings};

@@ -1,0 +1,784 @@
+//! Sequential quadratic programming with an ℓ1 exact-penalty line search.
+//!
+//! Each iteration linearises the constraints, solves the elastic QP subproblem
+//! (`qp_interior_point.rs`) on the sparse KKT system with inertia correction, and accepts a step
+//! along the QP direction by Armijo backtracking on the merit function φ(x) = f(x) + π‖c(x)‖₁,
+//! trying a second-order correction (one extra back-solve with the QP's final factorisation)
+//! before backtracking a full step that increased the violation (the Maratos effect).
+//! Hessians are exact when the problem supplies them, otherwise damped block BFGS.
+//! Convergence is measured on the scaled KKT error as IPOPT does.
+
+use crate::bfgs::BlockBfgs;
+use crate::kkt::KktSystem;
+use crate::nlp::{EvalError, Nlp};
+use crate::qp_interior_point::{self, distance, inf_norm, Qp, QpOptions};
+use crate::scaling::Scaled;
+use std::fmt;
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone)]
+pub struct SqpOptions {
+    /// Scaled primal infeasibility tolerance (max constraint violation).
+    pub tol_primal: f64,
+    /// Scaled dual infeasibility (and complementarity) tolerance.
+    pub tol_dual: f64,
+    /// "Acceptable" tolerances, reached for `acceptable_iter` consecutive iterations.
+    pub acceptable_primal: f64,
+    pub acceptable_dual: f64,
+    pub acceptable_iter: usize,
+    pub max_iter: usize,
+    pub max_time: Duration,
+    /// 0 silent, 1 summary only, 2 iteration log (default), 3 and above: more detail.
+    pub print_level: u8,
+    /// Use the problem's exact Hessian when it offers one.
+    pub exact_hessian: bool,
+    /// Gradient-based scaling of objective and constraints.
+    pub scaling: bool,
+    /// |f| beyond this at a feasible point means the problem is unbounded.
+    pub unbounded_objective: f64,
+    pub qp: QpOptions,
+}
+
+impl Default for SqpOptions {
+    fn default() -> Self {
+        Self {
+            tol_primal: 1e-8,
+            tol_dual: 1e-6,
+            acceptable_primal: 1e-6,
+            acceptable_dual: 1e-4,
+            acceptable_iter: 15,
+            max_iter: 1000,
+            max_time: Duration::from_secs(3600),
+            print_level: 2,
+            exact_hessian: true,
+            scaling: true,
+            unbounded_objective: 1e20,
+            qp: QpOptions::default(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// KKT conditions met to the requested tolerances.
+    Solved,
+    /// Met to the acceptable tolerances for several iterations, not to the requested ones.
+    Acceptable,
+    /// Converged to a stationary point of the constraint violation that is not feasible.
+    Infeasible,
+    /// The objective decreases without bound on the feasible set.
+    Unbounded,
+    MaxIterations,
+    Timeout,
+    /// A callback failed (or returned NaN/∞) at the starting point or on every trial step.
+    EvaluationError,
+    /// The line search could not make progress from a point that is not optimal.
+    LineSearchFailed,
+}
+
+impl Status {
+    pub fn is_success(self) -> bool {
+        matches!(self, Status::Solved | Status::Acceptable)
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self {
+            Status::Solved => "Optimal solution found",
+            Status::Acceptable => "Solved to acceptable level",
+            Status::Infeasible => "Converged to a point of local infeasibility",
+            Status::Unbounded => "Problem appears unbounded (objective diverging)",
+            Status::MaxIterations => "Maximum number of iterations exceeded",
+            Status::Timeout => "Maximum wall time exceeded",
+            Status::EvaluationError => "Error in a user callback (invalid number or failure)",
+            Status::LineSearchFailed => "Line search failed: no acceptable step",
+        };
+        f.write_str(s)
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Timings {
+    pub total: Duration,
+    /// Inside the user's callbacks.
+    pub evaluation: Duration,
+    /// KKT assembly, factorisations and solves.
+    pub linear_algebra: Duration,
+}
+
+impl Timings {
+    pub fn other(&self) -> Duration {
+        self.total.saturating_sub(self.evaluation + self.linear_algebra)
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct SolveResult {
+    pub status: Status,
+    pub x: Vec<f64>,
+    /// Constraint multipliers y (L = f + yᵀc), unscaled.
+    pub y: Vec<f64>,
+    /// Bound multipliers z = z_L − z_U (∇f + Jᵀy − z = 0), unscaled.
+    pub z: Vec<f64>,
+    pub objective: f64,
+    /// Unscaled max constraint violation.
+    pub constraint_violation: f64,
+    /// Scaled KKT errors at the returned point.
+    pub inf_pr: f64,
+    pub inf_du: f64,
+    pub complementarity: f64,
+    pub iterations: usize,
+    pub qp_iterations: usize,
+    pub factorizations: usize,
+    pub timings: Timings,
+    /// The status with details (which callback failed, why the line search stopped, …).
+    pub message: String,
+}
+
+/// Per-iteration information handed to an observer (progress bars, custom logs).
+#[derive(Debug, Clone, Copy)]
+pub struct IterationInfo {
+    pub iter: usize,
+    pub objective: f64,
+    pub inf_pr: f64,
+    pub inf_du: f64,
+    pub step_norm: f64,
+    pub alpha: f64,
+    pub delta_w: f64,
+}
+
+/// Solves the NLP. The iteration log goes to stdout at `print_level ≥ 2`.
+pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SqpOptions) -> SolveResult {
+    solve_with_observer(nlp, options, &mut |_| {})
+}
+
+pub fn solve_with_observer<P: Nlp + ?Sized>(
+    nlp: &P,
+    opts: &SqpOptions,
+    observer: &mut dyn FnMut(&IterationInfo),
+) -> SolveResult {
+    let start = Instant::now();
+    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+    let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+    nlp.variable_bounds(&mut xl, &mut xu);
+    let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
+    nlp.constraint_bounds(&mut cl, &mut cu);
+    let mut x = vec![0.0; n];
+    nlp.initial_point(&mut x);
+    for j in 0..n {
+        x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
+    }
+
+    let jac_structure = nlp.jacobian_structure();
+    let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
+    let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
+    let mut bfgs = if exact {
+        None
+    } else {
+        Some(BlockBfgs::new(n, nlp.hessian_blocks()))
+    };
+    let hess_structure = match &bfgs {
+        Some(b) => b.structure(),
+        None => nlp.hessian_structure().unwrap(),
+    };
+    let mut sp = Scaled::new(nlp, jac_rows);
+    let mut run = Run {
+        n,
+        m,
+        opts,
+        start,
+        linear_algebra: Duration::ZERO,
+        qp_iterations: 0,
+    };
+    if let Err(e) = sp.choose_scales(&x, opts.scaling) {
+        return run.failure(&sp, x, Status::EvaluationError, e);
+    }
+    sp.scaled_row_bounds(&mut cl, &mut cu);
+    if opts.print_level >= 2 {
+        print_header(n, m, jac_structure.len(), hess_structure.len(), exact, &sp);
+    }
+
+    let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
+    let nh = hess_structure.len();
+    let nj = sp.jac_rows.len();
+    let mut hess = vec![0.0; nh];
+    let (mut g, mut c, mut jac) = (vec![0.0; n], vec![0.0; m], vec![0.0; nj]);
+    let mut f = match eval_point(&mut sp, &x, &mut g, &mut c, &mut jac) {
+        Ok(f) => f,
+        Err(e) => return run.failure(&sp, x, Status::EvaluationError, e),
+    };
+    let mut y = vec![0.0; m];
+    let mut z = vec![0.0; n];
+    let mut pi: f64 = 1.0; // merit penalty
+    let mut nu = 1e2 * (1.0 + inf_norm(&g)); // elastic penalty of the QP
+    let nu_max = 1e10 * (1.0 + inf_norm(&g));
+    let mut acceptable_count = 0;
+    let mut last = (0.0, 1.0, 0.0, 0usize, 0usize, ' '); // ‖d‖, α, δ_w, ls, qp iterations, flag
+    let mut delta_w_last = opts.qp.delta_w_init;
+
+    for iter in 0.. {
+        let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
+        if opts.print_level >= 2 {
+            print_iteration(iter, f / sp.obj_scale, err.unscaled_violation, err.inf_du, last);
+        }
+        observer(&IterationInfo {
+            iter,
+            objective: f / sp.obj_scale,
+            inf_pr: err.inf_pr,
+            inf_du: err.inf_du,
+            step_norm: last.0,
+            alpha: last.1,
+            delta_w: last.2,
+        });
+        macro_rules! done {
+            ($status:expr, $msg:expr, $run:expr $(,)?) => {
+                $run.result(&sp, &kkt, $status, $msg, x.clone(), f, &y, &z, &err, iter)
+            };
+        }
+        if err.inf_pr <= opts.tol_primal
+            && err.inf_du <= opts.tol_dual
+            && err.compl <= opts.tol_dual
+        {
+            return done!(Status::Solved, String::new(), &run);
+        }
+        if err.inf_pr <= opts.acceptable_primal
+            && err.inf_du <= opts.acceptable_dual
+            && err.compl <= opts.acceptable_dual
+        {
+            acceptable_count += 1;
+            if acceptable_count >= opts.acceptable_iter {
+                return done!(Status::Acceptable, String::new(), &run);
+            }
+        } else {
+            acceptable_count = 0;
+        }
+        let fu = f / sp.obj_scale;
+        if err.inf_pr <= opts.acceptable_primal.max(opts.tol_primal) && fu < -opts.unbounded_objective
+            || inf_norm(&x) > opts.unbounded_objective
+        {
+            return done!(
+                Status::Unbounded,
+                format!("objective {fu:.3e} at a feasible point, ‖x‖∞ = {:.3e}", inf_norm(&x)),
+                &run,
+            );
+        }
+        if iter >= opts.max_iter {
+            return done!(Status::MaxIterations, String::new(), &run);
+        }
+        if start.elapsed() > opts.max_time {
+            return done!(Status::Timeout, String::new(), &run);
+        }
+
+        // Hessian of the Lagrangian at (x, y).
+        match &bfgs {
+            Some(b) => b.values(&mut hess),
+            None => {
+                if let Err(e) = sp.hessian(&x, &y, &mut hess) {
+                    return done!(Status::EvaluationError, e.to_string(), &run);
+                }
+            }
+        }
+
+        // Convexify H on the working set (equality rows, rows active or violated at x or with a
+        // multiplier, variables on a bound held fixed): H + δI must be positive definite on its
+        // null space, or the elastic QP may be unbounded along negative curvature.
+        let tol_act = 1e-8;
+        let fixed: Vec<f64> = (0..n)
+            .map(|j| {
+                let on_bound = near(x[j], xl[j], tol_act) || near(x[j], xu[j], tol_act);
+                if on_bound { 1e8 } else { 0.0 }
+            })
+            .collect();
+        let working: Vec<f64> = (0..m)
+            .map(|i| {
+                let active = cl[i] == cu[i]
+                    || c[i] <= cl[i] + tol_act * (1.0 + cl[i].abs())
+                    || c[i] >= cu[i] - tol_act * (1.0 + cu[i].abs())
+                    || y[i] != 0.0;
+                let active = active && !(cl[i].is_infinite() && cu[i].is_infinite());
+                if active { 1e-8 } else { 1e20 }
+            })
+            .collect();
+        let t = Instant::now();
+        let conv = kkt.factorize_convexified(&hess, &jac, &fixed, &working, 0.0, delta_w_last);
+        run.linear_algebra += t.elapsed();
+        let Some(mut delta_conv) = conv else {
+            return done!(Status::EvaluationError, "Hessian cannot be convexified (not finite?)".into(), &run);
+        };
+
+        // QP subproblem inside a safeguard box, raising ν while the linearisation stays elastic.
+        let (mut dl, mut du) = (vec![0.0; n], vec![0.0; n]);
+        let mut guard = vec![0.0; n];
+        for j in 0..n {
+            guard[j] = 1e3 * (1.0 + x[j].abs());
+            dl[j] = (xl[j] - x[j]).max(-guard[j]);
+            du[j] = (xu[j] - x[j]).min(guard[j]);
+        }
+        let viol: f64 = (0..m).map(|i| distance(c[i], cl[i], cu[i])).sum();
+        let mut qp_opts = opts.qp;
+        qp_opts.delta_w_init = delta_w_last;
+        let mut sol;
+        let mut qp_iters = 0;
+        let mut full_convexification = false;
+        let mut previous_violation: Option<f64> = None;
+        let mut nu_raised = false;
+        loop {
+            let qp = Qp {
+                hess: &hess,
+                jac: &jac,
+                g: &g,
+                c: &c,
+                d_lower: &dl,
+                d_upper: &du,
+                c_lower: &cl,
+                c_upper: &cu,
+                nu,
+                delta_w_min: delta_conv,
+            };
+            let t = Instant::now();
+            sol = qp_interior_point::solve(&mut kkt, &qp, &qp_opts);
+            run.linear_algebra += t.elapsed();
+            qp_iters += sol.iterations;
+            let on_guard = (0..n).any(|j| sol.d[j].abs() >= 0.99 * guard[j]);
+            if opts.print_level >= 4 {
+                println!(
+                    "      QP: ν {nu:.1e} δ_min {delta_conv:.1e} → δ {:.1e}, {} it, converged {}, ‖d‖∞ {:.3e}, v_lin {:.3e} (v {viol:.3e}), guard {on_guard}",
+                    sol.delta_w, sol.iterations, sol.converged, inf_norm(&sol.d), sol.linear_violation
+                );
+            }
+            if on_guard && !full_convexification {
+                // Negative curvature outside the working set: make H + δI ≻ 0 everywhere.
+                full_convexification = true;
+                let free = vec![1e20; m];
+                let t = Instant::now();
+                if let Some(dc) = kkt.factorize_convexified(&hess, &jac, &fixed, &free, delta_conv, delta_w_last) {
+                    delta_conv = dc;
+                }
+                run.linear_algebra += t.elapsed();
+                continue;
+            }
+            let elastic = sol.linear_violation > 0.1 * viol + 0.1 * opts.tol_primal;
+            // Raise ν only while it buys feasibility of the linearisation.
+            let stalled = previous_violation.is_some_and(|p| sol.linear_violation > 0.9 * p);
+            if !elastic || stalled || nu >= nu_max {
+                break;
+            }
+            previous_violation = Some(sol.linear_violation);
+            nu = (nu * 10.0).min(nu_max);
+            nu_raised = true;
+        }
+        run.qp_iterations += qp_iters;
+        if sol.delta_w > 0.0 {
+            delta_w_last = (sol.delta_w / 3.0).max(1e-20);
+        }
+        // Put d exactly on the bounds the QP holds active (the interior point leaves it ~μ away).
+        for j in 0..n {
+            let near = 1e-8 * (1.0 + x[j].abs());
+            if sol.z[j] > 0.0 && sol.d[j] - dl[j] <= near && dl[j] == xl[j] - x[j] {
+                sol.d[j] = dl[j];
+            } else if sol.z[j] < 0.0 && du[j] - sol.d[j] <= near && du[j] == xu[j] - x[j] {
+                sol.d[j] = du[j];
+            }
+        }
+        let d = &sol.d;
+        let dnorm = inf_norm(d);
+
+        // Local infeasibility: even the feasibility-dominated QP cannot reduce the violation.
+        if err.inf_pr > opts.tol_primal
+            && (nu_raised || nu >= nu_max)
+            && sol.converged
+            && viol - sol.linear_violation <= 1e-8 * viol
+        {
+            return done!(
+                Status::Infeasible,
+                format!("constraint violation {:.3e} cannot be reduced to first order", err.unscaled_violation),
+                &run,
+            );
+        }
+
+        // Merit penalty: π ≥ ‖y_QP‖∞ and a predicted reduction ≥ ρ π (v − v_lin).
+        let mut hd = vec![0.0; n];
+        kkt.hess_mul(&hess, d, &mut hd);
+        let quad = dot(&g, d) + 0.5 * (dot(d, &hd) + sol.delta_w * dot(d, d));
+        let dv = viol - sol.linear_violation;
+        let mut pi_needed = 1.01 * inf_norm(&sol.y);
+        if dv > 1e-14 * (1.0 + viol) {
+            pi_needed = pi_needed.max(quad / (0.9 * dv) + 1e-8);
+        }
+        // Monotone, except that a penalty left far too large by an early elastic phase is
+        // brought back: it would otherwise block every step along curved constraints.
+        pi = if pi > 10.0 * pi_needed { 2.0 * pi_needed } else { pi.max(pi_needed) };
+        let pred = -quad + pi * dv;
+        let phi0 = f + pi * viol;
+
+        // Backtracking line search with a second-order correction on the first trial.
+        let mut alpha = 1.0;
+        let mut ls = 0;
+        let mut flag = ' ';
+        let mut eval_failures = 0;
+        let mut accepted: Option<(Vec<f64>, f64, Vec<f64>)> = None;
+        let mut c_trial = vec![0.0; m];
+        let tiny = pred <= 1e-16 * (1.0 + phi0.abs());
+        loop {
+            let xt: Vec<f64> = (0..n)
+                .map(|j| (x[j] + alpha * d[j]).clamp(xl[j], xu[j]))
+                .collect();
+            match trial_merit(&mut sp, &xt, &mut c_trial, &cl, &cu, pi) {
+                Ok((ft, phit, vt)) => {
+                    if tiny || phit <= phi0 - 1e-4 * alpha * pred {
+                        accepted = Some((xt, ft, c_trial.clone()));
+                        break;
+                    }
+                    if ls == 0 && vt > viol && kkt.is_factored() {
+                        // Second-order corrections (up to 3): re-solve the final QP system for
+                        // the constraints' curvature, K [d̂; ŷ] = [0; −(c(x+d+d̂…) − c − A d)].
+                        let mut ad = vec![0.0; m];
+                        kkt.jac_mul(&jac, d, &mut ad);
+                        let mut c_soc = c_trial.clone();
+                        let mut xs = xt.clone();
+                        let mut v_soc = vt;
+                        for _ in 0..3 {
+                            let mut rhs = vec![0.0; n + m];
+                            for i in 0..m {
+                                rhs[n + i] = -(c_soc[i] - c[i] - ad[i]);
+                            }
+                            let t = Instant::now();
+                            kkt.solve_in_place(&mut rhs);
+                            run.linear_algebra += t.elapsed();
+                            // The correction accumulates: A (d + Σd̂) = −c − (nonlinear part).
+                            for j in 0..n {
+                                xs[j] = (xs[j] + rhs[j]).clamp(xl[j], xu[j]);
+                            }
+                            kkt.jac_mul(&jac, &xs.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>(), &mut ad);
+                            let Ok((fs, phis, vs)) = trial_merit(&mut sp, &xs, &mut c_soc, &cl, &cu, pi) else {
+                                break;
+                            };
+                            if phis <= phi0 - 1e-4 * pred {
+                                flag = 's';
+                                accepted = Some((xs.clone(), fs, c_soc.clone()));
+                                break;
+                            }
+                            if vs > 0.99 * v_soc {
+                                break;
+                            }
+                            v_soc = vs;
+                        }
+                        if accepted.is_some() {
+                            break;
+                        }
+                    }
+                }
+                Err(_) => {
+                    eval_failures += 1;
+                    flag = 'e';
+                }
+            }
+            ls += 1;
+            alpha *= 0.5;
+            if alpha < 1e-12 {
+                break;
+            }
+        }
+        let Some((x_new, f_new, c_new)) = accepted else {
+            let (status, msg) = if eval_failures == ls {
+                (Status::EvaluationError, "every trial point failed to evaluate".to_string())
+            } else if err.inf_pr <= opts.acceptable_primal
+                && err.inf_du <= opts.acceptable_dual
+                && err.compl <= opts.acceptable_dual
+            {
+                (Status::Acceptable, "line search stalled at an acceptable point".to_string())
+            } else {
+                (Status::LineSearchFailed, format!("no decrease of the merit function along ‖d‖∞ = {dnorm:.2e}"))
+            };
+            return done!(status, msg, &run);
+        };
+
+        // Accept; derivatives at the new point (a failure here cuts the step like a bad trial).
+        let (mut g_new, mut jac_new) = (vec![0.0; n], vec![0.0; nj]);
+        if let Err(e) = sp.gradient(&x_new, &mut g_new).and_then(|_| sp.jacobian(&x_new, &mut jac_new)) {
+            return done!(Status::EvaluationError, e.to_string(), &run);
+        }
+        // The QP's multipliers are taken in full whatever α: with a damped update a short step
+        // would keep a stale Lagrangian Hessian and the next QP would repeat the same step.
+        y.clone_from(&sol.y);
+        z.clone_from(&sol.z);
+        if let Some(b) = bfgs.as_mut() {
+            let s: Vec<f64> = (0..n).map(|j| x_new[j] - x[j]).collect();
+            let (mut jty_new, mut jty_old) = (vec![0.0; n], vec![0.0; n]);
+            kkt.jac_t_mul(&jac_new, &y, &mut jty_new);
+            kkt.jac_t_mul(&jac, &y, &mut jty_old);
+            let yl: Vec<f64> = (0..n)
+                .map(|j| g_new[j] - g[j] + jty_new[j] - jty_old[j])
+                .collect();
+            b.update(&s, &yl);
+        }
+        let step_norm = (0..n).fold(0.0f64, |a, j| a.max((x_new[j] - x[j]).abs()));
+        last = (step_norm, alpha, sol.delta_w, ls, qp_iters, flag);
+        x = x_new;
+        f = f_new;
+        c = c_new;
+        g = g_new;
+        jac = jac_new;
+    }
+    unreachable!()
+}
+
+struct Run<'o> {
+    n: usize,
+    m: usize,
+    opts: &'o SqpOptions,
+    start: Instant,
+    linear_algebra: Duration,
+    qp_iterations: usize,
+}
+
+impl Run<'_> {
+    #[allow(clippy::too_many_arguments)]
+    fn result<P: Nlp + ?Sized>(
+        &self,
+        sp: &Scaled<P>,
+        kkt: &KktSystem,
+        status: Status,
+        detail: String,
+        x: Vec<f64>,
+        f_scaled: f64,
+        y: &[f64],
+        z: &[f64],
+        err: &KktErrors,
+        iterations: usize,
+    ) -> SolveResult {
+        let sf = sp.obj_scale;
+        let message = if detail.is_empty() {
+            status.to_string()
+        } else {
+            format!("{status}: {detail}")
+        };
+        let r = SolveResult {
+            status,
+            x,
+            y: (0..self.m).map(|i| y[i] * sp.row_scale[i] / sf).collect(),
+            z: z.iter().map(|v| v / sf).collect(),
+            objective: f_scaled / sf,
+            constraint_violation: err.unscaled_violation,
+            inf_pr: err.inf_pr,
+            inf_du: err.inf_du,
+            complementarity: err.compl,
+            iterations,
+            qp_iterations: self.qp_iterations,
+            factorizations: kkt.factorizations,
+            timings: Timings {
+                total: self.start.elapsed(),
+                evaluation: sp.eval_time,
+                linear_algebra: self.linear_algebra,
+            },
+            message,
+        };
+        if self.opts.print_level >= 1 {
+            print_summary(&r, sp.evaluations);
+        }
+        r
+    }
+
+    fn failure<P: Nlp + ?Sized>(
+        &self,
+        sp: &Scaled<P>,
+        x: Vec<f64>,
+        status: Status,
+        e: EvalError,
+    ) -> SolveResult {
+        let r = SolveResult {
+            status,
+            x,
+            y: vec![0.0; self.m],
+            z: vec![0.0; self.n],
+            objective: f64::NAN,
+            constraint_violation: f64::NAN,
+            inf_pr: f64::NAN,
+            inf_du: f64::NAN,
+            complementarity: f64::NAN,
+            iterations: 0,
+            qp_iterations: 0,
+            factorizations: 0,
+            timings: Timings {
+                total: self.start.elapsed(),
+                evaluation: sp.eval_time,
+                linear_algebra: Duration::ZERO,
+            },
+            message: format!("{status} at the starting point: {e}"),
+        };
+        if self.opts.print_level >= 1 {
+            println!("\nEXIT: {}", r.message);
+        }
+        r
+    }
+}
+
+fn eval_point<P: Nlp + ?Sized>(
+    sp: &mut Scaled<P>,
+    x: &[f64],
+    g: &mut [f64],
+    c: &mut [f64],
+    jac: &mut [f64],
+) -> Result<f64, EvalError> {
+    let f = sp.objective(x)?;
+    sp.gradient(x, g)?;
+    sp.constraints(x, c)?;
+    sp.jacobian(x, jac)?;
+    Ok(f)
+}
+
+/// f, φ = f + π v and v = ‖viol(c)‖₁ at a trial point.
+fn trial_merit<P: Nlp + ?Sized>(
+    sp: &mut Scaled<P>,
+    x: &[f64],
+    c: &mut [f64],
+    cl: &[f64],
+    cu: &[f64],
+    pi: f64,
+) -> Result<(f64, f64, f64), EvalError> {
+    let f = sp.objective(x)?;
+    sp.constraints(x, c)?;
+    let v: f64 = (0..c.len()).map(|i| distance(c[i], cl[i], cu[i])).sum();
+    Ok((f, f + pi * v, v))
+}
+
+struct KktErrors {
+    inf_pr: f64,
+    unscaled_violation: f64,
+    inf_du: f64,
+    compl: f64,
+}
+
+/// Scaled KKT errors (IPOPT's scaled dual infeasibility and complementarity). Bound
+/// multipliers z = z_L − z_U come from the QPs; a multiplier pushing against a bound that does
+/// not exist counts in full.
+#[allow(clippy::too_many_arguments)]
+fn kkt_errors<P: Nlp + ?Sized>(
+    x: &[f64],
+    xl: &[f64],
+    xu: &[f64],
+    g: &[f64],
+    c: &[f64],
+    cl: &[f64],
+    cu: &[f64],
+    y: &[f64],
+    z: &[f64],
+    jac: &[f64],
+    kkt: &KktSystem,
+    sp: &Scaled<P>,
+) -> KktErrors {
+    let (n, m) = (x.len(), c.len());
+    let mut r = vec![0.0; n];
+    kkt.jac_t_mul(jac, y, &mut r);
+    let mut du = 0.0f64;
+    let mut compl = 0.0f64;
+    for j in 0..n {
+        du = du.max((g[j] + r[j] - z[j]).abs());
+        compl = compl.max(side_complementarity(z[j], x[j] - xl[j], xu[j] - x[j]));
+    }
+    let mut pr = 0.0f64;
+    let mut unscaled = 0.0f64;
+    for i in 0..m {
+        let v = distance(c[i], cl[i], cu[i]);
+        pr = pr.max(v);
+        unscaled = unscaled.max(v / sp.row_scale[i]);
+        if cl[i] != cu[i] {
+            // y < 0 belongs to an active lower bound, y > 0 to an active upper bound.
+            // A multiplier on a side without a bound is a sign error: it counts in full.
+            let slack = if y[i] < 0.0 { c[i] - cl[i] } else { cu[i] - c[i] };
+            let e = if slack.is_finite() { y[i].abs() * slack.max(0.0) } else { y[i].abs() };
+            compl = compl.max(e);
+        }
+    }
+    let s_max = 100.0;
+    let ysum: f64 = y.iter().map(|v| v.abs()).sum::<f64>() + z.iter().map(|v| v.abs()).sum::<f64>();
+    let s_d = (ysum / (n + m).max(1) as f64).max(s_max) / s_max;
+    KktErrors {
+        inf_pr: pr,
+        unscaled_violation: unscaled,
+        inf_du: du / s_d,
+        compl: compl / s_d,
+    }
+}
+
+/// |multiplier| × slack of the side it belongs to (positive: lower side); in full if that
+/// side has no bound.
+fn side_complementarity(mult: f64, slack_lo: f64, slack_hi: f64) -> f64 {
+    let slack = if mult >= 0.0 { slack_lo } else { slack_hi };
+    if slack.is_finite() {
+        mult.abs() * slack.max(0.0)
+    } else {
+        mult.abs()
+    }
+}
+
+/// Whether v lies within a relative `tol` of a finite bound.
+fn near(v: f64, bound: f64, tol: f64) -> bool {
+    bound.is_finite() && (v - bound).abs() <= tol * (1.0 + bound.abs())
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn print_header<P: Nlp + ?Sized>(
+    n: usize,
+    m: usize,
+    nnz_jac: usize,
+    nnz_hess: usize,
+    exact: bool,
+    sp: &Scaled<P>,
+) {
+    println!(
+        "SQP (elastic interior-point QP, faer LDLᵀ): {n} variables, {m} constraints, \
+         {nnz_jac} Jacobian and {nnz_hess} Hessian non-zeros, {} Hessian",
+        if exact { "exact" } else { "damped-BFGS" }
+    );
+    let smin = sp.row_scale.iter().cloned().fold(1.0, f64::min);
+    println!(
+        "scaling: objective {:.2e}, smallest constraint row {smin:.2e}",
+        sp.obj_scale
+    );
+    println!("iter    objective    inf_pr   inf_du   ||d||   lg(rg)  alpha    ls  qp");
+}
+
+fn print_iteration(
+    iter: usize,
+    f: f64,
+    inf_pr: f64,
+    inf_du: f64,
+    last: (f64, f64, f64, usize, usize, char),
+) {
+    let (dn, alpha, rg, ls, qp, flag) = last;
+    let rg = if rg > 0.0 {
+        format!("{:6.1}", rg.log10())
+    } else {
+        "     -".to_string()
+    };
+    println!(
+        "{iter:4}  {f:14.7e} {inf_pr:8.2e} {inf_du:8.2e} {dn:8.2e} {rg} {alpha:8.2e}{flag} {ls:3} {qp:3}"
+    );
+}
+
+fn print_summary(r: &SolveResult, evaluations: usize) {
+    println!();
+    println!("Number of iterations....: {}", r.iterations);
+    println!("Objective...............: {:.15e}", r.objective);
+    println!("Constraint violation....: {:.3e} (unscaled), {:.3e} (scaled)", r.constraint_violation, r.inf_pr);
+    println!("Dual infeasibility......: {:.3e} (scaled)", r.inf_du);
+    println!("Complementarity.........: {:.3e} (scaled)", r.complementarity);
+    println!(
+        "QP iterations {}, factorisations {}, callback evaluations {}",
+        r.qp_iterations, r.factorizations, evaluations
+    );
+    let t = &r.timings;
+    println!(
+        "Time: total {:.3} s = callbacks {:.3} s + QP/linear algebra {:.3} s + other {:.3} s",
+        t.total.as_secs_f64(),
+        t.evaluation.as_secs_f64(),
+        t.linear_algebra.as_secs_f64(),
+        t.other().as_secs_f64()
+    );
+    println!("EXIT: {}", r.message);
+}
