@@ -11,6 +11,7 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -103,11 +104,20 @@ pub struct Ldlt {
 impl Ldlt {
     /// Symbolic analysis (AMD ordering, elimination tree, supernodes) — once per pattern.
     pub fn analyse(pattern: SymmetricPattern) -> Self {
+        Self::analyse_with(pattern, SupernodalThreshold::AUTO)
+    }
+
+    /// As [`Ldlt::analyse`], choosing between simplicial and supernodal factors explicitly.
+    pub fn analyse_with(pattern: SymmetricPattern, supernodal: SupernodalThreshold) -> Self {
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: supernodal,
+            ..Default::default()
+        };
         let symbolic = factorize_symbolic_cholesky(
             pattern.symbolic(),
             Side::Lower,
             SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
+            params,
         )
         .expect("symbolic Cholesky analysis of a valid pattern");
         let req = symbolic
@@ -249,6 +259,7 @@ mod tests {
             }
         }
         assert_eq!((inertia.positive, inertia.negative), (pos, neg));
+        assert!(matches!(ldlt.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_)));
         let b = [1.0, 2.0, -1.0, 0.5];
         let mut x = b;
         ldlt.solve_in_place(&mut x);
@@ -258,23 +269,55 @@ mod tests {
             assert!((ax[i] - b[i]).abs() < 1e-12, "{ax:?} vs {b:?}");
         }
     }
-}
 
-#[cfg(test)]
-mod probe {
-    use super::*;
+    /// A dense random symmetric matrix takes the supernodal path; its inertia must match the
+    /// pivot signs of an independent dense elimination, and solves must be accurate.
     #[test]
-    fn probe_inertia() {
-        let entries = [(0, 0), (1, 1), (2, 2), (2, 0), (2, 1)];
-        for vals in [[-0.24, 0.0, -1e-8, 40.0, 4.0], [-0.24, 1e-3, -1e-8, 40.0, 4.0], [2.0, 1.0, -1.0, 0.0, 0.0]] {
-            let (pattern, slots) = SymmetricPattern::from_entries(3, &entries);
-            let mut lower = vec![0.0; pattern.nnz()];
-            for (k, &s) in slots.iter().enumerate() {
-                lower[s] += vals[k];
+    fn supernodal_inertia_matches_dense_elimination() {
+        let n = 90;
+        let mut seed = 12345u64;
+        let mut rand = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut dense = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for j in 0..=i {
+                let v = rand() + if i == j { 3.0 * rand() } else { 0.0 };
+                dense[i][j] = v;
+                dense[j][i] = v;
             }
-            let mut l = Ldlt::analyse(pattern);
-            let simp = matches!(l.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_));
-            println!("{vals:?} simplicial {simp} → {:?} L {:?}", l.factorize(&lower), l.l_values);
         }
+        let entries: Vec<(usize, usize)> = (0..n).flat_map(|j| (j..n).map(move |i| (i, j))).collect();
+        let (pattern, slots) = SymmetricPattern::from_entries(n, &entries);
+        let mut lower = vec![0.0; pattern.nnz()];
+        for (k, &(i, j)) in entries.iter().enumerate() {
+            lower[slots[k]] = dense[i][j];
+        }
+        let mut ldlt = Ldlt::analyse_with(pattern.clone(), SupernodalThreshold::FORCE_SUPERNODAL);
+        assert!(matches!(ldlt.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)));
+        let inertia = ldlt.factorize(&lower).unwrap();
+        // Dense elimination in faer's pivot order would differ; the inertia does not.
+        let mut a = dense.clone();
+        let (mut pos, mut neg) = (0, 0);
+        for k in 0..n {
+            let d = a[k][k];
+            if d > 0.0 { pos += 1 } else { neg += 1 }
+            for i in k + 1..n {
+                let l = a[i][k] / d;
+                for j in k + 1..n {
+                    a[i][j] -= l * a[k][j];
+                }
+            }
+        }
+        assert_eq!((inertia.positive, inertia.negative), (pos, neg));
+        assert!(pos > 0 && neg > 0, "the test matrix should be indefinite");
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut x = b.clone();
+        ldlt.solve_in_place(&mut x);
+        let mut ax = vec![0.0; n];
+        pattern.mul_vec(&lower, &x, &mut ax);
+        let err = ax.iter().zip(&b).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(err < 1e-9, "residual {err}");
     }
 }

@@ -273,9 +273,15 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
             ccount += c;
         }
         let mu = if ccount > 0 { csum / ccount as f64 } else { 0.0 };
-        let dual_err = inf_norm(&rd).max(inf_norm(&rw)).max(inf_norm(&rp)).max(inf_norm(&rq));
+        // The elastic rows' stationarity ν ± y − z is only as exact as ν's magnitude allows.
+        let dual_err = inf_norm(&rd).max(inf_norm(&rw));
+        let elastic_err = inf_norm(&rp).max(inf_norm(&rq));
         let primal_err = inf_norm(&rc);
-        if dual_err <= opts.tol * scale && primal_err <= opts.tol * (1.0 + inf_norm(qp.c)) && mu <= opts.tol * scale {
+        if dual_err <= opts.tol * scale
+            && elastic_err <= opts.tol * (scale + qp.nu)
+            && primal_err <= opts.tol * (1.0 + inf_norm(qp.c))
+            && mu <= opts.tol * scale
+        {
             converged = true;
             break;
         }

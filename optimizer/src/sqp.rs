@@ -214,6 +214,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     let mut nu = 1e2 * (1.0 + inf_norm(&g)); // elastic penalty of the QP
     let nu_max = 1e10 * (1.0 + inf_norm(&g));
     let mut acceptable_count = 0;
+    let mut infeasible_count = 0;
     let mut last = (0.0, 1.0, 0.0, 0usize, 0usize, ' '); // ‖d‖, α, δ_w, ls, qp iterations, flag
     let mut delta_w_last = opts.qp.delta_w_init;
 
@@ -361,7 +362,12 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             let elastic = sol.linear_violation > 0.1 * viol + 0.1 * opts.tol_primal;
             // Raise ν only while it buys feasibility of the linearisation.
             let stalled = previous_violation.is_some_and(|p| sol.linear_violation > 0.9 * p);
-            if !elastic || stalled || nu >= nu_max {
+            if stalled {
+                // The linearisation is inconsistent whatever ν: keep the smaller penalty.
+                nu /= 10.0;
+                break;
+            }
+            if !elastic || nu >= nu_max {
                 break;
             }
             previous_violation = Some(sol.linear_violation);
@@ -384,12 +390,14 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let d = &sol.d;
         let dnorm = inf_norm(d);
 
-        // Local infeasibility: even the feasibility-dominated QP cannot reduce the violation.
-        if err.inf_pr > opts.tol_primal
+        // Local infeasibility: the violation is stationary — a larger ν buys no first-order
+        // decrease and the steps have become negligible — for three iterations in a row.
+        let stationary_violation = err.inf_pr > opts.tol_primal
             && (nu_raised || nu >= nu_max)
-            && sol.converged
-            && viol - sol.linear_violation <= 1e-8 * viol
-        {
+            && viol - sol.linear_violation <= 1e-6 * viol
+            && dnorm <= 1e-6 * (1.0 + inf_norm(&x));
+        infeasible_count = if stationary_violation { infeasible_count + 1 } else { 0 };
+        if infeasible_count >= 3 {
             return done!(
                 Status::Infeasible,
                 format!("constraint violation {:.3e} cannot be reduced to first order", err.unscaled_violation),
