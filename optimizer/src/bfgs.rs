@@ -10,7 +10,8 @@ pub struct BlockBfgs {
     blocks: Vec<Vec<usize>>,
     /// Row-major dense matrix per block.
     mats: Vec<Vec<f64>>,
-    initialised: bool,
+    /// Per block: has the first secant pair scaled it yet?
+    initialised: Vec<bool>,
     pub skipped: usize,
 }
 
@@ -38,9 +39,9 @@ impl BlockBfgs {
             })
             .collect();
         Self {
+            initialised: vec![false; blocks.len()],
             blocks,
             mats,
-            initialised: false,
             skipped: 0,
         }
     }
@@ -73,7 +74,7 @@ impl BlockBfgs {
 
     /// Update from the step s = x⁺ − x and the gradient change y = ∇L(x⁺) − ∇L(x).
     pub fn update(&mut self, s: &[f64], y: &[f64]) {
-        for (b, a) in self.blocks.iter().zip(self.mats.iter_mut()) {
+        for ((b, a), init) in self.blocks.iter().zip(self.mats.iter_mut()).zip(self.initialised.iter_mut()) {
             let nb = b.len();
             let sb: Vec<f64> = b.iter().map(|&j| s[j]).collect();
             let yb: Vec<f64> = b.iter().map(|&j| y[j]).collect();
@@ -82,7 +83,8 @@ impl BlockBfgs {
                 continue;
             }
             let sy = dot(&sb, &yb);
-            if !self.initialised && sy > 0.0 {
+            if !*init && sy > 0.0 {
+                *init = true;
                 // Shanno–Phua scaling of the first matrix: B₀ = (yᵀy / sᵀy) I.
                 let scale = (dot(&yb, &yb) / sy).clamp(1e-6, 1e6);
                 for i in 0..nb {
@@ -109,18 +111,43 @@ impl BlockBfgs {
                 .map(|i| theta * yb[i] + (1.0 - theta) * bs[i])
                 .collect();
             let sr = dot(&sb, &r);
-            if sr <= 1e-300 {
+            // Nearly orthogonal s and r would blow the block up: skip such pairs.
+            if sr <= 1e-8 * ss.sqrt() * dot(&r, &r).sqrt() {
                 self.skipped += 1;
                 continue;
             }
+            let old = a.clone();
             for i in 0..nb {
                 for j in 0..nb {
                     a[i * nb + j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
                 }
             }
+            // Round-off can cost definiteness when sᵀBs is tiny: keep the previous block then.
+            if !is_positive_definite(a, nb) {
+                a.copy_from_slice(&old);
+                self.skipped += 1;
+            }
         }
-        self.initialised = true;
     }
+}
+
+/// Unpivoted Cholesky with a relative pivot floor.
+fn is_positive_definite(a: &[f64], n: usize) -> bool {
+    let mut l = a.to_vec();
+    let scale = (0..n).fold(0.0f64, |m, i| m.max(a[i * n + i].abs()));
+    for k in 0..n {
+        let d = l[k * n + k];
+        if !(d > 1e-14 * scale) {
+            return false;
+        }
+        for i in k + 1..n {
+            let f = l[i * n + k] / d;
+            for j in k + 1..=i {
+                l[i * n + j] -= f * l[j * n + k];
+            }
+        }
+    }
+    true
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -128,8 +128,25 @@ impl KktSystem {
         self.ldlt.is_factored()
     }
 
+    /// Solves K x = b in place, with up to three steps of iterative refinement against the
+    /// assembled K: the barrier terms make K badly conditioned near a QP's solution.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        let b = rhs.to_vec();
         self.ldlt.solve_in_place(rhs);
+        let norm_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut kx = vec![0.0; b.len()];
+        let mut last = f64::INFINITY;
+        for _ in 0..3 {
+            self.ldlt.pattern().mul_vec(&self.values, rhs, &mut kx);
+            let mut r: Vec<f64> = b.iter().zip(&kx).map(|(b, k)| b - k).collect();
+            let err = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if err <= 1e-11 * norm_b || err >= 0.5 * last {
+                break;
+            }
+            last = err;
+            self.ldlt.solve_in_place(&mut r);
+            rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+        }
     }
 
     /// out = H x (H symmetric from its lower triangle).

@@ -214,6 +214,7 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
         })
         .collect();
     let scale = 1.0 + inf_norm(qp.g);
+    let debug = std::env::var_os("QP_DEBUG").is_some();
     let mut st = initial_point(kkt, qp, &kinds);
 
     let mut delta_w = qp.delta_w_min;
@@ -225,6 +226,7 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
     let mut drow = vec![0.0; m];
     let mut converged = false;
     let mut iterations = 0;
+    let (mut best_err, mut stall) = (f64::INFINITY, 0);
     // Residuals: rd (n), rw/rp/rq (m), rc (m).
     let mut rd = vec![0.0; n];
     let mut rw = vec![0.0; m];
@@ -277,13 +279,33 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
         let dual_err = inf_norm(&rd).max(inf_norm(&rw));
         let elastic_err = inf_norm(&rp).max(inf_norm(&rq));
         let primal_err = inf_norm(&rc);
-        if dual_err <= opts.tol * scale
+        if debug {
+            eprintln!("  qp {iter:3}: μ {mu:.2e} dual {dual_err:.2e} elastic {elastic_err:.2e} primal {primal_err:.2e} δ {delta_w:.1e}");
+        }
+        let primal_ok = primal_err <= opts.tol * (1.0 + inf_norm(qp.c));
+        // Dual residuals are judged relative to the terms they sum (round-off floor of H d).
+        let scale_d = scale + inf_norm(&hd) + inf_norm(&aty);
+        if dual_err <= opts.tol * scale_d
             && elastic_err <= opts.tol * (scale + qp.nu)
-            && primal_err <= opts.tol * (1.0 + inf_norm(qp.c))
+            && primal_ok
             && mu <= opts.tol * scale
         {
             converged = true;
             break;
+        }
+        // Round-off floor: complementarity is done and the residuals stopped improving.
+        let err = (dual_err * scale / scale_d).max(elastic_err / (1.0 + qp.nu / scale));
+        if mu <= opts.tol * scale && primal_ok {
+            if err < 0.5 * best_err {
+                best_err = err;
+                stall = 0;
+            } else {
+                stall += 1;
+            }
+            if stall >= 3 && err <= 1e3 * opts.tol * scale {
+                converged = true;
+                break;
+            }
         }
 
         // Diagonals of the reduced KKT system.

@@ -215,6 +215,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     let nu_max = 1e10 * (1.0 + inf_norm(&g));
     let mut acceptable_count = 0;
     let mut infeasible_count = 0;
+    let mut negligible_steps = 0;
     let mut last = (0.0, 1.0, 0.0, 0usize, 0usize, ' '); // ‖d‖, α, δ_w, ls, qp iterations, flag
     let mut delta_w_last = opts.qp.delta_w_init;
 
@@ -348,7 +349,10 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     sol.delta_w, sol.iterations, sol.converged, inf_norm(&sol.d), sol.linear_violation
                 );
             }
-            if on_guard && !full_convexification {
+            // A step that raises f without reducing the violation is no descent direction for
+            // any merit function: the working-set convexification was not enough.
+            let ascent = dot(&g, &sol.d) > 0.0 && viol - sol.linear_violation <= 1e-12 * (1.0 + viol);
+            if (on_guard || ascent) && !full_convexification {
                 // Negative curvature outside the working set: make H + δI ≻ 0 everywhere.
                 full_convexification = true;
                 let free = vec![1e20; m];
@@ -394,6 +398,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         // decrease and the steps have become negligible — for three iterations in a row.
         let stationary_violation = err.inf_pr > opts.tol_primal
             && (nu_raised || nu >= nu_max)
+            && sol.converged
             && viol - sol.linear_violation <= 1e-6 * viol
             && dnorm <= 1e-6 * (1.0 + inf_norm(&x));
         infeasible_count = if stationary_violation { infeasible_count + 1 } else { 0 };
@@ -427,7 +432,10 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let mut eval_failures = 0;
         let mut accepted: Option<(Vec<f64>, f64, Vec<f64>)> = None;
         let mut c_trial = vec![0.0; m];
-        let tiny = pred <= 1e-16 * (1.0 + phi0.abs());
+        // Round-off regime: a negligible step with no predicted decrease is taken as is. A
+        // QP that failed to give a descent direction must still decrease φ (Armijo with 0).
+        let tiny = pred <= 1e-16 * (1.0 + phi0.abs()) && dnorm <= 1e-10 * (1.0 + inf_norm(&x));
+        let pred = pred.max(0.0);
         loop {
             let xt: Vec<f64> = (0..n)
                 .map(|j| (x[j] + alpha * d[j]).clamp(xl[j], xu[j]))
@@ -522,6 +530,15 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             b.update(&s, &yl);
         }
         let step_norm = (0..n).fold(0.0f64, |a, j| a.max((x_new[j] - x[j]).abs()));
+        // A step below round-off makes no progress: stop rather than loop.
+        negligible_steps = if step_norm <= 1e-14 * (1.0 + inf_norm(&x)) { negligible_steps + 1 } else { 0 };
+        if negligible_steps >= 3 {
+            let acceptable = err.inf_pr <= opts.acceptable_primal
+                && err.inf_du <= opts.acceptable_dual
+                && err.compl <= opts.acceptable_dual;
+            let status = if acceptable { Status::Acceptable } else { Status::LineSearchFailed };
+            return done!(status, format!("steps below round-off (‖Δx‖∞ = {step_norm:.1e})"), &run);
+        }
         last = (step_norm, alpha, sol.delta_w, ls, qp_iters, flag);
         x = x_new;
         f = f_new;

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 pub mod hyperdual;
 pub mod hs;
+pub mod pendulum;
 
 use hyperdual::{seed, Hd};
 use optimizer::{EvalError, EvalResult, Nlp};
