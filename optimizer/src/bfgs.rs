@@ -74,7 +74,12 @@ impl BlockBfgs {
 
     /// Update from the step s = x⁺ − x and the gradient change y = ∇L(x⁺) − ∇L(x).
     pub fn update(&mut self, s: &[f64], y: &[f64]) {
-        for ((b, a), init) in self.blocks.iter().zip(self.mats.iter_mut()).zip(self.initialised.iter_mut()) {
+        for ((b, a), init) in self
+            .blocks
+            .iter()
+            .zip(self.mats.iter_mut())
+            .zip(self.initialised.iter_mut())
+        {
             let nb = b.len();
             let sb: Vec<f64> = b.iter().map(|&j| s[j]).collect();
             let yb: Vec<f64> = b.iter().map(|&j| y[j]).collect();
@@ -137,7 +142,7 @@ fn is_positive_definite(a: &[f64], n: usize) -> bool {
     let scale = (0..n).fold(0.0f64, |m, i| m.max(a[i * n + i].abs()));
     for k in 0..n {
         let d = l[k * n + k];
-        if !(d > 1e-14 * scale) {
+        if d.is_nan() || d <= 1e-14 * scale {
             return false;
         }
         for i in k + 1..n {

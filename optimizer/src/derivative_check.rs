@@ -72,7 +72,11 @@ impl fmt::Display for DerivativeReport {
                 w.user,
                 w.finite_difference,
                 w.error,
-                if w.in_structure { "" } else { "  (not in the declared structure)" }
+                if w.in_structure {
+                    ""
+                } else {
+                    "  (not in the declared structure)"
+                }
             )?;
         }
         write!(
@@ -109,7 +113,9 @@ pub fn check_derivatives<P: Nlp + ?Sized>(
         declared[j][i] = true;
     }
 
-    let y: Vec<f64> = (0..m).map(|i| ((i as f64 + 1.0) * 0.7548776662).fract() * 2.0 - 1.0).collect();
+    let y: Vec<f64> = (0..m)
+        .map(|i| ((i as f64 + 1.0) * 0.7548776662).fract() * 2.0 - 1.0)
+        .collect();
     let hessian = if opts.second_order {
         nlp.hessian_structure()
     } else {
@@ -152,14 +158,32 @@ pub fn check_derivatives<P: Nlp + ?Sized>(
 
         let fd = (fp - fm) / (2.0 * h);
         let var = nlp.variable_name(j);
-        report.compare(Quantity::Gradient, 0, j, format!("∂f/∂{var}"), grad[j], fd, true, opts.tolerance);
+        report.compare(
+            Quantity::Gradient,
+            0,
+            j,
+            format!("∂f/∂{var}"),
+            grad[j],
+            fd,
+            true,
+            opts.tolerance,
+        );
         for i in 0..m {
             let fd = (cp[i] - cm[i]) / (2.0 * h);
             if !declared[j][i] && fd == 0.0 {
                 continue;
             }
             let name = format!("∂{}/∂{var}", nlp.constraint_name(i));
-            report.compare(Quantity::Jacobian, i, j, name, jac_cols[j][i], fd, declared[j][i], opts.tolerance);
+            report.compare(
+                Quantity::Jacobian,
+                i,
+                j,
+                name,
+                jac_cols[j][i],
+                fd,
+                declared[j][i],
+                opts.tolerance,
+            );
         }
         if hessian.is_some() {
             for i in 0..n {
@@ -168,7 +192,16 @@ pub fn check_derivatives<P: Nlp + ?Sized>(
                     continue;
                 }
                 let name = format!("∂²L/∂{}∂{var}", nlp.variable_name(i));
-                report.compare(Quantity::Hessian, i, j, name, hess_dense[i][j], fd, hess_declared[i][j], opts.tolerance);
+                report.compare(
+                    Quantity::Hessian,
+                    i,
+                    j,
+                    name,
+                    hess_dense[i][j],
+                    fd,
+                    hess_declared[i][j],
+                    opts.tolerance,
+                );
             }
         }
     }
@@ -176,7 +209,12 @@ pub fn check_derivatives<P: Nlp + ?Sized>(
 }
 
 /// ∇f + Jᵀy at x.
-fn lagrangian_gradient<P: Nlp + ?Sized>(nlp: &P, x: &[f64], y: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+fn lagrangian_gradient<P: Nlp + ?Sized>(
+    nlp: &P,
+    x: &[f64],
+    y: &[f64],
+    out: &mut [f64],
+) -> Result<(), EvalError> {
     nlp.gradient(x, out)?;
     let structure = nlp.jacobian_structure();
     let mut vals = vec![0.0; structure.len()];

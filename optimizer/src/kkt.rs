@@ -11,6 +11,7 @@
 //! exactly "inertia = (n, m, 0)": the inertia correction raises δ_w until it holds.
 
 use crate::ldlt::{Inertia, Ldlt, SymmetricPattern};
+use std::time::{Duration, Instant};
 
 pub struct KktSystem {
     pub n: usize,
@@ -24,6 +25,8 @@ pub struct KktSystem {
     ldlt: Ldlt,
     /// Numeric factorisations performed (inertia-correction retries included).
     pub factorizations: usize,
+    /// Time in assembly, factorisation and solves.
+    pub time: Duration,
 }
 
 impl KktSystem {
@@ -54,6 +57,7 @@ impl KktSystem {
             values,
             ldlt: Ldlt::analyse(pattern),
             factorizations: 0,
+            time: Duration::ZERO,
         }
     }
 
@@ -70,6 +74,7 @@ impl KktSystem {
         delta_w: f64,
         d_rows: &[f64],
     ) {
+        let t = Instant::now();
         self.values.iter_mut().for_each(|v| *v = 0.0);
         for (k, &s) in self.hess_slots.iter().enumerate() {
             self.values[s] += hess[k];
@@ -83,12 +88,16 @@ impl KktSystem {
         for i in 0..self.m {
             self.values[self.diag_slots[self.n + i]] -= d_rows[i];
         }
+        self.time += t.elapsed();
     }
 
     /// Factorises the assembled K; returns whether the inertia is (n, m, 0).
     pub fn factorize(&mut self) -> Option<Inertia> {
         self.factorizations += 1;
-        self.ldlt.factorize(&self.values)
+        let t = Instant::now();
+        let inertia = self.ldlt.factorize(&self.values);
+        self.time += t.elapsed();
+        inertia
     }
 
     pub fn has_correct_inertia(&self, inertia: Option<Inertia>) -> bool {
@@ -117,7 +126,11 @@ impl KktSystem {
             if self.has_correct_inertia(inertia) {
                 return Some(delta);
             }
-            delta = if delta < delta_first { delta_first } else { delta * 8.0 };
+            delta = if delta < delta_first {
+                delta_first
+            } else {
+                delta * 8.0
+            };
             if delta > 1e40 {
                 return None;
             }
@@ -131,6 +144,12 @@ impl KktSystem {
     /// Solves K x = b in place, with up to three steps of iterative refinement against the
     /// assembled K: the barrier terms make K badly conditioned near a QP's solution.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        let t = Instant::now();
+        self.refined_solve(rhs);
+        self.time += t.elapsed();
+    }
+
+    fn refined_solve(&mut self, rhs: &mut [f64]) {
         let b = rhs.to_vec();
         self.ldlt.solve_in_place(rhs);
         let norm_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));

@@ -40,7 +40,10 @@ impl SymmetricPattern {
         let mut last: Option<(usize, usize)> = None;
         for &k in &order {
             let (r, c) = lower[k];
-            assert!(r < dim && c < dim, "entry ({r}, {c}) outside a {dim}×{dim} matrix");
+            assert!(
+                r < dim && c < dim,
+                "entry ({r}, {c}) outside a {dim}×{dim} matrix"
+            );
             if last != Some((r, c)) {
                 row_idx.push(r);
                 col_ptr[c + 1] += 1;
@@ -259,7 +262,10 @@ mod tests {
             }
         }
         assert_eq!((inertia.positive, inertia.negative), (pos, neg));
-        assert!(matches!(ldlt.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_)));
+        assert!(matches!(
+            ldlt.symbolic.raw(),
+            SymbolicCholeskyRaw::Simplicial(_)
+        ));
         let b = [1.0, 2.0, -1.0, 0.5];
         let mut x = b;
         ldlt.solve_in_place(&mut x);
@@ -277,7 +283,9 @@ mod tests {
         let n = 90;
         let mut seed = 12345u64;
         let mut rand = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         let mut dense = vec![vec![0.0; n]; n];
@@ -288,21 +296,29 @@ mod tests {
                 dense[j][i] = v;
             }
         }
-        let entries: Vec<(usize, usize)> = (0..n).flat_map(|j| (j..n).map(move |i| (i, j))).collect();
+        let entries: Vec<(usize, usize)> =
+            (0..n).flat_map(|j| (j..n).map(move |i| (i, j))).collect();
         let (pattern, slots) = SymmetricPattern::from_entries(n, &entries);
         let mut lower = vec![0.0; pattern.nnz()];
         for (k, &(i, j)) in entries.iter().enumerate() {
             lower[slots[k]] = dense[i][j];
         }
         let mut ldlt = Ldlt::analyse_with(pattern.clone(), SupernodalThreshold::FORCE_SUPERNODAL);
-        assert!(matches!(ldlt.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)));
+        assert!(matches!(
+            ldlt.symbolic.raw(),
+            SymbolicCholeskyRaw::Supernodal(_)
+        ));
         let inertia = ldlt.factorize(&lower).unwrap();
         // Dense elimination in faer's pivot order would differ; the inertia does not.
         let mut a = dense.clone();
         let (mut pos, mut neg) = (0, 0);
         for k in 0..n {
             let d = a[k][k];
-            if d > 0.0 { pos += 1 } else { neg += 1 }
+            if d > 0.0 {
+                pos += 1
+            } else {
+                neg += 1
+            }
             for i in k + 1..n {
                 let l = a[i][k] / d;
                 for j in k + 1..n {
@@ -317,7 +333,10 @@ mod tests {
         ldlt.solve_in_place(&mut x);
         let mut ax = vec![0.0; n];
         pattern.mul_vec(&lower, &x, &mut ax);
-        let err = ax.iter().zip(&b).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        let err = ax
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
         assert!(err < 1e-9, "residual {err}");
     }
 }

@@ -7,6 +7,8 @@
 //! - [`bfgs`]: damped (block) BFGS when no exact Hessian is given.
 //! - [`scaling`]: gradient-based scaling and timed, checked evaluations.
 //! - [`derivative_check`]: finite-difference test of user derivatives.
+// Index loops over several parallel arrays read better than zipped iterators in numeric code.
+#![allow(clippy::needless_range_loop)]
 pub mod bfgs;
 pub mod derivative_check;
 pub mod kkt;
@@ -17,4 +19,6 @@ pub mod scaling;
 pub mod sqp;
 
 pub use nlp::{EvalError, EvalResult, Nlp};
-pub use sqp::{solve, solve_with_observer, IterationInfo, SolveResult, SqpOptions, Status, Timings};
+pub use sqp::{
+    solve, solve_with_observer, IterationInfo, SolveResult, SqpOptions, Status, Timings,
+};

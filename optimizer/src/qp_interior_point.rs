@@ -269,12 +269,21 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
             };
         }
         let (mut csum, mut ccount) = (0.0, 0usize);
-        for b in st.d.iter().chain(active(&st.w, &kinds)).chain(&st.p).chain(&st.q) {
+        for b in
+            st.d.iter()
+                .chain(active(&st.w, &kinds))
+                .chain(&st.p)
+                .chain(&st.q)
+        {
             let (s, c) = b.complementarity();
             csum += s;
             ccount += c;
         }
-        let mu = if ccount > 0 { csum / ccount as f64 } else { 0.0 };
+        let mu = if ccount > 0 {
+            csum / ccount as f64
+        } else {
+            0.0
+        };
         // The elastic rows' stationarity ν ± y − z is only as exact as ν's magnitude allows.
         let dual_err = inf_norm(&rd).max(inf_norm(&rw));
         let elastic_err = inf_norm(&rp).max(inf_norm(&rq));
@@ -325,7 +334,8 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
             };
         }
         // Inertia correction: keep δ_w from earlier iterations, raise it until K has inertia (n, m).
-        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, delta_w, opts.delta_w_init) {
+        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, delta_w, opts.delta_w_init)
+        {
             Some(d) => {
                 for j in 0..n {
                     rd[j] += (d - delta_w) * st.d[j].v;

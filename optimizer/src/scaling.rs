@@ -86,9 +86,7 @@ impl<'a, P: Nlp + ?Sized> Scaled<'a, P> {
     pub fn constraints(&mut self, x: &[f64], c: &mut [f64]) -> EvalResult {
         self.timed(|p| p.constraints(x, c))?;
         check_finite("constraints", c)?;
-        c.iter_mut()
-            .zip(&self.row_scale)
-            .for_each(|(v, s)| *v *= s);
+        c.iter_mut().zip(&self.row_scale).for_each(|(v, s)| *v *= s);
         Ok(())
     }
 

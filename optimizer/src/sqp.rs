@@ -9,6 +9,7 @@
 //! Convergence is measured on the scaled KKT error as IPOPT does.
 
 use crate::bfgs::BlockBfgs;
+use crate::derivative_check::{check_derivatives, DerivativeCheckOptions};
 use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
 use crate::qp_interior_point::{self, distance, inf_norm, Qp, QpOptions};
@@ -36,6 +37,9 @@ pub struct SqpOptions {
     pub scaling: bool,
     /// |f| beyond this at a feasible point means the problem is unbounded.
     pub unbounded_objective: f64,
+    /// Check the user's derivatives by finite differences at the starting point and print the
+    /// wrong entries (IPOPT's `derivative_test`); the solve goes on either way.
+    pub derivative_test: bool,
     pub qp: QpOptions,
 }
 
@@ -53,6 +57,7 @@ impl Default for SqpOptions {
             exact_hessian: true,
             scaling: true,
             unbounded_objective: 1e20,
+            derivative_test: false,
             qp: QpOptions::default(),
         }
     }
@@ -103,13 +108,17 @@ pub struct Timings {
     pub total: Duration,
     /// Inside the user's callbacks.
     pub evaluation: Duration,
-    /// KKT assembly, factorisations and solves.
+    /// KKT assembly, sparse LDLᵀ factorisations and solves.
     pub linear_algebra: Duration,
+    /// All of the QP subproblems (their linear algebra included).
+    pub qp: Duration,
 }
 
 impl Timings {
+    /// Everything else: the QPs' vector work, line search, KKT tests, quasi-Newton updates.
     pub fn other(&self) -> Duration {
-        self.total.saturating_sub(self.evaluation + self.linear_algebra)
+        self.total
+            .saturating_sub(self.evaluation + self.linear_algebra)
     }
 }
 
@@ -170,6 +179,16 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
     }
 
+    if opts.derivative_test {
+        let check = DerivativeCheckOptions {
+            second_order: opts.exact_hessian,
+            ..Default::default()
+        };
+        match check_derivatives(nlp, &x, &check) {
+            Ok(report) => println!("{report}"),
+            Err(e) => println!("Derivative checker: {e}"),
+        }
+    }
     let jac_structure = nlp.jacobian_structure();
     let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
     let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
@@ -188,7 +207,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         m,
         opts,
         start,
-        linear_algebra: Duration::ZERO,
+        qp_time: Duration::ZERO,
         qp_iterations: 0,
     };
     if let Err(e) = sp.choose_scales(&x, opts.scaling) {
@@ -222,7 +241,13 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     for iter in 0.. {
         let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
         if opts.print_level >= 2 {
-            print_iteration(iter, f / sp.obj_scale, err.unscaled_violation, err.inf_du, last);
+            print_iteration(
+                iter,
+                f / sp.obj_scale,
+                err.unscaled_violation,
+                err.inf_du,
+                last,
+            );
         }
         observer(&IterationInfo {
             iter,
@@ -256,12 +281,16 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             acceptable_count = 0;
         }
         let fu = f / sp.obj_scale;
-        if err.inf_pr <= opts.acceptable_primal.max(opts.tol_primal) && fu < -opts.unbounded_objective
+        if err.inf_pr <= opts.acceptable_primal.max(opts.tol_primal)
+            && fu < -opts.unbounded_objective
             || inf_norm(&x) > opts.unbounded_objective
         {
             return done!(
                 Status::Unbounded,
-                format!("objective {fu:.3e} at a feasible point, ‖x‖∞ = {:.3e}", inf_norm(&x)),
+                format!(
+                    "objective {fu:.3e} at a feasible point, ‖x‖∞ = {:.3e}",
+                    inf_norm(&x)
+                ),
                 &run,
             );
         }
@@ -289,7 +318,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let fixed: Vec<f64> = (0..n)
             .map(|j| {
                 let on_bound = near(x[j], xl[j], tol_act) || near(x[j], xu[j], tol_act);
-                if on_bound { 1e8 } else { 0.0 }
+                if on_bound {
+                    1e8
+                } else {
+                    0.0
+                }
             })
             .collect();
         let working: Vec<f64> = (0..m)
@@ -299,14 +332,20 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     || c[i] >= cu[i] - tol_act * (1.0 + cu[i].abs())
                     || y[i] != 0.0;
                 let active = active && !(cl[i].is_infinite() && cu[i].is_infinite());
-                if active { 1e-8 } else { 1e20 }
+                if active {
+                    1e-8
+                } else {
+                    1e20
+                }
             })
             .collect();
-        let t = Instant::now();
         let conv = kkt.factorize_convexified(&hess, &jac, &fixed, &working, 0.0, delta_w_last);
-        run.linear_algebra += t.elapsed();
         let Some(mut delta_conv) = conv else {
-            return done!(Status::EvaluationError, "Hessian cannot be convexified (not finite?)".into(), &run);
+            return done!(
+                Status::EvaluationError,
+                "Hessian cannot be convexified (not finite?)".into(),
+                &run
+            );
         };
 
         // QP subproblem inside a safeguard box, raising ν while the linearisation stays elastic.
@@ -340,7 +379,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             };
             let t = Instant::now();
             sol = qp_interior_point::solve(&mut kkt, &qp, &qp_opts);
-            run.linear_algebra += t.elapsed();
+            run.qp_time += t.elapsed();
             qp_iters += sol.iterations;
             let on_guard = (0..n).any(|j| sol.d[j].abs() >= 0.99 * guard[j]);
             if opts.print_level >= 4 {
@@ -351,16 +390,17 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             }
             // A step that raises f without reducing the violation is no descent direction for
             // any merit function: the working-set convexification was not enough.
-            let ascent = dot(&g, &sol.d) > 0.0 && viol - sol.linear_violation <= 1e-12 * (1.0 + viol);
+            let ascent =
+                dot(&g, &sol.d) > 0.0 && viol - sol.linear_violation <= 1e-12 * (1.0 + viol);
             if (on_guard || ascent) && !full_convexification {
                 // Negative curvature outside the working set: make H + δI ≻ 0 everywhere.
                 full_convexification = true;
                 let free = vec![1e20; m];
-                let t = Instant::now();
-                if let Some(dc) = kkt.factorize_convexified(&hess, &jac, &fixed, &free, delta_conv, delta_w_last) {
+                if let Some(dc) =
+                    kkt.factorize_convexified(&hess, &jac, &fixed, &free, delta_conv, delta_w_last)
+                {
                     delta_conv = dc;
                 }
-                run.linear_algebra += t.elapsed();
                 continue;
             }
             let elastic = sol.linear_violation > 0.1 * viol + 0.1 * opts.tol_primal;
@@ -401,11 +441,18 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             && sol.converged
             && viol - sol.linear_violation <= 1e-6 * viol
             && dnorm <= 1e-6 * (1.0 + inf_norm(&x));
-        infeasible_count = if stationary_violation { infeasible_count + 1 } else { 0 };
+        infeasible_count = if stationary_violation {
+            infeasible_count + 1
+        } else {
+            0
+        };
         if infeasible_count >= 3 {
             return done!(
                 Status::Infeasible,
-                format!("constraint violation {:.3e} cannot be reduced to first order", err.unscaled_violation),
+                format!(
+                    "constraint violation {:.3e} cannot be reduced to first order",
+                    err.unscaled_violation
+                ),
                 &run,
             );
         }
@@ -421,7 +468,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         }
         // Monotone, except that a penalty left far too large by an early elastic phase is
         // brought back: it would otherwise block every step along curved constraints.
-        pi = if pi > 10.0 * pi_needed { 2.0 * pi_needed } else { pi.max(pi_needed) };
+        pi = if pi > 10.0 * pi_needed {
+            2.0 * pi_needed
+        } else {
+            pi.max(pi_needed)
+        };
         let pred = -quad + pi * dv;
         let phi0 = f + pi * viol;
 
@@ -459,15 +510,19 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                             for i in 0..m {
                                 rhs[n + i] = -(c_soc[i] - c[i] - ad[i]);
                             }
-                            let t = Instant::now();
                             kkt.solve_in_place(&mut rhs);
-                            run.linear_algebra += t.elapsed();
                             // The correction accumulates: A (d + Σd̂) = −c − (nonlinear part).
                             for j in 0..n {
                                 xs[j] = (xs[j] + rhs[j]).clamp(xl[j], xu[j]);
                             }
-                            kkt.jac_mul(&jac, &xs.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>(), &mut ad);
-                            let Ok((fs, phis, vs)) = trial_merit(&mut sp, &xs, &mut c_soc, &cl, &cu, pi) else {
+                            kkt.jac_mul(
+                                &jac,
+                                &xs.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>(),
+                                &mut ad,
+                            );
+                            let Ok((fs, phis, vs)) =
+                                trial_merit(&mut sp, &xs, &mut c_soc, &cl, &cu, pi)
+                            else {
                                 break;
                             };
                             if phis <= phi0 - 1e-4 * pred {
@@ -498,21 +553,33 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         }
         let Some((x_new, f_new, c_new)) = accepted else {
             let (status, msg) = if eval_failures == ls {
-                (Status::EvaluationError, "every trial point failed to evaluate".to_string())
+                (
+                    Status::EvaluationError,
+                    "every trial point failed to evaluate".to_string(),
+                )
             } else if err.inf_pr <= opts.acceptable_primal
                 && err.inf_du <= opts.acceptable_dual
                 && err.compl <= opts.acceptable_dual
             {
-                (Status::Acceptable, "line search stalled at an acceptable point".to_string())
+                (
+                    Status::Acceptable,
+                    "line search stalled at an acceptable point".to_string(),
+                )
             } else {
-                (Status::LineSearchFailed, format!("no decrease of the merit function along ‖d‖∞ = {dnorm:.2e}"))
+                (
+                    Status::LineSearchFailed,
+                    format!("no decrease of the merit function along ‖d‖∞ = {dnorm:.2e}"),
+                )
             };
             return done!(status, msg, &run);
         };
 
         // Accept; derivatives at the new point (a failure here cuts the step like a bad trial).
         let (mut g_new, mut jac_new) = (vec![0.0; n], vec![0.0; nj]);
-        if let Err(e) = sp.gradient(&x_new, &mut g_new).and_then(|_| sp.jacobian(&x_new, &mut jac_new)) {
+        if let Err(e) = sp
+            .gradient(&x_new, &mut g_new)
+            .and_then(|_| sp.jacobian(&x_new, &mut jac_new))
+        {
             return done!(Status::EvaluationError, e.to_string(), &run);
         }
         // The QP's multipliers are taken in full whatever α: with a damped update a short step
@@ -531,13 +598,25 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         }
         let step_norm = (0..n).fold(0.0f64, |a, j| a.max((x_new[j] - x[j]).abs()));
         // A step below round-off makes no progress: stop rather than loop.
-        negligible_steps = if step_norm <= 1e-14 * (1.0 + inf_norm(&x)) { negligible_steps + 1 } else { 0 };
+        negligible_steps = if step_norm <= 1e-14 * (1.0 + inf_norm(&x)) {
+            negligible_steps + 1
+        } else {
+            0
+        };
         if negligible_steps >= 3 {
             let acceptable = err.inf_pr <= opts.acceptable_primal
                 && err.inf_du <= opts.acceptable_dual
                 && err.compl <= opts.acceptable_dual;
-            let status = if acceptable { Status::Acceptable } else { Status::LineSearchFailed };
-            return done!(status, format!("steps below round-off (‖Δx‖∞ = {step_norm:.1e})"), &run);
+            let status = if acceptable {
+                Status::Acceptable
+            } else {
+                Status::LineSearchFailed
+            };
+            return done!(
+                status,
+                format!("steps below round-off (‖Δx‖∞ = {step_norm:.1e})"),
+                &run
+            );
         }
         last = (step_norm, alpha, sol.delta_w, ls, qp_iters, flag);
         x = x_new;
@@ -554,7 +633,7 @@ struct Run<'o> {
     m: usize,
     opts: &'o SqpOptions,
     start: Instant,
-    linear_algebra: Duration,
+    qp_time: Duration,
     qp_iterations: usize,
 }
 
@@ -595,7 +674,8 @@ impl Run<'_> {
             timings: Timings {
                 total: self.start.elapsed(),
                 evaluation: sp.eval_time,
-                linear_algebra: self.linear_algebra,
+                linear_algebra: kkt.time,
+                qp: self.qp_time,
             },
             message,
         };
@@ -629,6 +709,7 @@ impl Run<'_> {
                 total: self.start.elapsed(),
                 evaluation: sp.eval_time,
                 linear_algebra: Duration::ZERO,
+                qp: Duration::ZERO,
             },
             message: format!("{status} at the starting point: {e}"),
         };
@@ -711,8 +792,16 @@ fn kkt_errors<P: Nlp + ?Sized>(
         if cl[i] != cu[i] {
             // y < 0 belongs to an active lower bound, y > 0 to an active upper bound.
             // A multiplier on a side without a bound is a sign error: it counts in full.
-            let slack = if y[i] < 0.0 { c[i] - cl[i] } else { cu[i] - c[i] };
-            let e = if slack.is_finite() { y[i].abs() * slack.max(0.0) } else { y[i].abs() };
+            let slack = if y[i] < 0.0 {
+                c[i] - cl[i]
+            } else {
+                cu[i] - c[i]
+            };
+            let e = if slack.is_finite() {
+                y[i].abs() * slack.max(0.0)
+            } else {
+                y[i].abs()
+            };
             compl = compl.max(e);
         }
     }
@@ -790,20 +879,27 @@ fn print_summary(r: &SolveResult, evaluations: usize) {
     println!();
     println!("Number of iterations....: {}", r.iterations);
     println!("Objective...............: {:.15e}", r.objective);
-    println!("Constraint violation....: {:.3e} (unscaled), {:.3e} (scaled)", r.constraint_violation, r.inf_pr);
+    println!(
+        "Constraint violation....: {:.3e} (unscaled), {:.3e} (scaled)",
+        r.constraint_violation, r.inf_pr
+    );
     println!("Dual infeasibility......: {:.3e} (scaled)", r.inf_du);
-    println!("Complementarity.........: {:.3e} (scaled)", r.complementarity);
+    println!(
+        "Complementarity.........: {:.3e} (scaled)",
+        r.complementarity
+    );
     println!(
         "QP iterations {}, factorisations {}, callback evaluations {}",
         r.qp_iterations, r.factorizations, evaluations
     );
     let t = &r.timings;
     println!(
-        "Time: total {:.3} s = callbacks {:.3} s + QP/linear algebra {:.3} s + other {:.3} s",
+        "Time: total {:.3} s = callbacks {:.3} s + linear algebra {:.3} s + other {:.3} s (QPs {:.3} s)",
         t.total.as_secs_f64(),
         t.evaluation.as_secs_f64(),
         t.linear_algebra.as_secs_f64(),
-        t.other().as_secs_f64()
+        t.other().as_secs_f64(),
+        t.qp.as_secs_f64()
     );
     println!("EXIT: {}", r.message);
 }

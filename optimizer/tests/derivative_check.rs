@@ -80,7 +80,10 @@ impl Nlp for Corrupted {
 }
 
 fn hs071() -> common::Dense {
-    common::hs::all().into_iter().find(|p| p.name == "hs071").unwrap()
+    common::hs::all()
+        .into_iter()
+        .find(|p| p.name == "hs071")
+        .unwrap()
 }
 
 #[test]
@@ -95,14 +98,35 @@ fn exact_derivatives_pass_on_every_hs_problem() {
 #[test]
 fn planted_first_order_errors_are_named() {
     let x = [1.5, 4.0, 3.5, 1.2];
-    let c = Corrupted { inner: hs071(), grad: true, jac: true, hess: false, drop_entry: true };
-    let opts = DerivativeCheckOptions { second_order: false, ..Default::default() };
+    let c = Corrupted {
+        inner: hs071(),
+        grad: true,
+        jac: true,
+        hess: false,
+        drop_entry: true,
+    };
+    let opts = DerivativeCheckOptions {
+        second_order: false,
+        ..Default::default()
+    };
     let r = check_derivatives(&c, &x, &opts).unwrap();
     let text = r.to_string();
-    let names: Vec<(Quantity, &str)> = r.wrong.iter().map(|w| (w.quantity, w.name.as_str())).collect();
+    let names: Vec<(Quantity, &str)> = r
+        .wrong
+        .iter()
+        .map(|w| (w.quantity, w.name.as_str()))
+        .collect();
     assert!(names.contains(&(Quantity::Gradient, "∂f/∂x3")), "{text}");
-    assert!(names.contains(&(Quantity::Jacobian, "∂sphere/∂x2")), "{text}");
-    assert!(r.wrong.iter().any(|w| w.name == "∂product/∂x4" && !w.in_structure), "{text}");
+    assert!(
+        names.contains(&(Quantity::Jacobian, "∂sphere/∂x2")),
+        "{text}"
+    );
+    assert!(
+        r.wrong
+            .iter()
+            .any(|w| w.name == "∂product/∂x4" && !w.in_structure),
+        "{text}"
+    );
     assert!(text.contains("not in the declared structure"));
     assert_eq!(r.wrong.len(), 3, "nothing else is flagged:\n{text}");
 }
@@ -111,10 +135,20 @@ fn planted_first_order_errors_are_named() {
 fn planted_hessian_error_is_named() {
     // The second-order test differentiates the user's first derivatives, so they are correct here.
     let x = [1.5, 4.0, 3.5, 1.2];
-    let c = Corrupted { inner: hs071(), grad: false, jac: false, hess: true, drop_entry: false };
+    let c = Corrupted {
+        inner: hs071(),
+        grad: false,
+        jac: false,
+        hess: true,
+        drop_entry: false,
+    };
     let r = check_derivatives(&c, &x, &DerivativeCheckOptions::default()).unwrap();
     let text = r.to_string();
     let names: Vec<&str> = r.wrong.iter().map(|w| w.name.as_str()).collect();
     assert_eq!(names, ["∂²L/∂x3∂x2", "∂²L/∂x2∂x3"], "{text}");
-    assert!(r.wrong.iter().all(|w| w.quantity == Quantity::Hessian && (w.user - w.finite_difference + 0.3).abs() < 1e-5));
+    assert!(r
+        .wrong
+        .iter()
+        .all(|w| w.quantity == Quantity::Hessian
+            && (w.user - w.finite_difference + 0.3).abs() < 1e-5));
 }

@@ -42,17 +42,38 @@ fn check(exact: bool) {
             p.name, r.iterations, r.objective, p.fstar, err, r.status
         );
         if !ok {
-            failures.push(format!("{}: {:?} f = {} (f* = {}) — {}", p.name, r.status, r.objective, p.fstar, r.message));
+            failures.push(format!(
+                "{}: {:?} f = {} (f* = {}) — {}",
+                p.name, r.status, r.objective, p.fstar, r.message
+            ));
         }
         if r.status == Status::Solved {
-            assert!(r.inf_pr <= 1e-8 && r.inf_du <= 1e-6, "{}: Solved with KKT errors {} {}", p.name, r.inf_pr, r.inf_du);
+            assert!(
+                r.inf_pr <= 1e-8 && r.inf_du <= 1e-6,
+                "{}: Solved with KKT errors {} {}",
+                p.name,
+                r.inf_pr,
+                r.inf_du
+            );
         }
     }
-    println!("{} problems, {matched} at the published optimum, {} iterations in total", problems.len(), total_iter);
+    println!(
+        "{} problems, {matched} at the published optimum, {} iterations in total",
+        problems.len(),
+        total_iter
+    );
     if only.is_none() {
-        assert!(matched >= 40, "only {matched} problems reach their published optimum");
+        assert!(
+            matched >= 40,
+            "only {matched} problems reach their published optimum"
+        );
     }
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]

@@ -20,7 +20,10 @@ fn pendulum_derivatives_are_exact() {
 
 #[test]
 fn pendulum_swing_up_iterations_do_not_grow_with_the_grid() {
-    let opts = SqpOptions { print_level: 0, ..Default::default() };
+    let opts = SqpOptions {
+        print_level: 0,
+        ..Default::default()
+    };
     let mut results = Vec::new();
     for n in [1_000, 3_000, 10_000] {
         let p = PendulumSwingUp::with_variables(n);
@@ -41,7 +44,10 @@ fn pendulum_swing_up_iterations_do_not_grow_with_the_grid() {
         results.push(r.objective);
     }
     // Trapezoidal costs converge at second order: successive differences shrink.
-    let (d1, d2) = ((results[1] - results[0]).abs(), (results[2] - results[1]).abs());
+    let (d1, d2) = (
+        (results[1] - results[0]).abs(),
+        (results[2] - results[1]).abs(),
+    );
     assert!(d2 < d1, "cost differences {d1:e} then {d2:e}");
 }
 
@@ -51,9 +57,30 @@ fn pendulum_swing_up_iterations_do_not_grow_with_the_grid() {
 #[test]
 fn pendulum_with_block_bfgs() {
     let p = PendulumSwingUp::with_variables(60);
-    let exact = solve(&p, &SqpOptions { print_level: 0, ..Default::default() });
-    let bfgs = solve(&p, &SqpOptions { print_level: 0, exact_hessian: false, ..Default::default() });
+    let exact = solve(
+        &p,
+        &SqpOptions {
+            print_level: 0,
+            ..Default::default()
+        },
+    );
+    let bfgs = solve(
+        &p,
+        &SqpOptions {
+            print_level: 0,
+            exact_hessian: false,
+            ..Default::default()
+        },
+    );
     assert!(bfgs.status.is_success(), "{}", bfgs.message);
-    assert!((bfgs.objective - exact.objective).abs() <= 1e-7 * exact.objective, "{} vs {}", bfgs.objective, exact.objective);
-    println!("block BFGS: {} iterations (exact Hessian: {})", bfgs.iterations, exact.iterations);
+    assert!(
+        (bfgs.objective - exact.objective).abs() <= 1e-7 * exact.objective,
+        "{} vs {}",
+        bfgs.objective,
+        exact.objective
+    );
+    println!(
+        "block BFGS: {} iterations (exact Hessian: {})",
+        bfgs.iterations, exact.iterations
+    );
 }

@@ -8,7 +8,10 @@ use optimizer::{solve, EvalError, EvalResult, Nlp, SqpOptions, Status};
 use std::time::Duration;
 
 fn quiet() -> SqpOptions {
-    SqpOptions { print_level: 0, ..Default::default() }
+    SqpOptions {
+        print_level: 0,
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -33,9 +36,12 @@ fn equality_without_real_solution_is_reported_infeasible() {
 
 #[test]
 fn unbounded_problems_are_reported_unbounded() {
-    let linear = problem("ray", &[0.0, 0.0], f64::NAN, |x| -x[0] - x[1]).cons(1, |x| vec![x[0] - x[1]]);
-    let concave = problem("concave", &[1.0, 0.5], f64::NAN, |x| -(x[0].sq()) - x[1].sq())
-        .cons(0, |x| vec![x[0] + x[1] - 1.0]);
+    let linear =
+        problem("ray", &[0.0, 0.0], f64::NAN, |x| -x[0] - x[1]).cons(1, |x| vec![x[0] - x[1]]);
+    let concave = problem("concave", &[1.0, 0.5], f64::NAN, |x| {
+        -(x[0].sq()) - x[1].sq()
+    })
+    .cons(0, |x| vec![x[0] + x[1] - 1.0]);
     for p in [linear, concave] {
         let r = solve(&p, &quiet());
         assert_eq!(r.status, Status::Unbounded, "{}: {}", p.name, r.message);
@@ -66,12 +72,20 @@ impl Nlp for PartialDomain {
     }
     fn objective(&self, x: &[f64]) -> Result<f64, EvalError> {
         if x[0] > 1.5 {
-            return if self.nan { Ok(f64::NAN) } else { Err(EvalError(format!("x = {} outside the model", x[0]))) };
+            return if self.nan {
+                Ok(f64::NAN)
+            } else {
+                Err(EvalError(format!("x = {} outside the model", x[0])))
+            };
         }
         Ok(x[0].powi(4) / 4.0 - x[0])
     }
     fn gradient(&self, x: &[f64], g: &mut [f64]) -> EvalResult {
-        g[0] = if x[0] > 1.5 { f64::NAN } else { x[0].powi(3) - 1.0 };
+        g[0] = if x[0] > 1.5 {
+            f64::NAN
+        } else {
+            x[0].powi(3) - 1.0
+        };
         Ok(())
     }
     fn constraints(&self, _: &[f64], _: &mut [f64]) -> EvalResult {
@@ -97,7 +111,11 @@ fn failing_callbacks_cut_the_step_back() {
     for nan in [true, false] {
         let r = solve(&PartialDomain { nan, x0: 0.1 }, &quiet());
         assert_eq!(r.status, Status::Solved, "{}", r.message);
-        assert!((r.x[0] - 1.0).abs() < 1e-6 && (r.objective + 0.75).abs() < 1e-12, "{:?}", r.x);
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-6 && (r.objective + 0.75).abs() < 1e-12,
+            "{:?}",
+            r.x
+        );
     }
 }
 
@@ -105,19 +123,38 @@ fn failing_callbacks_cut_the_step_back() {
 fn failing_callback_at_the_start_is_an_evaluation_error() {
     let r = solve(&PartialDomain { nan: true, x0: 2.0 }, &quiet());
     assert_eq!(r.status, Status::EvaluationError);
-    assert!(r.message.contains("starting point") && r.message.contains("NaN"), "{}", r.message);
+    assert!(
+        r.message.contains("starting point") && r.message.contains("NaN"),
+        "{}",
+        r.message
+    );
 }
 
 fn hs071() -> Dense {
-    common::hs::all().into_iter().find(|p| p.name == "hs071").unwrap()
+    common::hs::all()
+        .into_iter()
+        .find(|p| p.name == "hs071")
+        .unwrap()
 }
 
 #[test]
 fn iteration_and_time_limits() {
-    let r = solve(&hs071(), &SqpOptions { max_iter: 2, ..quiet() });
+    let r = solve(
+        &hs071(),
+        &SqpOptions {
+            max_iter: 2,
+            ..quiet()
+        },
+    );
     assert_eq!(r.status, Status::MaxIterations);
     assert_eq!(r.iterations, 2);
-    let r = solve(&hs071(), &SqpOptions { max_time: Duration::ZERO, ..quiet() });
+    let r = solve(
+        &hs071(),
+        &SqpOptions {
+            max_time: Duration::ZERO,
+            ..quiet()
+        },
+    );
     assert_eq!(r.status, Status::Timeout);
 }
 
@@ -129,8 +166,8 @@ fn hs071_multipliers_and_kkt() {
     let r = solve(&hs071(), &quiet());
     assert_eq!(r.status, Status::Solved);
     let xs = [1.0, 4.74299963, 3.82114998, 1.37940829];
-    for j in 0..4 {
-        assert!((r.x[j] - xs[j]).abs() < 1e-6, "{:?}", r.x);
+    for (x, x_star) in r.x.iter().zip(xs) {
+        assert!((x - x_star).abs() < 1e-6, "{:?}", r.x);
     }
     // Our rows are [Σx² − 40 = 0, x₁x₂x₃x₄ − 25 ≥ 0]; an active lower side has y ≤ 0.
     assert!((r.y[0] - 0.16146856).abs() < 1e-6, "{:?}", r.y);

@@ -15,10 +15,20 @@ pub struct Hd {
 
 impl Hd {
     pub const fn c(v: f64) -> Self {
-        Self { v, a: 0.0, b: 0.0, ab: 0.0 }
+        Self {
+            v,
+            a: 0.0,
+            b: 0.0,
+            ab: 0.0,
+        }
     }
     fn chain(self, f: f64, df: f64, d2f: f64) -> Self {
-        Self { v: f, a: df * self.a, b: df * self.b, ab: df * self.ab + d2f * self.a * self.b }
+        Self {
+            v: f,
+            a: df * self.a,
+            b: df * self.b,
+            ab: df * self.ab + d2f * self.a * self.b,
+        }
     }
     pub fn sin(self) -> Self {
         self.chain(self.v.sin(), self.v.cos(), -self.v.sin())
@@ -39,10 +49,18 @@ impl Hd {
     }
     pub fn powi(self, k: i32) -> Self {
         let kf = k as f64;
-        self.chain(self.v.powi(k), kf * self.v.powi(k - 1), kf * (kf - 1.0) * self.v.powi(k - 2))
+        self.chain(
+            self.v.powi(k),
+            kf * self.v.powi(k - 1),
+            kf * (kf - 1.0) * self.v.powi(k - 2),
+        )
     }
     pub fn powf(self, p: f64) -> Self {
-        self.chain(self.v.powf(p), p * self.v.powf(p - 1.0), p * (p - 1.0) * self.v.powf(p - 2.0))
+        self.chain(
+            self.v.powf(p),
+            p * self.v.powf(p - 1.0),
+            p * (p - 1.0) * self.v.powf(p - 2.0),
+        )
     }
     pub fn sq(self) -> Self {
         self * self
@@ -52,13 +70,23 @@ impl Hd {
 impl Add for Hd {
     type Output = Hd;
     fn add(self, o: Hd) -> Hd {
-        Hd { v: self.v + o.v, a: self.a + o.a, b: self.b + o.b, ab: self.ab + o.ab }
+        Hd {
+            v: self.v + o.v,
+            a: self.a + o.a,
+            b: self.b + o.b,
+            ab: self.ab + o.ab,
+        }
     }
 }
 impl Sub for Hd {
     type Output = Hd;
     fn sub(self, o: Hd) -> Hd {
-        Hd { v: self.v - o.v, a: self.a - o.a, b: self.b - o.b, ab: self.ab - o.ab }
+        Hd {
+            v: self.v - o.v,
+            a: self.a - o.a,
+            b: self.b - o.b,
+            ab: self.ab - o.ab,
+        }
     }
 }
 impl Mul for Hd {
@@ -81,7 +109,12 @@ impl Div for Hd {
 impl Neg for Hd {
     type Output = Hd;
     fn neg(self) -> Hd {
-        Hd { v: -self.v, a: -self.a, b: -self.b, ab: -self.ab }
+        Hd {
+            v: -self.v,
+            a: -self.a,
+            b: -self.b,
+            ab: -self.ab,
+        }
     }
 }
 macro_rules! scalar_ops {

@@ -1,7 +1,7 @@
 //! Test problems written once on hyper-dual numbers; gradients, Jacobians and Hessians are exact.
 #![allow(dead_code)]
-pub mod hyperdual;
 pub mod hs;
+pub mod hyperdual;
 pub mod pendulum;
 
 use hyperdual::{seed, Hd};
@@ -100,7 +100,9 @@ impl Nlp for Dense {
         Ok(())
     }
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        (0..self.m).flat_map(|i| (0..self.n()).map(move |j| (i, j))).collect()
+        (0..self.m)
+            .flat_map(|i| (0..self.n()).map(move |j| (i, j)))
+            .collect()
     }
     fn jacobian_values(&self, x: &[f64], values: &mut [f64]) -> EvalResult {
         let n = self.n();
@@ -112,7 +114,11 @@ impl Nlp for Dense {
         Ok(())
     }
     fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
-        Some((0..self.n()).flat_map(|j| (0..=j).map(move |k| (j, k))).collect())
+        Some(
+            (0..self.n())
+                .flat_map(|j| (0..=j).map(move |k| (j, k)))
+                .collect(),
+        )
     }
     fn hessian_values(&self, x: &[f64], sigma: f64, y: &[f64], values: &mut [f64]) -> EvalResult {
         let mut k = 0;

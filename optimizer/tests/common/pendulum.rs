@@ -14,7 +14,13 @@ pub struct PendulumSwingUp {
 
 impl PendulumSwingUp {
     pub fn with_variables(n: usize) -> Self {
-        Self { intervals: (n / 3).max(2) - 1, horizon: 3.0, a: 9.81, b: 0.1, u_max: 8.0 }
+        Self {
+            intervals: (n / 3).max(2) - 1,
+            horizon: 3.0,
+            a: 9.81,
+            b: 0.1,
+            u_max: 8.0,
+        }
     }
     fn h(&self) -> f64 {
         self.horizon / self.intervals as f64
@@ -27,7 +33,11 @@ impl PendulumSwingUp {
     }
     /// Trapezoid weight of node k in ∫u² dt.
     fn weight(&self, k: usize) -> f64 {
-        if k == 0 || k == self.intervals { 0.5 * self.h() } else { self.h() }
+        if k == 0 || k == self.intervals {
+            0.5 * self.h()
+        } else {
+            self.h()
+        }
     }
 }
 
@@ -62,7 +72,9 @@ impl Nlp for PendulumSwingUp {
         }
     }
     fn objective(&self, x: &[f64]) -> Result<f64, EvalError> {
-        Ok((0..=self.intervals).map(|k| self.weight(k) * x[3 * k + 2].powi(2)).sum())
+        Ok((0..=self.intervals)
+            .map(|k| self.weight(k) * x[3 * k + 2].powi(2))
+            .sum())
     }
     fn gradient(&self, x: &[f64], g: &mut [f64]) -> EvalResult {
         g.iter_mut().for_each(|v| *v = 0.0);
@@ -122,7 +134,11 @@ impl Nlp for PendulumSwingUp {
         Ok(())
     }
     fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
-        Some((0..=self.intervals).flat_map(|k| [(3 * k, 3 * k), (3 * k + 2, 3 * k + 2)]).collect())
+        Some(
+            (0..=self.intervals)
+                .flat_map(|k| [(3 * k, 3 * k), (3 * k + 2, 3 * k + 2)])
+                .collect(),
+        )
     }
     fn hessian_values(&self, x: &[f64], s: f64, y: &[f64], v: &mut [f64]) -> EvalResult {
         let h = self.h();
@@ -141,6 +157,10 @@ impl Nlp for PendulumSwingUp {
         Ok(())
     }
     fn hessian_blocks(&self) -> Option<Vec<Vec<usize>>> {
-        Some((0..=self.intervals).map(|k| vec![3 * k, 3 * k + 1, 3 * k + 2]).collect())
+        Some(
+            (0..=self.intervals)
+                .map(|k| vec![3 * k, 3 * k + 1, 3 * k + 2])
+                .collect(),
+        )
     }
 }
