@@ -10,10 +10,16 @@ mod pendulum;
 use pendulum::PendulumSwingUp;
 
 fn bench(c: &mut Criterion) {
-    let opts = SqpOptions { print_level: 0, ..Default::default() };
+    let opts = SqpOptions {
+        print_level: 0,
+        ..Default::default()
+    };
     let mut group = c.benchmark_group("sqp_pendulum");
     group.sample_size(10).warm_up_time(Duration::from_secs(1));
-    println!("{:>8} {:>5} {:>10} {:>12} {:>8} {:>8} {:>6}", "n", "iter", "total s", "per iter ms", "LA %", "QP %", "eval %");
+    println!(
+        "{:>8} {:>5} {:>10} {:>12} {:>8} {:>8} {:>6}",
+        "n", "iter", "total s", "per iter ms", "LA %", "QP %", "eval %"
+    );
     for n in [1_000, 10_000, 100_000] {
         let p = PendulumSwingUp::with_variables(n);
         let r = solve(&p, &opts);
@@ -32,9 +38,11 @@ fn bench(c: &mut Criterion) {
             r.objective
         );
         if n <= 10_000 {
-            group.bench_with_input(BenchmarkId::from_parameter(p.num_variables()), &p, |b, p| {
-                b.iter(|| solve(p, &opts))
-            });
+            group.bench_with_input(
+                BenchmarkId::from_parameter(p.num_variables()),
+                &p,
+                |b, p| b.iter(|| solve(p, &opts)),
+            );
         }
     }
     group.finish();
