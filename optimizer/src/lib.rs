@@ -10,6 +10,7 @@
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
 #![allow(clippy::needless_range_loop)]
 pub mod bfgs;
+pub mod collocation;
 pub mod derivative_check;
 pub mod kkt;
 pub mod ldlt;
