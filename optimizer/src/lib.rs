@@ -12,6 +12,7 @@
 pub mod bfgs;
 pub mod collocation;
 pub mod derivative_check;
+pub mod dormand_prince;
 pub mod kkt;
 pub mod ldlt;
 pub mod nlp;

@@ -1,5 +1,7 @@
 //! Direct collocation on problems with known answers, the schemes' orders measured, a
 //! derivative check of the transcription, warm starts and mesh refinement.
+mod common;
+use common::swing_up::{swing_up, Pendulum};
 use optimizer::collocation::ocp::{equalities, uniform_mesh, Endpoints, FnBoundary};
 use optimizer::collocation::{
     refine_and_solve, Duration, Guess, Ocp, Phase, PhaseSpec, RefinementOptions, Scheme,
@@ -347,43 +349,6 @@ fn two_phases_linked_through_a_jump() {
     assert!((expected - 6.0).abs() > 0.5);
 }
 
-/// Pendulum θ̈ = u − sin θ (g/l = 1).
-struct Pendulum;
-impl Phase for Pendulum {
-    fn num_states(&self) -> usize {
-        2
-    }
-    fn num_controls(&self) -> usize {
-        1
-    }
-    fn dynamics(&self, _: f64, x: &[f64], u: &[f64], xd: &mut [f64]) -> EvalResult {
-        xd[0] = x[1];
-        xd[1] = u[0] - x[0].sin();
-        Ok(())
-    }
-    fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
-        u[0] * u[0]
-    }
-}
-
-fn swing_up(segments: usize, guess: Guess) -> Ocp<'static> {
-    static END: std::sync::OnceLock<Box<dyn optimizer::collocation::Boundary + Sync + Send>> =
-        std::sync::OnceLock::new();
-    let b: &'static dyn optimizer::collocation::Boundary = END
-        .get_or_init(|| {
-            Box::new(equalities(4, |e: &Endpoints, o: &mut [f64]| {
-                let (a, f) = (e.initial_state(0), e.final_state(0));
-                o.copy_from_slice(&[a[0], a[1], f[0] - std::f64::consts::PI, f[1]]);
-                Ok(())
-            }))
-        })
-        .as_ref();
-    let spec = PhaseSpec::new(&Pendulum, segments, Duration::Fixed(5.0))
-        .control_bounds(vec![-1.0], vec![1.0])
-        .guess(guess);
-    Ocp::new(vec![spec]).boundary(b)
-}
-
 #[test]
 fn pendulum_swing_up_from_a_naive_guess_then_warm_started_on_a_finer_grid() {
     // |u| ≤ 1 < g/l: the pendulum has to pump. The naive guess is all zeros.
@@ -537,4 +502,33 @@ fn linear_midpoint_controls_and_bad_problems() {
     let bad = Ocp::new(vec![PhaseSpec::new(&di, 4, Duration::Fixed(1.0))
         .mesh(uniform_mesh(4).into_iter().rev().collect())]);
     assert!(Transcription::new(&bad).is_err());
+}
+
+#[test]
+fn segments_agree_with_an_adaptive_integrator_and_errors_shrink() {
+    use optimizer::collocation::verification::{check_segments, open_loop_drift};
+    let mut errs = Vec::new();
+    // Unbounded controls: a smooth optimum (bound switches would cap the order).
+    let ends = fix_ends([0.0, 0.0], [std::f64::consts::PI, 0.0]);
+    let ns = [10, 20, 40, 80];
+    for &n in &ns {
+        let guess = Guess::Linear {
+            x0: vec![0.0; 2],
+            xf: vec![std::f64::consts::PI, 0.0],
+            u: vec![0.0],
+        };
+        let ocp = Ocp::new(vec![
+            PhaseSpec::new(&Pendulum, n, Duration::Fixed(5.0)).guess(guess)
+        ])
+        .boundary(&ends);
+        let (_, traj) = solve_ocp(&ocp);
+        let check = check_segments(&Pendulum, &traj.phases[0], 1e-10).unwrap();
+        let drift = open_loop_drift(&Pendulum, &traj.phases[0], 1e-10).unwrap();
+        println!("{n} segments: largest one-segment error {:.3e} ({} RK45 steps), open-loop drift {drift:.3e}", check.max_error, check.steps);
+        errs.push(check.max_error);
+    }
+    let p = slope(&ns, &errs);
+    println!("one-segment error order {p:.2}");
+    assert!(errs[3] < 1e-7, "{errs:?}");
+    assert!(p > 3.5, "one-segment errors {errs:?} shrink at order {p}");
 }

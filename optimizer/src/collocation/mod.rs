@@ -7,6 +7,7 @@
 //! - [`transcription`]: the NLP (variables, sparse Jacobian and Hessian patterns declared once).
 //! - [`interpolation`]: the solution at any time (cubic states, linear controls), segment errors.
 //! - [`mesh_refinement`]: split segments whose error exceeds a tolerance, re-solve warm-started.
+//! - [`verification`]: every segment re-integrated by an adaptive Dormand–Prince integrator.
 
 pub mod hermite_simpson;
 pub mod interpolation;
@@ -14,6 +15,7 @@ pub mod mesh_refinement;
 pub mod ocp;
 pub mod transcription;
 pub mod trapezoidal;
+pub mod verification;
 
 pub use interpolation::{PhaseTrajectory, Trajectory};
 pub use mesh_refinement::{refine_and_solve, RefinementOptions, RefinementReport};

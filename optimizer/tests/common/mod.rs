@@ -3,6 +3,7 @@
 pub mod hs;
 pub mod hyperdual;
 pub mod pendulum;
+pub mod swing_up;
 
 use hyperdual::{seed, Hd};
 use optimizer::{EvalError, EvalResult, Nlp};
