@@ -60,9 +60,12 @@ const B4: [f64; 7] = [
     1.0 / 40.0,
 ];
 
+/// The right-hand side ẋ = f(t, x), written into its third argument.
+pub type Rhs<'a> = dyn FnMut(f64, &[f64], &mut [f64]) -> Result<(), EvalError> + 'a;
+
 /// Integrates ẋ = f(t, x) from t0 to t1 with relative and absolute tolerance `tol`.
 pub fn integrate(
-    f: &mut dyn FnMut(f64, &[f64], &mut [f64]) -> Result<(), EvalError>,
+    f: &mut Rhs,
     t0: f64,
     t1: f64,
     x0: &[f64],
