@@ -2,6 +2,8 @@
 //! dynamic-size view of them ([`DynamicsModel`]), and the `biped` command line.
 
 pub mod dynamics_cmd;
+pub mod robot_adapter;
+pub mod walk_cmd;
 
 use nalgebra::{DMatrix, DVector};
 
@@ -13,6 +15,10 @@ pub trait DynamicsModel: Sync {
     /// The YAML the module was generated from.
     fn source(&self) -> &'static str;
     fn nq(&self) -> usize;
+    fn total_mass(&self) -> f64;
+    fn gravity(&self) -> &'static [f64];
+    /// Which joints carry a motor (`actuated` in the YAML).
+    fn actuated(&self) -> &'static [bool];
     /// Components of a contact point (2 planar, 3 spatial).
     fn dim(&self) -> usize;
     fn joint_names(&self) -> &'static [&'static str];
@@ -96,6 +102,9 @@ macro_rules! dyn_model {
             fn name(&self) -> &'static str { $m::NAME }
             fn source(&self) -> &'static str { $src }
             fn nq(&self) -> usize { $m::NQ }
+            fn total_mass(&self) -> f64 { $m::TOTAL_MASS }
+            fn gravity(&self) -> &'static [f64] { &$m::GRAVITY }
+            fn actuated(&self) -> &'static [bool] { &$m::ACTUATED }
             fn dim(&self) -> usize { $m::DIM }
             fn joint_names(&self) -> &'static [&'static str] { &$m::JOINT_NAMES }
             fn contact_names(&self) -> &'static [&'static str] { &$m::CONTACT_NAMES }

@@ -36,12 +36,15 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         active: Option<Vec<String>>,
     },
+    /// Solve for the periodic minimum-energy walking gait (the paper's experiment).
+    Walk(biped::walk_cmd::WalkArgs),
     /// List the compiled models.
     Models,
 }
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
+        Command::Walk(args) => biped::walk_cmd::run(args),
         Command::Models => {
             for m in biped::models::ALL {
                 println!(

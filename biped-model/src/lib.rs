@@ -1,4 +1,20 @@
-//! The hybrid walking model (phases, Collision Algorithm, Reduced Dynamics Algorithm, leg-swap
-//! symmetry, gait constraints and cost), written against a trait that generated models
-//! implement. Its contents arrive with the walking-gait issue; the crate exists now so that the
-//! workspace has its final shape and dependency direction (biped-model → optimizer).
+//! The hybrid walking model of the paper, written against the [`Robot`] trait that generated
+//! models implement (so another YAML biped plugs in without code changes):
+//!
+//! - [`single_support`]: phase 1, the stance foot as the pinned base, forward dynamics (ABA).
+//! - [`collision`]: the Collision Algorithm (paper eq. 6) at touch-down.
+//! - [`double_support`]: phase 2 with both feet on the ground, as the full index-1 DAE (the
+//!   contact algorithm's q̈) with ground-reaction constraints.
+//! - [`leg_swap`]: the relabelling of state and control when the legs exchange roles.
+//! - [`gait`]: the periodic minimum-energy gait as a two-phase collocation problem.
+// Index loops over several parallel arrays read better than zipped iterators in numeric code.
+#![allow(clippy::needless_range_loop)]
+pub mod collision;
+pub mod double_support;
+pub mod gait;
+pub mod leg_swap;
+pub mod robot;
+pub mod single_support;
+
+pub use gait::{GaitOptions, GaitSolution, KneeConstraint};
+pub use robot::{Foot, Robot, WithDerivatives};

@@ -384,8 +384,9 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             let on_guard = (0..n).any(|j| sol.d[j].abs() >= 0.99 * guard[j]);
             if opts.print_level >= 4 {
                 println!(
-                    "      QP: ν {nu:.1e} δ_min {delta_conv:.1e} → δ {:.1e}, {} it, converged {}, ‖d‖∞ {:.3e}, v_lin {:.3e} (v {viol:.3e}), guard {on_guard}",
-                    sol.delta_w, sol.iterations, sol.converged, inf_norm(&sol.d), sol.linear_violation
+                    "      QP: ν {nu:.1e} δ_min {delta_conv:.1e} → δ {:.1e}, {} it, converged {}, ‖d‖∞ {:.3e}, v_lin {:.3e} (v {viol:.3e}), guard {on_guard}, ‖y‖∞ {:.2e}, ‖H‖∞ {:.2e}",
+                    sol.delta_w, sol.iterations, sol.converged, inf_norm(&sol.d), sol.linear_violation,
+                    inf_norm(&y), inf_norm(&hess)
                 );
             }
             // A step that raises f without reducing the violation is no descent direction for
@@ -902,4 +903,21 @@ fn print_summary(r: &SolveResult, evaluations: usize) {
         t.qp.as_secs_f64()
     );
     println!("EXIT: {}", r.message);
+}
+
+/// The `k` constraint rows (by name) farthest outside their bounds at x, for error messages.
+pub fn worst_violations<P: Nlp + ?Sized>(nlp: &P, x: &[f64], k: usize) -> Vec<(String, f64)> {
+    let m = nlp.num_constraints();
+    let (mut lo, mut hi, mut c) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+    nlp.constraint_bounds(&mut lo, &mut hi);
+    if nlp.constraints(x, &mut c).is_err() {
+        return vec![];
+    }
+    let mut v: Vec<(String, f64)> = (0..m)
+        .map(|i| (nlp.constraint_name(i), distance(c[i], lo[i], hi[i])))
+        .filter(|e| e.1 > 0.0)
+        .collect();
+    v.sort_by(|a, b| b.1.total_cmp(&a.1));
+    v.truncate(k);
+    v
 }

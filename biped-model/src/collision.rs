@@ -1,0 +1,105 @@
+//! The Collision Algorithm (paper eq. 6) at touch-down: the swing foot hits the ground
+//! inelastically, q is continuous and q̇⁺ = q̇⁻ + M⁻¹Jᵀ Λ with J q̇⁺ = 0 (the foot stops).
+//! Here as the boundary conditions tying single support's end to double support's start,
+//! plus the impulse's unilateral and friction conditions.
+
+use crate::robot::{Foot, Robot};
+use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
+use optimizer::{EvalError, EvalResult};
+
+pub struct Touchdown<'r> {
+    pub robot: &'r dyn Robot,
+    pub step_length: f64,
+    pub friction: f64,
+    /// Phases: the single-support phase ending in the impact and the one after it.
+    pub before: usize,
+    pub after: usize,
+}
+
+impl Touchdown<'_> {
+    /// q̇⁺ and the impulse for the state just before impact.
+    pub fn apply(&self, q: &[f64], qd: &[f64]) -> Result<(Vec<f64>, [f64; 2]), EvalError> {
+        let r = self
+            .robot
+            .impact(q, qd)
+            .ok_or_else(|| EvalError("impact map is degenerate".into()))?;
+        Ok((r.value, [r.extra[0], r.extra[1]]))
+    }
+}
+
+impl Boundary for Touchdown<'_> {
+    /// Rows: swing foot at (L, 0) (2); q⁺ = q⁻ (nq); q̇⁺ = Δ(q⁻) q̇⁻ (nq); impulse Λ_y ≥ 0 and
+    /// μΛ_y ∓ Λ_x ≥ 0 (3).
+    fn num_constraints(&self) -> usize {
+        2 + 2 * self.robot.nq() + 3
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let n = self.num_constraints();
+        lower.iter_mut().for_each(|v| *v = 0.0);
+        upper[..n - 3].iter_mut().for_each(|v| *v = 0.0);
+        upper[n - 3..].iter_mut().for_each(|v| *v = f64::INFINITY);
+    }
+    fn eval(&self, e: &Endpoints, out: &mut [f64]) -> EvalResult {
+        let nq = self.robot.nq();
+        let xm = e.final_state(self.before);
+        let xp = e.initial_state(self.after);
+        let (q, qd) = (&xm[..nq], &xm[nq..]);
+        let foot = self.robot.foot_position(q, Foot::Swing);
+        out[0] = foot[0] - self.step_length;
+        out[1] = foot[1];
+        let (qd_plus, lambda) = self.apply(q, qd)?;
+        for i in 0..nq {
+            out[2 + i] = xp[i] - q[i];
+            out[2 + nq + i] = xp[nq + i] - qd_plus[i];
+        }
+        let k = 2 + 2 * nq;
+        out[k] = lambda[1];
+        out[k + 1] = self.friction * lambda[1] - lambda[0];
+        out[k + 2] = self.friction * lambda[1] + lambda[0];
+        Ok(())
+    }
+    fn jacobian(&self, e: &Endpoints, jac: &mut [f64]) -> EvalResult {
+        // Exact: the foot Jacobian and the impact map's derivatives.
+        let nq = self.robot.nq();
+        let len = e.as_slice().len();
+        jac.iter_mut().for_each(|v| *v = 0.0);
+        let xm = e.final_state(self.before);
+        let (q, qd) = (&xm[..nq], &xm[nq..]);
+        let col_q = |j: usize| e.index(self.before, EndpointPart::FinalState, j);
+        let col_qd = |j: usize| e.index(self.before, EndpointPart::FinalState, nq + j);
+        let col_after = |j: usize| e.index(self.after, EndpointPart::InitialState, j);
+        let jf = self.robot.foot_jacobian(q, Foot::Swing);
+        for r in 0..2 {
+            for j in 0..nq {
+                jac[r * len + col_q(j)] = jf[r * nq + j];
+            }
+        }
+        let d = self
+            .robot
+            .impact(q, qd)
+            .ok_or_else(|| EvalError("impact map is degenerate".into()))?;
+        for i in 0..nq {
+            let r = 2 + i;
+            jac[r * len + col_after(i)] = 1.0;
+            jac[r * len + col_q(i)] = -1.0;
+            let r = 2 + nq + i;
+            jac[r * len + col_after(nq + i)] = 1.0;
+            for j in 0..nq {
+                jac[r * len + col_q(j)] = -d.d_value[0][i * nq + j];
+                jac[r * len + col_qd(j)] = -d.d_value[1][i * nq + j];
+            }
+        }
+        let k = 2 + 2 * nq;
+        let mu = self.friction;
+        for j in 0..nq {
+            let (dx_q, dy_q) = (d.d_extra[0][j], d.d_extra[0][nq + j]);
+            let (dx_qd, dy_qd) = (d.d_extra[1][j], d.d_extra[1][nq + j]);
+            for (col, dx, dy) in [(col_q(j), dx_q, dy_q), (col_qd(j), dx_qd, dy_qd)] {
+                jac[k * len + col] = dy;
+                jac[(k + 1) * len + col] = mu * dy - dx;
+                jac[(k + 2) * len + col] = mu * dy + dx;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,282 @@
+//! `biped walk`: the paper's experiment — the periodic minimum-energy gait — with a summary on
+//! the terminal and `gait.json` / `gait.csv` in the output directory.
+
+use crate::robot_adapter::GeneratedBiped;
+use biped_model::double_support::DoubleSupport;
+use biped_model::gait::{solve_gait, validate, GaitOptions, GaitSolution};
+use biped_model::{KneeConstraint, Robot};
+use optimizer::collocation::Phase;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct WalkArgs {
+    /// Model (module name, model name or source path; see `biped models`).
+    #[arg(long, default_value = "five_link_biped")]
+    pub model: String,
+    /// Step length: distance the body advances per half step [m].
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    pub stride: f64,
+    /// Half-step duration [s].
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub duration: f64,
+    /// Fraction of the half step in double support, in (0, 1).
+    #[arg(long = "double-support", default_value_t = 0.15, allow_hyphen_values = true)]
+    pub double_support: f64,
+    /// Stance ankle: passive (point foot, the default) or actuated.
+    #[arg(long, value_enum, default_value_t = Ankle::Passive)]
+    pub ankle: Ankle,
+    /// Knees: bend the human way only (default) or free.
+    #[arg(long, value_enum, default_value_t = Knees::Human)]
+    pub knees: Knees,
+    /// Friction coefficient of the ground.
+    #[arg(long, default_value_t = 0.8)]
+    pub mu: f64,
+    /// Bound on every joint torque [N m] (none by default).
+    #[arg(long)]
+    pub torque_limit: Option<f64>,
+    /// Collocation segments: single support[,double support].
+    #[arg(long, value_delimiter = ',', default_value = "20,5")]
+    pub grid: Vec<usize>,
+    /// Drop the paper's pointwise control periodicity (u at the end, swapped, = u at the start).
+    #[arg(long)]
+    pub relaxed_controls: bool,
+    /// Output directory for gait.json and gait.csv.
+    #[arg(long, default_value = "walk-output")]
+    pub out: PathBuf,
+    /// No SQP iteration log.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Ankle {
+    Passive,
+    Actuated,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Knees {
+    Human,
+    Free,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    status: String,
+    cost: f64,
+    cost_per_metre: f64,
+    mean_mechanical_power: f64,
+    peak_torques: Vec<(String, f64)>,
+    iterations: usize,
+    solve_seconds: f64,
+    constraint_violation: f64,
+}
+
+#[derive(Serialize)]
+struct Sample {
+    t: f64,
+    phase: &'static str,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    u: Vec<f64>,
+    /// (F_x, F_y) on the stance (rear) foot and the swing (front) foot, acting on the robot.
+    stance_force: [f64; 2],
+    swing_force: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct GaitFile<'a> {
+    model: &'a str,
+    source: &'a str,
+    options: &'a GaitOptions,
+    joints: Vec<String>,
+    actuated: Vec<String>,
+    summary: &'a Summary,
+    samples: &'a [Sample],
+}
+
+pub fn run(args: WalkArgs) -> Result<(), String> {
+    let model = crate::find_model(&args.model).ok_or_else(|| {
+        format!("unknown model `{}` (see `biped models`)", args.model)
+    })?;
+    let robot = GeneratedBiped::new(model)?;
+    let mut opts = GaitOptions {
+        step_length: args.stride,
+        duration: args.duration,
+        double_support: args.double_support,
+        ankle_actuated: matches!(args.ankle, Ankle::Actuated),
+        friction: args.mu,
+        torque_limit: args.torque_limit,
+        knees: match args.knees {
+            Knees::Human => KneeConstraint::Human,
+            Knees::Free => KneeConstraint::Free,
+        },
+        control_periodicity: !args.relaxed_controls,
+        ..Default::default()
+    };
+    match args.grid.as_slice() {
+        [ss] => opts.single_support_segments = *ss,
+        [ss, ds] => {
+            opts.single_support_segments = *ss;
+            opts.double_support_segments = *ds;
+        }
+        _ => return Err(format!("--grid takes one or two segment counts (got {:?})", args.grid)),
+    }
+    if let Some(t) = opts.torque_limit {
+        if !(t > 0.0) {
+            return Err(format!("--torque-limit must be positive (got {t})"));
+        }
+    }
+    opts.sqp.print_level = if args.quiet { 0 } else { std::env::var("BIPED_PRINT_LEVEL").ok().and_then(|v| v.parse().ok()).unwrap_or(2) };
+    validate(&robot, &opts)?;
+    println!(
+        "biped walk: {} ({}), step {} m in {} s, {:.0} % double support, {} ankle, {} knees",
+        robot.name(),
+        robot.source(),
+        opts.step_length,
+        opts.duration,
+        100.0 * opts.double_support,
+        if opts.ankle_actuated { "actuated" } else { "passive" },
+        if opts.knees == KneeConstraint::Human { "human" } else { "free" },
+    );
+    let sol = solve_gait(&robot, &opts)?;
+    if !sol.result.status.is_success() {
+        return Err(format!("the gait solve failed: {}", sol.result.message));
+    }
+    let (summary, samples) = evaluate(&robot, &opts, &sol)?;
+    print_summary(&summary);
+    write_outputs(&args.out, &robot, &opts, &sol, &summary, &samples)?;
+    println!("wrote {}/gait.json and {}/gait.csv", args.out.display(), args.out.display());
+    Ok(())
+}
+
+fn evaluate(robot: &GeneratedBiped, opts: &GaitOptions, sol: &GaitSolution) -> Result<(Summary, Vec<Sample>), String> {
+    let nq = robot.nq();
+    let names = robot.joint_names();
+    let ds = DoubleSupport { robot, actuated: sol.actuated.clone(), friction: opts.friction };
+    let mut samples = Vec::new();
+    let mut peak = vec![0.0f64; sol.actuated.len()];
+    let mut energy = 0.0;
+    let dt = 0.005;
+    let mut t0 = 0.0;
+    for (k, phase) in sol.trajectory.phases.iter().enumerate() {
+        let n = (phase.duration / dt).ceil() as usize;
+        for i in 0..=n {
+            let t = phase.duration * i as f64 / n as f64;
+            let x = phase.state(t);
+            let u = phase.control(t);
+            let (stance_force, swing_force) = if k == 0 {
+                // Single support: the stance foot carries the whole body, F = M (a_com + g ŷ).
+                let mut xd = vec![0.0; 2 * nq];
+                biped_model::single_support::SingleSupport::new(robot, sol.actuated.clone())
+                    .dynamics(t, &x, &u, &mut xd)
+                    .map_err(|e| e.to_string())?;
+                let ds_like = com_force(robot, &x, &xd[nq..]);
+                (ds_like, [0.0, 0.0])
+            } else {
+                let (front, rear) = ds.reactions(&x, &u).map_err(|e| e.to_string())?;
+                (rear, front)
+            };
+            for (p, v) in peak.iter_mut().zip(&u) {
+                *p = p.max(v.abs());
+            }
+            if i < n {
+                let w = phase.duration / n as f64;
+                energy += w * sol.actuated.iter().zip(&u).map(|(&j, v)| (v * x[nq + j]).abs()).sum::<f64>();
+            }
+            samples.push(Sample {
+                t: t0 + t,
+                phase: if k == 0 { "single_support" } else { "double_support" },
+                q: x[..nq].to_vec(),
+                qd: x[nq..].to_vec(),
+                u,
+                stance_force,
+                swing_force,
+            });
+        }
+        t0 += phase.duration;
+    }
+    let r = &sol.result;
+    Ok((
+        Summary {
+            status: format!("{:?}", r.status),
+            cost: sol.cost,
+            cost_per_metre: sol.cost / opts.step_length,
+            mean_mechanical_power: energy / opts.duration,
+            peak_torques: sol.actuated.iter().zip(&peak).map(|(&j, p)| (names[j].clone(), *p)).collect(),
+            iterations: r.iterations,
+            solve_seconds: r.timings.total.as_secs_f64(),
+            constraint_violation: r.constraint_violation,
+        },
+        samples,
+    ))
+}
+
+/// Ground force on a single stance foot: M (a_com + g ŷ), a_com by a central difference.
+fn com_force(robot: &GeneratedBiped, x: &[f64], qdd: &[f64]) -> [f64; 2] {
+    let nq = robot.nq();
+    let h = 1e-3;
+    let at = |s: f64| -> Vec<f64> { (0..nq).map(|i| x[i] + s * h * x[nq + i] + 0.5 * h * h * qdd[i]).collect() };
+    let (p, c, m) = (robot.center_of_mass(&at(1.0)), robot.center_of_mass(&x[..nq]), robot.center_of_mass(&at(-1.0)));
+    let mass = robot.total_mass();
+    [mass * (p[0] - 2.0 * c[0] + m[0]) / (h * h), mass * ((p[1] - 2.0 * c[1] + m[1]) / (h * h) + robot.gravity())]
+}
+
+fn print_summary(s: &Summary) {
+    println!();
+    println!("Optimal gait ({})", s.status);
+    println!("  cost ∫‖u‖² dt ........ {:.6} N²m²s", s.cost);
+    println!("  cost per metre ....... {:.6} N²m²s/m", s.cost_per_metre);
+    println!("  mean |mech. power| ... {:.3} W", s.mean_mechanical_power);
+    for (j, p) in &s.peak_torques {
+        println!("  peak torque {j:<12} {p:8.3} N m");
+    }
+    println!("  SQP iterations ....... {} ({:.3} s)", s.iterations, s.solve_seconds);
+}
+
+fn write_outputs(
+    dir: &Path,
+    robot: &GeneratedBiped,
+    opts: &GaitOptions,
+    sol: &GaitSolution,
+    summary: &Summary,
+    samples: &[Sample],
+) -> Result<(), String> {
+    let names = robot.joint_names();
+    let file = GaitFile {
+        model: robot.name(),
+        source: robot.source(),
+        options: opts,
+        joints: names.clone(),
+        actuated: sol.actuated.iter().map(|&j| names[j].clone()).collect(),
+        summary,
+        samples,
+    };
+    let json = serde_json::to_string_pretty(&file).map_err(|e| e.to_string())?;
+    let mut csv = String::from("t,phase");
+    for n in &names {
+        write!(csv, ",q_{n}").unwrap();
+    }
+    for n in &names {
+        write!(csv, ",qd_{n}").unwrap();
+    }
+    for &j in &sol.actuated {
+        write!(csv, ",u_{}", names[j]).unwrap();
+    }
+    csv.push_str(",stance_fx,stance_fy,swing_fx,swing_fy\n");
+    for s in samples {
+        write!(csv, "{},{}", s.t, s.phase).unwrap();
+        for v in s.q.iter().chain(&s.qd).chain(&s.u).chain(&s.stance_force).chain(&s.swing_force) {
+            write!(csv, ",{v}").unwrap();
+        }
+        csv.push('\n');
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    for (name, text) in [("gait.json", &json), ("gait.csv", &csv)] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
