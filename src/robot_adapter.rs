@@ -11,7 +11,13 @@ pub struct GeneratedBiped {
     leg: f64,
 }
 
-const JOINTS: [&str; 5] = ["stance_ankle", "stance_knee", "stance_hip", "swing_hip", "swing_knee"];
+const JOINTS: [&str; 5] = [
+    "stance_ankle",
+    "stance_knee",
+    "stance_hip",
+    "swing_hip",
+    "swing_knee",
+];
 
 impl GeneratedBiped {
     /// Wraps a compiled model; the message says what does not fit.
@@ -32,10 +38,17 @@ impl GeneratedBiped {
                 model.contact_names()
             ));
         }
-        if model.constrained_dynamics_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5], &[false, true]).is_none()
-            && model.aba_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5]).is_none()
+        if model
+            .constrained_dynamics_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5], &[false, true])
+            .is_none()
+            && model
+                .aba_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5])
+                .is_none()
         {
-            return Err(format!("model `{}` was compiled without derivatives", model.name()));
+            return Err(format!(
+                "model `{}` was compiled without derivatives",
+                model.name()
+            ));
         }
         // Leg length: the swing foot circles the swing hip; at q = 0 (legs together) its speed
         // per unit hip rate is the hip–foot distance.
@@ -46,11 +59,14 @@ impl GeneratedBiped {
 }
 
 fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
-    (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
 }
 
 fn rows(m: &DMatrix<f64>, r: std::ops::Range<usize>) -> Vec<f64> {
-    r.flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
+    r.flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+        .collect()
 }
 
 impl Robot for GeneratedBiped {
@@ -64,7 +80,11 @@ impl Robot for GeneratedBiped {
         5
     }
     fn joint_names(&self) -> Vec<String> {
-        self.model.joint_names().iter().map(|s| s.to_string()).collect()
+        self.model
+            .joint_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
     fn actuated(&self) -> Vec<bool> {
         self.model.actuated().to_vec()
@@ -109,8 +129,14 @@ impl Robot for GeneratedBiped {
         let torso = q[0] + q[1] + q[2];
         vec![
             vec![joint(0), joint(1), hip, joint(4), [p[0], p[1]]],
-            vec![hip, [hip[0] - 0.72 * torso.sin(), hip[1] + 0.72 * torso.cos()]],
+            vec![
+                hip,
+                [hip[0] - 0.72 * torso.sin(), hip[1] + 0.72 * torso.cos()],
+            ],
         ]
+    }
+    fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        self.model.rnea(q, qd, qdd).iter().copied().collect()
     }
     fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<WithDerivatives> {
         let (qdd, d) = self.model.aba_derivatives(q, qd, tau)?;
@@ -121,8 +147,15 @@ impl Robot for GeneratedBiped {
             d_extra: vec![],
         })
     }
-    fn double_support_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<WithDerivatives> {
-        let (qdd, forces, dq, df) = self.model.constrained_dynamics_derivatives(q, qd, tau, &[false, true])?;
+    fn double_support_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Option<WithDerivatives> {
+        let (qdd, forces, dq, df) =
+            self.model
+                .constrained_dynamics_derivatives(q, qd, tau, &[false, true])?;
         Some(WithDerivatives {
             value: qdd.iter().copied().collect(),
             extra: forces.iter().skip(2).copied().collect(),

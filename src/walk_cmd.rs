@@ -22,7 +22,11 @@ pub struct WalkArgs {
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub duration: f64,
     /// Fraction of the half step in double support, in (0, 1).
-    #[arg(long = "double-support", default_value_t = 0.15, allow_hyphen_values = true)]
+    #[arg(
+        long = "double-support",
+        default_value_t = 0.15,
+        allow_hyphen_values = true
+    )]
     pub double_support: f64,
     /// Stance ankle: passive (point foot, the default) or actuated.
     #[arg(long, value_enum, default_value_t = Ankle::Passive)]
@@ -48,6 +52,16 @@ pub struct WalkArgs {
     /// No SQP iteration log.
     #[arg(long)]
     pub quiet: bool,
+    /// SQP log detail: 0 silent, 2 one line per iteration (default), 4 QP details, 5 rows the
+    /// linearisation leaves violated.
+    #[arg(long, default_value_t = 2)]
+    pub print_level: u8,
+    /// Check the NLP's derivatives by finite differences at each stage's start.
+    #[arg(long)]
+    pub derivative_test: bool,
+    /// SQP iteration limit per solve.
+    #[arg(long, default_value_t = 1000)]
+    pub max_iter: usize,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -98,9 +112,8 @@ struct GaitFile<'a> {
 }
 
 pub fn run(args: WalkArgs) -> Result<(), String> {
-    let model = crate::find_model(&args.model).ok_or_else(|| {
-        format!("unknown model `{}` (see `biped models`)", args.model)
-    })?;
+    let model = crate::find_model(&args.model)
+        .ok_or_else(|| format!("unknown model `{}` (see `biped models`)", args.model))?;
     let robot = GeneratedBiped::new(model)?;
     let mut opts = GaitOptions {
         step_length: args.stride,
@@ -122,14 +135,21 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             opts.single_support_segments = *ss;
             opts.double_support_segments = *ds;
         }
-        _ => return Err(format!("--grid takes one or two segment counts (got {:?})", args.grid)),
+        _ => {
+            return Err(format!(
+                "--grid takes one or two segment counts (got {:?})",
+                args.grid
+            ))
+        }
     }
     if let Some(t) = opts.torque_limit {
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return Err(format!("--torque-limit must be positive (got {t})"));
         }
     }
-    opts.sqp.print_level = if args.quiet { 0 } else { std::env::var("BIPED_PRINT_LEVEL").ok().and_then(|v| v.parse().ok()).unwrap_or(2) };
+    opts.sqp.print_level = if args.quiet { 0 } else { args.print_level };
+    opts.sqp.derivative_test = args.derivative_test;
+    opts.sqp.max_iter = args.max_iter;
     validate(&robot, &opts)?;
     println!(
         "biped walk: {} ({}), step {} m in {} s, {:.0} % double support, {} ankle, {} knees",
@@ -138,24 +158,55 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         opts.step_length,
         opts.duration,
         100.0 * opts.double_support,
-        if opts.ankle_actuated { "actuated" } else { "passive" },
-        if opts.knees == KneeConstraint::Human { "human" } else { "free" },
+        if opts.ankle_actuated {
+            "actuated"
+        } else {
+            "passive"
+        },
+        if opts.knees == KneeConstraint::Human {
+            "human"
+        } else {
+            "free"
+        },
     );
     let sol = solve_gait(&robot, &opts)?;
+    println!("\nstages of the continuation:");
+    println!(
+        "  {:<44} {:>9} {:>12} {:>6} {:>8}  status",
+        "stage", "segments", "cost", "iter", "time"
+    );
+    for s in &sol.stages {
+        println!(
+            "  {:<44} {:>4} + {:<2} {:>12.4} {:>6} {:>7.2}s  {}",
+            s.name, s.segments[0], s.segments[1], s.cost, s.iterations, s.seconds, s.status
+        );
+    }
     if !sol.result.status.is_success() {
         return Err(format!("the gait solve failed: {}", sol.result.message));
     }
     let (summary, samples) = evaluate(&robot, &opts, &sol)?;
     print_summary(&summary);
     write_outputs(&args.out, &robot, &opts, &sol, &summary, &samples)?;
-    println!("wrote {}/gait.json and {}/gait.csv", args.out.display(), args.out.display());
+    println!(
+        "wrote {}/gait.json and {}/gait.csv",
+        args.out.display(),
+        args.out.display()
+    );
     Ok(())
 }
 
-fn evaluate(robot: &GeneratedBiped, opts: &GaitOptions, sol: &GaitSolution) -> Result<(Summary, Vec<Sample>), String> {
+fn evaluate(
+    robot: &GeneratedBiped,
+    opts: &GaitOptions,
+    sol: &GaitSolution,
+) -> Result<(Summary, Vec<Sample>), String> {
     let nq = robot.nq();
     let names = robot.joint_names();
-    let ds = DoubleSupport { robot, actuated: sol.actuated.clone(), friction: opts.friction };
+    let ds = DoubleSupport {
+        robot,
+        actuated: sol.actuated.clone(),
+        friction: opts.friction,
+    };
     let mut samples = Vec::new();
     let mut peak = vec![0.0f64; sol.actuated.len()];
     let mut energy = 0.0;
@@ -184,11 +235,20 @@ fn evaluate(robot: &GeneratedBiped, opts: &GaitOptions, sol: &GaitSolution) -> R
             }
             if i < n {
                 let w = phase.duration / n as f64;
-                energy += w * sol.actuated.iter().zip(&u).map(|(&j, v)| (v * x[nq + j]).abs()).sum::<f64>();
+                energy += w * sol
+                    .actuated
+                    .iter()
+                    .zip(&u)
+                    .map(|(&j, v)| (v * x[nq + j]).abs())
+                    .sum::<f64>();
             }
             samples.push(Sample {
                 t: t0 + t,
-                phase: if k == 0 { "single_support" } else { "double_support" },
+                phase: if k == 0 {
+                    "single_support"
+                } else {
+                    "double_support"
+                },
                 q: x[..nq].to_vec(),
                 qd: x[nq..].to_vec(),
                 u,
@@ -205,7 +265,12 @@ fn evaluate(robot: &GeneratedBiped, opts: &GaitOptions, sol: &GaitSolution) -> R
             cost: sol.cost,
             cost_per_metre: sol.cost / opts.step_length,
             mean_mechanical_power: energy / opts.duration,
-            peak_torques: sol.actuated.iter().zip(&peak).map(|(&j, p)| (names[j].clone(), *p)).collect(),
+            peak_torques: sol
+                .actuated
+                .iter()
+                .zip(&peak)
+                .map(|(&j, p)| (names[j].clone(), *p))
+                .collect(),
             iterations: r.iterations,
             solve_seconds: r.timings.total.as_secs_f64(),
             constraint_violation: r.constraint_violation,
@@ -218,10 +283,21 @@ fn evaluate(robot: &GeneratedBiped, opts: &GaitOptions, sol: &GaitSolution) -> R
 fn com_force(robot: &GeneratedBiped, x: &[f64], qdd: &[f64]) -> [f64; 2] {
     let nq = robot.nq();
     let h = 1e-3;
-    let at = |s: f64| -> Vec<f64> { (0..nq).map(|i| x[i] + s * h * x[nq + i] + 0.5 * h * h * qdd[i]).collect() };
-    let (p, c, m) = (robot.center_of_mass(&at(1.0)), robot.center_of_mass(&x[..nq]), robot.center_of_mass(&at(-1.0)));
+    let at = |s: f64| -> Vec<f64> {
+        (0..nq)
+            .map(|i| x[i] + s * h * x[nq + i] + 0.5 * h * h * qdd[i])
+            .collect()
+    };
+    let (p, c, m) = (
+        robot.center_of_mass(&at(1.0)),
+        robot.center_of_mass(&x[..nq]),
+        robot.center_of_mass(&at(-1.0)),
+    );
     let mass = robot.total_mass();
-    [mass * (p[0] - 2.0 * c[0] + m[0]) / (h * h), mass * ((p[1] - 2.0 * c[1] + m[1]) / (h * h) + robot.gravity())]
+    [
+        mass * (p[0] - 2.0 * c[0] + m[0]) / (h * h),
+        mass * ((p[1] - 2.0 * c[1] + m[1]) / (h * h) + robot.gravity()),
+    ]
 }
 
 fn print_summary(s: &Summary) {
@@ -233,7 +309,10 @@ fn print_summary(s: &Summary) {
     for (j, p) in &s.peak_torques {
         println!("  peak torque {j:<12} {p:8.3} N m");
     }
-    println!("  SQP iterations ....... {} ({:.3} s)", s.iterations, s.solve_seconds);
+    println!(
+        "  SQP iterations ....... {} ({:.3} s)",
+        s.iterations, s.solve_seconds
+    );
 }
 
 fn write_outputs(
@@ -268,7 +347,13 @@ fn write_outputs(
     csv.push_str(",stance_fx,stance_fy,swing_fx,swing_fy\n");
     for s in samples {
         write!(csv, "{},{}", s.t, s.phase).unwrap();
-        for v in s.q.iter().chain(&s.qd).chain(&s.u).chain(&s.stance_force).chain(&s.swing_force) {
+        for v in
+            s.q.iter()
+                .chain(&s.qd)
+                .chain(&s.u)
+                .chain(&s.stance_force)
+                .chain(&s.swing_force)
+        {
             write!(csv, ",{v}").unwrap();
         }
         csv.push('\n');

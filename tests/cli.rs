@@ -83,3 +83,29 @@ fn bad_input_gives_a_clear_error_and_a_nonzero_exit() {
         assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
     }
 }
+
+#[test]
+fn walk_rejects_impossible_parameters_before_solving() {
+    let dir = std::env::temp_dir().join(format!("biped-walk-bad-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--stride", "2.5"], "out of reach"),
+        (vec!["--stride", "-0.1"], "step length must be positive"),
+        (vec!["--duration", "-1"], "duration must be positive"),
+        (
+            vec!["--double-support", "1.2"],
+            "double-support fraction must lie in (0, 1)",
+        ),
+        (vec!["--mu", "0"], "friction coefficient must be positive"),
+        (vec!["--grid", "1,1"], "segments"),
+        (vec!["--model", "no_such_model"], "unknown model"),
+    ] {
+        let mut all = vec!["walk", "--quiet", "--out", out];
+        all.extend(&args);
+        let (ok, _, err) = biped(&all);
+        assert!(!ok, "{args:?} was accepted");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!dir.exists(), "{args:?} left partial output in {out}");
+    }
+}

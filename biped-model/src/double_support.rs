@@ -34,12 +34,26 @@ impl DoubleSupport<'_> {
         let r = self.solve(x, u)?;
         let (q, qd, qdd) = (&x[..nq], &x[nq..], &r.value);
         let h = COM_STEP;
-        let shifted = |s: f64| -> Vec<f64> { (0..nq).map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i]).collect() };
-        let (cp, c0, cm) = (self.robot.center_of_mass(&shifted(1.0)), self.robot.center_of_mass(q), self.robot.center_of_mass(&shifted(-1.0)));
+        let shifted = |s: f64| -> Vec<f64> {
+            (0..nq)
+                .map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i])
+                .collect()
+        };
+        let (cp, c0, cm) = (
+            self.robot.center_of_mass(&shifted(1.0)),
+            self.robot.center_of_mass(q),
+            self.robot.center_of_mass(&shifted(-1.0)),
+        );
         let m = self.robot.total_mass();
-        let a = [(cp[0] - 2.0 * c0[0] + cm[0]) / (h * h), (cp[1] - 2.0 * c0[1] + cm[1]) / (h * h)];
+        let a = [
+            (cp[0] - 2.0 * c0[0] + cm[0]) / (h * h),
+            (cp[1] - 2.0 * c0[1] + cm[1]) / (h * h),
+        ];
         let front = [r.extra[0], r.extra[1]];
-        let rear = [m * a[0] - front[0], m * (a[1] + self.robot.gravity()) - front[1]];
+        let rear = [
+            m * a[0] - front[0],
+            m * (a[1] + self.robot.gravity()) - front[1],
+        ];
         Ok((front, rear))
     }
 }
@@ -53,13 +67,36 @@ impl Phase for DoubleSupport<'_> {
     }
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], xd: &mut [f64]) -> EvalResult {
         let r = self.solve(x, u)?;
-        state_rates(self.robot.nq(), &self.actuated, x, &r.value, &r.d_value, xd, None);
+        state_rates(
+            self.robot.nq(),
+            &self.actuated,
+            x,
+            &r.value,
+            &r.d_value,
+            xd,
+            None,
+        );
         Ok(())
     }
-    fn dynamics_jacobian(&self, _t: f64, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]) -> EvalResult {
+    fn dynamics_jacobian(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) -> EvalResult {
         let r = self.solve(x, u)?;
         let mut xd = vec![0.0; x.len()];
-        state_rates(self.robot.nq(), &self.actuated, x, &r.value, &r.d_value, &mut xd, Some((fx, fu)));
+        state_rates(
+            self.robot.nq(),
+            &self.actuated,
+            x,
+            &r.value,
+            &r.d_value,
+            &mut xd,
+            Some((fx, fu)),
+        );
         Ok(())
     }
     fn num_path_constraints(&self) -> usize {

@@ -6,10 +6,13 @@
 use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
+use crate::naive::naive_gait;
 use crate::robot::{Foot, Robot};
 use crate::single_support::SingleSupport;
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
-use optimizer::collocation::{Duration, Guess, Ocp, PhaseSpec, Trajectory, Transcription};
+use optimizer::collocation::{
+    Duration, Guess, Ocp, PhaseSpec, PhaseTrajectory, Trajectory, Transcription,
+};
 use optimizer::{solve, EvalResult, SolveResult, SqpOptions};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -34,6 +37,8 @@ pub struct GaitOptions {
     pub knees: KneeConstraint,
     /// Impose the leg-swapped control at the end equal to the start (the paper's pointwise form).
     pub control_periodicity: bool,
+    /// Minimum swing-foot height at mid-swing [m] (0: only never below the ground).
+    pub clearance: f64,
     pub single_support_segments: usize,
     pub double_support_segments: usize,
     #[serde(skip)]
@@ -51,6 +56,7 @@ impl Default for GaitOptions {
             torque_limit: None,
             knees: KneeConstraint::Human,
             control_periodicity: true,
+            clearance: 0.0,
             single_support_segments: 20,
             double_support_segments: 5,
             sqp: SqpOptions::default(),
@@ -104,7 +110,8 @@ impl Boundary for Periodicity {
             jac[i * len + e.index(self.first, EndpointPart::InitialState, i)] = -1.0;
             let (block, r) = (i / nq, i % nq);
             for j in 0..nq {
-                jac[i * len + e.index(self.last, EndpointPart::FinalState, block * nq + j)] = self.swap[r * nq + j];
+                jac[i * len + e.index(self.last, EndpointPart::FinalState, block * nq + j)] =
+                    self.swap[r * nq + j];
             }
         }
         if self.controls {
@@ -112,7 +119,8 @@ impl Boundary for Periodicity {
                 let row = 2 * nq + k;
                 jac[row * len + e.index(self.first, EndpointPart::InitialControl, k)] = -1.0;
                 for j in 0..nu {
-                    jac[row * len + e.index(self.last, EndpointPart::FinalControl, j)] = self.control_swap[k * nu + j];
+                    jac[row * len + e.index(self.last, EndpointPart::FinalControl, j)] =
+                        self.control_swap[k * nu + j];
                 }
             }
         }
@@ -135,16 +143,31 @@ pub fn place_swing_foot(robot: &dyn Robot, mut q: Vec<f64>, target: [f64; 2]) ->
         let mut jjt = [[0.0; 2]; 2];
         for a in 0..2 {
             for b in 0..2 {
-                jjt[a][b] = (0..nq).map(|k| j[a * nq + k] * j[b * nq + k]).sum::<f64>() + if a == b { 1e-9 } else { 0.0 };
+                jjt[a][b] = (0..nq).map(|k| j[a * nq + k] * j[b * nq + k]).sum::<f64>()
+                    + if a == b { 1e-9 } else { 0.0 };
             }
         }
         let det = jjt[0][0] * jjt[1][1] - jjt[0][1] * jjt[1][0];
-        let w = [(jjt[1][1] * r[0] - jjt[0][1] * r[1]) / det, (-jjt[1][0] * r[0] + jjt[0][0] * r[1]) / det];
+        let w = [
+            (jjt[1][1] * r[0] - jjt[0][1] * r[1]) / det,
+            (-jjt[1][0] * r[0] + jjt[0][0] * r[1]) / det,
+        ];
         for k in 0..nq {
             q[k] -= j[k] * w[0] + j[nq + k] * w[1];
         }
     }
     q
+}
+
+/// One solve of the continuation: what it started from and how it ended.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StageReport {
+    pub name: String,
+    pub segments: [usize; 2],
+    pub status: String,
+    pub cost: f64,
+    pub iterations: usize,
+    pub seconds: f64,
 }
 
 pub struct GaitSolution {
@@ -153,13 +176,17 @@ pub struct GaitSolution {
     pub cost: f64,
     pub actuated: Vec<usize>,
     pub phase_durations: [f64; 2],
+    pub stages: Vec<StageReport>,
 }
 
 /// Checks the parameters; the message says which one is wrong and why.
 pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
     let leg = robot.leg_length();
     if !(o.step_length > 0.0 && o.step_length.is_finite()) {
-        return Err(format!("step length must be positive (got {})", o.step_length));
+        return Err(format!(
+            "step length must be positive (got {})",
+            o.step_length
+        ));
     }
     if o.step_length >= 1.8 * leg {
         return Err(format!(
@@ -170,7 +197,10 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
         ));
     }
     if !(o.duration > 0.0 && o.duration.is_finite()) {
-        return Err(format!("half-step duration must be positive (got {})", o.duration));
+        return Err(format!(
+            "half-step duration must be positive (got {})",
+            o.duration
+        ));
     }
     if !(o.double_support > 0.0 && o.double_support < 1.0) {
         return Err(format!(
@@ -178,8 +208,11 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
             o.double_support
         ));
     }
-    if !(o.friction > 0.0) {
-        return Err(format!("friction coefficient must be positive (got {})", o.friction));
+    if o.friction.is_nan() || o.friction <= 0.0 {
+        return Err(format!(
+            "friction coefficient must be positive (got {})",
+            o.friction
+        ));
     }
     if o.single_support_segments < 2 || o.double_support_segments < 1 {
         return Err("need at least 2 single-support and 1 double-support segments".into());
@@ -187,16 +220,56 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
     Ok(())
 }
 
-/// Solves for the periodic gait from a naive guess (poses placed by inverse kinematics,
-/// joint angles interpolated linearly, zero torques).
-pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
-    validate(robot, o)?;
+/// The joints that carry a motor under the options.
+pub fn actuated_joints(robot: &dyn Robot, o: &GaitOptions) -> Vec<usize> {
+    let act = robot.actuated();
+    (0..robot.nq())
+        .filter(|&j| act[j] || (j == 0 && o.ankle_actuated))
+        .collect()
+}
+
+/// A phase guess from samples of (x, all joint torques), keeping the `actuated` columns.
+fn guess_from(f: impl Fn(f64) -> (Vec<f64>, Vec<f64>) + 'static, actuated: &[usize]) -> Guess {
+    let actuated = actuated.to_vec();
+    Guess::Function(Box::new(move |s| {
+        let (x, tau) = f(s);
+        (x, actuated.iter().map(|&j| tau[j]).collect())
+    }))
+}
+
+/// A previous stage's phase as a guess; its controls (on joints `from`) spread to all joints.
+fn previous(pt: &PhaseTrajectory, from: &[usize], nq: usize, to: &[usize]) -> Guess {
+    let (pt, from) = (pt.clone(), from.to_vec());
+    guess_from(
+        move |s| {
+            let t = s * pt.duration;
+            let mut tau = vec![0.0; nq];
+            for (k, v) in pt.control(t).into_iter().enumerate() {
+                tau[from[k]] = v;
+            }
+            (pt.state(t), tau)
+        },
+        to,
+    )
+}
+
+struct Stage {
+    name: String,
+    actuated: Vec<usize>,
+    /// Bound on |u| per control.
+    limits: Vec<f64>,
+    segments: [usize; 2],
+    guesses: [Guess; 2],
+}
+
+/// Transcribes and solves one stage.
+fn solve_stage(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    st: Stage,
+) -> Result<(SolveResult, Trajectory, StageReport), String> {
     let nq = robot.nq();
-    let mut act = robot.actuated();
-    if o.ankle_actuated {
-        act[0] = true;
-    }
-    let actuated: Vec<usize> = (0..nq).filter(|&j| act[j]).collect();
+    let actuated = st.actuated;
     let nu = actuated.len();
     let swap = robot.leg_swap();
     let swap_t = inverse_transpose(&swap, nq);
@@ -205,32 +278,18 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
         .flat_map(|&i| actuated.iter().map(move |&j| (i, j)))
         .map(|(i, j)| swap_t[i * nq + j])
         .collect();
-
     let ss = SingleSupport::new(robot, actuated.clone());
-    let ds = DoubleSupport { robot, actuated: actuated.clone(), friction: o.friction };
+    let ds = DoubleSupport {
+        robot,
+        actuated: actuated.clone(),
+        friction: o.friction,
+    };
     let t1 = (1.0 - o.double_support) * o.duration;
     let t2 = o.double_support * o.duration;
-
-    // Naive guess: start pose (swing foot behind), collision pose (swing foot ahead), and the
-    // end of double support = the start pose relabelled.
-    let bent = {
-        let mut q = vec![0.0; nq];
-        if nq == 5 {
-            q = vec![0.0, 0.2, -0.2, 0.0, -0.2];
-        }
-        q
-    };
-    let q_start = place_swing_foot(robot, bent.clone(), [-o.step_length, 0.0]);
-    let q_coll = place_swing_foot(robot, bent, [o.step_length, 0.0]);
-    let q_end = apply(&swap, &q_start); // A is an involution for a symmetric biped
-    let linear = |a: &[f64], b: &[f64], t: f64| -> Guess {
-        let rate: Vec<f64> = a.iter().zip(b).map(|(x, y)| (y - x) / t).collect();
-        let x0: Vec<f64> = a.iter().chain(&rate).copied().collect();
-        let xf: Vec<f64> = b.iter().chain(&rate).copied().collect();
-        Guess::Linear { x0, xf, u: vec![0.0; nu] }
-    };
-
-    let (mut lo, mut hi) = (vec![-std::f64::consts::PI; 2 * nq], vec![std::f64::consts::PI; 2 * nq]);
+    let (mut lo, mut hi) = (
+        vec![-std::f64::consts::PI; 2 * nq],
+        vec![std::f64::consts::PI; 2 * nq],
+    );
     for i in nq..2 * nq {
         lo[i] = -30.0;
         hi[i] = 30.0;
@@ -239,43 +298,184 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
         lo[1] = 0.0;
         hi[4] = 0.0;
     }
-    let lim = o.torque_limit.unwrap_or(f64::INFINITY);
+    let ulo: Vec<f64> = st.limits.iter().map(|l| -l).collect();
+    let [g1, g2] = st.guesses;
     let phases = vec![
-        PhaseSpec::new(&ss, o.single_support_segments, Duration::Fixed(t1))
+        PhaseSpec::new(&ss, st.segments[0], Duration::Fixed(t1))
             .state_bounds(lo.clone(), hi.clone())
-            .control_bounds(vec![-lim; nu], vec![lim; nu])
-            .guess(linear(&q_start, &q_coll, t1)),
-        PhaseSpec::new(&ds, o.double_support_segments, Duration::Fixed(t2))
+            .control_bounds(ulo.clone(), st.limits.clone())
+            .guess(g1),
+        PhaseSpec::new(&ds, st.segments[1], Duration::Fixed(t2))
             .state_bounds(lo, hi)
-            .control_bounds(vec![-lim; nu], vec![lim; nu])
-            .guess(linear(&q_coll, &q_end, t2)),
+            .control_bounds(ulo, st.limits.clone())
+            .guess(g2),
     ];
-    let touchdown = Touchdown { robot, step_length: o.step_length, friction: o.friction, before: 0, after: 1 };
-    let periodic = Periodicity { swap, control_swap, nq, nu, controls: o.control_periodicity, first: 0, last: 1 };
+    let touchdown = Touchdown {
+        robot,
+        step_length: o.step_length,
+        friction: o.friction,
+        before: 0,
+        after: 1,
+    };
+    let periodic = Periodicity {
+        swap,
+        control_swap,
+        nq,
+        nu,
+        controls: o.control_periodicity,
+        first: 0,
+        last: 1,
+    };
     let ocp = Ocp::new(phases).boundary(&touchdown).boundary(&periodic);
     let tr = Transcription::new(&ocp).map_err(|e| e.to_string())?;
     let mut sqp = o.sqp.clone();
-    sqp.derivative_test |= std::env::var_os("BIPED_DERIVATIVE_TEST").is_some();
+    if !sqp.trust_radius.is_finite() {
+        // From a guess the Lagrangian has no curvature in the states: keep the first steps
+        // in the region the linearisation describes.
+        sqp.trust_radius = 0.3;
+    }
+    if sqp.print_level > 0 {
+        println!(
+            "— stage: {} ({} + {} segments)",
+            st.name, st.segments[0], st.segments[1]
+        );
+    }
     let result = solve(&tr, &sqp);
-    if !result.status.is_success() && o.sqp.print_level > 0 {
-        for (name, v) in optimizer::sqp::worst_violations(&tr, &result.x, 8) {
+    if !result.status.is_success() && sqp.print_level > 0 {
+        for (name, v) in optimizer::sqp::worst_violations(&tr, &result.x, 5) {
             println!("  violated: {name} by {v:.3e}");
-        }
-        if std::env::var_os("BIPED_DEBUG").is_some() {
-            let last = tr.point_variable(0, tr.num_points(0) - 1);
-            let first = tr.point_variable(1, 0);
-            println!("  q_SS(T) = {:?}\n  q_DS(0) = {:?}", &result.x[last..last + 2 * nq], &result.x[first..first + 2 * nq]);
-            let s0 = tr.point_variable(0, 0);
-            let e1 = tr.point_variable(1, tr.num_points(1) - 1);
-            println!("  x_SS(0) = {:?}\n  x_DS(T) = {:?}", &result.x[s0..s0 + 2 * nq + nu], &result.x[e1..e1 + 2 * nq + nu]);
         }
     }
     let trajectory = tr.trajectory(&result.x).map_err(|e| e.to_string())?;
+    let report = StageReport {
+        name: st.name,
+        segments: st.segments,
+        status: result.status.to_string(),
+        cost: result.objective,
+        iterations: result.iterations,
+        seconds: result.timings.total.as_secs_f64(),
+    };
+    Ok((result, trajectory, report))
+}
+
+/// Solves for the periodic gait by continuation, from no user guess: (1) the naive gait with
+/// every joint actuated (its inverse-dynamics torques make it dynamically consistent), on a
+/// coarse grid; (2) for a passive ankle, the ankle torque's bound shrunk to zero; (3) the
+/// requested grid, warm-started.
+pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
+    validate(robot, o)?;
+    let nq = robot.nq();
+    let actuated = actuated_joints(robot, o);
+    let all: Vec<usize> = (0..nq).collect();
+    let naive = naive_gait(robot, o, 200)?;
+    let coarse = [
+        o.single_support_segments.min(10),
+        o.double_support_segments.min(3),
+    ];
+    let (n1, n2) = (naive.single_support.clone(), naive.double_support.clone());
+    let mut stages = Vec::new();
+    let unlimited = |n: usize| vec![o.torque_limit.unwrap_or(f64::INFINITY); n];
+    let (mut result, mut traj, report) = solve_stage(
+        robot,
+        o,
+        Stage {
+            name: "naive gait, all joints actuated".into(),
+            actuated: all.clone(),
+            limits: unlimited(nq),
+            segments: coarse,
+            guesses: [
+                guess_from(move |s| n1.at(s), &all),
+                guess_from(move |s| n2.at(s), &all),
+            ],
+        },
+    )?;
+    stages.push(report);
+    let mut from = all.clone();
+    if actuated.len() < nq {
+        // Passive joints: shrink their torque bound to zero, then drop them.
+        let peak = traj
+            .phases
+            .iter()
+            .flat_map(|p| p.controls.iter())
+            .fold(0.0f64, |a, u| {
+                a.max(
+                    (0..nq)
+                        .filter(|j| !actuated.contains(j))
+                        .map(|j| u[j].abs())
+                        .fold(0.0, f64::max),
+                )
+            });
+        for factor in [0.3, 0.1, 0.03] {
+            let limits: Vec<f64> = (0..nq)
+                .map(|j| {
+                    if actuated.contains(&j) {
+                        unlimited(1)[0]
+                    } else {
+                        factor * peak
+                    }
+                })
+                .collect();
+            let (_, t, rep) = solve_stage(
+                robot,
+                o,
+                Stage {
+                    name: format!("passive-joint torque bound {:.2} N m", factor * peak),
+                    actuated: all.clone(),
+                    limits,
+                    segments: coarse,
+                    guesses: [
+                        previous(&traj.phases[0], &all, nq, &all),
+                        previous(&traj.phases[1], &all, nq, &all),
+                    ],
+                },
+            )?;
+            stages.push(rep);
+            traj = t;
+        }
+        let (r, t, rep) = solve_stage(
+            robot,
+            o,
+            Stage {
+                name: "passive joints unactuated".into(),
+                actuated: actuated.clone(),
+                limits: unlimited(actuated.len()),
+                segments: coarse,
+                guesses: [
+                    previous(&traj.phases[0], &all, nq, &actuated),
+                    previous(&traj.phases[1], &all, nq, &actuated),
+                ],
+            },
+        )?;
+        stages.push(rep);
+        (result, traj) = (r, t);
+        from = actuated.clone();
+    }
+    let fine = [o.single_support_segments, o.double_support_segments];
+    if fine != coarse {
+        let (r, t, rep) = solve_stage(
+            robot,
+            o,
+            Stage {
+                name: "requested grid".into(),
+                actuated: actuated.clone(),
+                limits: unlimited(actuated.len()),
+                segments: fine,
+                guesses: [
+                    previous(&traj.phases[0], &from, nq, &actuated),
+                    previous(&traj.phases[1], &from, nq, &actuated),
+                ],
+            },
+        )?;
+        stages.push(rep);
+        (result, traj) = (r, t);
+    }
+    let t1 = (1.0 - o.double_support) * o.duration;
     Ok(GaitSolution {
         cost: result.objective,
         result,
-        trajectory,
+        trajectory: traj,
         actuated,
-        phase_durations: [t1, t2],
+        phase_durations: [t1, o.duration - t1],
+        stages,
     })
 }

@@ -4,16 +4,22 @@
 /// y = M x for a row-major square M.
 pub fn apply(m: &[f64], x: &[f64]) -> Vec<f64> {
     let n = x.len();
-    (0..n).map(|i| (0..n).map(|j| m[i * n + j] * x[j]).sum()).collect()
+    (0..n)
+        .map(|i| (0..n).map(|j| m[i * n + j] * x[j]).sum())
+        .collect()
 }
 
 /// A⁻ᵀ by Gauss–Jordan elimination with partial pivoting (A is a small signed permutation-like
 /// matrix; any invertible A works).
 pub fn inverse_transpose(a: &[f64], n: usize) -> Vec<f64> {
     let mut m = a.to_vec();
-    let mut inv: Vec<f64> = (0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect();
+    let mut inv: Vec<f64> = (0..n * n)
+        .map(|k| if k / n == k % n { 1.0 } else { 0.0 })
+        .collect();
     for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| m[i * n + c].abs().total_cmp(&m[j * n + c].abs())).unwrap();
+        let p = (c..n)
+            .max_by(|&i, &j| m[i * n + c].abs().total_cmp(&m[j * n + c].abs()))
+            .unwrap();
         for k in 0..n {
             m.swap(c * n + k, p * n + k);
             inv.swap(c * n + k, p * n + k);
@@ -45,8 +51,8 @@ mod tests {
     fn swapping_twice_is_the_identity_and_power_is_kept() {
         // DESIGN §2's A for the five-link biped.
         let a = [
-            1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0,
-            0.0, -1.0, 0.0, 0.0, 0.0,
+            1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0,
+            -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0,
         ];
         let q = [0.1, 0.2, -0.3, 0.4, -0.5];
         let back = apply(&a, &apply(&a, &q));
@@ -56,7 +62,11 @@ mod tests {
         let b = inverse_transpose(&a, 5);
         let (tau, qd) = ([0.0, 2.0, -1.0, 3.0, 0.5], [0.3, -0.2, 0.1, 0.7, -0.4]);
         let p0: f64 = tau.iter().zip(&qd).map(|(a, b)| a * b).sum();
-        let p1: f64 = apply(&b, &tau).iter().zip(apply(&a, &qd)).map(|(a, b)| a * b).sum();
+        let p1: f64 = apply(&b, &tau)
+            .iter()
+            .zip(apply(&a, &qd))
+            .map(|(a, b)| a * b)
+            .sum();
         assert!((p0 - p1).abs() < 1e-14);
     }
 }

@@ -13,6 +13,7 @@ pub mod collision;
 pub mod double_support;
 pub mod gait;
 pub mod leg_swap;
+pub mod naive;
 pub mod robot;
 pub mod single_support;
 

@@ -38,11 +38,18 @@ pub trait Robot: Sync {
     fn center_of_mass(&self, q: &[f64]) -> [f64; 2];
     /// Points of the stick figure (joint and end positions) for pictures, as polylines.
     fn skeleton(&self, q: &[f64]) -> Vec<Vec<[f64; 2]>>;
+    /// Joint torques τ = M(q) q̈ + h(q, q̇) of the open chain (RNEA).
+    fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64>;
     /// Single support: q̈ = ABA(q, q̇, τ) with [∂/∂q, ∂/∂q̇, ∂/∂τ].
     fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<WithDerivatives>;
     /// Double support (swing foot held on the ground): q̈ and the swing foot's force (2), with
     /// [∂/∂q, ∂/∂q̇, ∂/∂τ]. `None` when the contact is degenerate.
-    fn double_support_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<WithDerivatives>;
+    fn double_support_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Option<WithDerivatives>;
     /// Inelastic impact of the swing foot: q̇⁺ and the impulse (2), with [∂/∂q, ∂/∂q̇⁻].
     fn impact(&self, q: &[f64], qd: &[f64]) -> Option<WithDerivatives>;
 }

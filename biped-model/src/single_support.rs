@@ -75,7 +75,14 @@ impl Phase for SingleSupport<'_> {
         state_rates(nq, &self.actuated, x, &r.value, &r.d_value, xd, None);
         Ok(())
     }
-    fn dynamics_jacobian(&self, _t: f64, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]) -> EvalResult {
+    fn dynamics_jacobian(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) -> EvalResult {
         let nq = self.robot.nq();
         let tau = torques(nq, &self.actuated, u);
         let r = self
@@ -83,7 +90,15 @@ impl Phase for SingleSupport<'_> {
             .forward_dynamics(&x[..nq], &x[nq..], &tau)
             .ok_or_else(|| EvalError("forward dynamics failed".into()))?;
         let mut xd = vec![0.0; 2 * nq];
-        state_rates(nq, &self.actuated, x, &r.value, &r.d_value, &mut xd, Some((fx, fu)));
+        state_rates(
+            nq,
+            &self.actuated,
+            x,
+            &r.value,
+            &r.d_value,
+            &mut xd,
+            Some((fx, fu)),
+        );
         Ok(())
     }
     fn num_path_constraints(&self) -> usize {

@@ -61,6 +61,11 @@ impl KktSystem {
         }
     }
 
+    /// Number of Hessian entries the pattern holds (the length of `hess` arguments).
+    pub fn hessian_len(&self) -> usize {
+        self.hess_entries.len()
+    }
+
     pub fn dim(&self) -> usize {
         self.n + self.m
     }

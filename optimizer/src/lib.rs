@@ -4,6 +4,7 @@
 //! - [`sqp`]: the SQP driver — ℓ1 merit line search, second-order correction, KKT tests, log.
 //! - [`qp_interior_point`]: the elastic QP subproblem, Mehrotra predictor–corrector.
 //! - [`kkt`] / [`ldlt`]: the sparse KKT system and faer's LDLᵀ with inertia.
+//! - `restoration`: the feasibility phase entered when the linearisation is inconsistent.
 //! - [`bfgs`]: damped (block) BFGS when no exact Hessian is given.
 //! - [`scaling`]: gradient-based scaling and timed, checked evaluations.
 //! - [`derivative_check`]: finite-difference test of user derivatives.
@@ -17,6 +18,7 @@ pub mod kkt;
 pub mod ldlt;
 pub mod nlp;
 pub mod qp_interior_point;
+mod restoration;
 pub mod scaling;
 pub mod sqp;
 

@@ -13,6 +13,7 @@ use crate::derivative_check::{check_derivatives, DerivativeCheckOptions};
 use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
 use crate::qp_interior_point::{self, distance, inf_norm, Qp, QpOptions};
+use crate::restoration::{self, Target};
 use crate::scaling::Scaled;
 use std::fmt;
 use std::time::{Duration, Instant};
@@ -40,6 +41,11 @@ pub struct SqpOptions {
     /// Check the user's derivatives by finite differences at the starting point and print the
     /// wrong entries (IPOPT's `derivative_test`); the solve goes on either way.
     pub derivative_test: bool,
+    /// Initial trust region of the steps, |dⱼ| ≤ r (1 + |xⱼ|), adapted by the line search
+    /// (doubled after full steps that reach it, halved after cut ones); ∞ = none. Problems
+    /// whose Lagrangian has no curvature in many variables at the start (collocation from a
+    /// guess, y = 0) otherwise take Newton steps far beyond the region the model is good in.
+    pub trust_radius: f64,
     pub qp: QpOptions,
 }
 
@@ -58,6 +64,7 @@ impl Default for SqpOptions {
             scaling: true,
             unbounded_objective: 1e20,
             derivative_test: false,
+            trust_radius: f64::INFINITY,
             qp: QpOptions::default(),
         }
     }
@@ -237,8 +244,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     let mut negligible_steps = 0;
     let mut last = (0.0, 1.0, 0.0, 0usize, 0usize, ' '); // ‖d‖, α, δ_w, ls, qp iterations, flag
     let mut delta_w_last = opts.qp.delta_w_init;
+    let mut radius = opts.trust_radius;
 
-    for iter in 0.. {
+    let nu_init = nu;
+    let mut iter = 0usize;
+    loop {
         let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
         if opts.print_level >= 2 {
             print_iteration(
@@ -353,8 +363,9 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let mut guard = vec![0.0; n];
         for j in 0..n {
             guard[j] = 1e3 * (1.0 + x[j].abs());
-            dl[j] = (xl[j] - x[j]).max(-guard[j]);
-            du[j] = (xu[j] - x[j]).min(guard[j]);
+            let box_j = guard[j].min(radius * (1.0 + x[j].abs()));
+            dl[j] = (xl[j] - x[j]).max(-box_j);
+            du[j] = (xu[j] - x[j]).min(box_j);
         }
         let viol: f64 = (0..m).map(|i| distance(c[i], cl[i], cu[i])).sum();
         let mut qp_opts = opts.qp;
@@ -364,6 +375,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let mut full_convexification = false;
         let mut previous_violation: Option<f64> = None;
         let mut nu_raised = false;
+        let inconsistent;
         loop {
             let qp = Qp {
                 hess: &hess,
@@ -389,6 +401,18 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     inf_norm(&y), inf_norm(&hess)
                 );
             }
+            if opts.print_level >= 5 {
+                let mut ad = vec![0.0; m];
+                kkt.jac_mul(&jac, &sol.d, &mut ad);
+                let mut rows: Vec<(f64, usize)> = (0..m)
+                    .map(|i| (distance(c[i] + ad[i], cl[i], cu[i]), i))
+                    .filter(|e| e.0 > 1e-9)
+                    .collect();
+                rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+                for (v, i) in rows.iter().take(4) {
+                    println!("        linearisation leaves {} violated by {v:.3e} (c {:.3e}, bounds [{:.3e}, {:.3e}])", nlp.constraint_name(*i), c[*i], cl[*i], cu[*i]);
+                }
+            }
             // A step that raises f without reducing the violation is no descent direction for
             // any merit function: the working-set convexification was not enough.
             let ascent =
@@ -410,9 +434,15 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             if stalled {
                 // The linearisation is inconsistent whatever ν: keep the smaller penalty.
                 nu /= 10.0;
+                inconsistent = elastic;
                 break;
             }
-            if !elastic || nu >= nu_max {
+            // A step held by the trust region may leave the linearisation elastic: that is
+            // the Sℓ1QP step; a larger ν would only inflate the multipliers (and the Hessian).
+            let held = radius.is_finite()
+                && (0..n).any(|j| sol.d[j].abs() >= 0.99 * radius * (1.0 + x[j].abs()));
+            if !elastic || nu >= nu_max || held {
+                inconsistent = elastic && !held;
                 break;
             }
             previous_violation = Some(sol.linear_violation);
@@ -420,6 +450,61 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             nu_raised = true;
         }
         run.qp_iterations += qp_iters;
+        // A penalty left large by an elastic phase is brought back once the multipliers no
+        // longer need it.
+        if sol.linear_violation <= 0.1 * viol + 0.1 * opts.tol_primal
+            && inf_norm(&sol.y) < 1e-2 * nu
+        {
+            nu = (nu / 10.0).max(nu_init);
+        }
+        if inconsistent {
+            // Elastic mode cannot restore consistency: reduce the violation alone, then resume
+            // from the restored point with fresh multipliers and penalties.
+            let target = Target {
+                factor: 0.1,
+                max_iter: opts.max_iter.saturating_sub(iter),
+                first_iter: iter,
+            };
+            let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
+            let r = restoration::restore(
+                &mut sp, &mut kkt, &mut x, &mut c, &mut jac, bounds, opts, target,
+            );
+            run.qp_iterations += r.qp_iterations;
+            run.qp_time += r.qp_time;
+            iter += r.iterations;
+            y.iter_mut().for_each(|v| *v = 0.0);
+            z.iter_mut().for_each(|v| *v = 0.0);
+            let evaluated = eval_point(&mut sp, &x, &mut g, &mut c, &mut jac);
+            let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
+            let (status, msg) = match (r.outcome, evaluated) {
+                (_, Err(e)) | (restoration::Outcome::Failed(e), _) => {
+                    (Status::EvaluationError, e.to_string())
+                }
+                (restoration::Outcome::Infeasible(msg), Ok(fr)) => {
+                    f = fr;
+                    (Status::Infeasible, msg)
+                }
+                (restoration::Outcome::IterationLimit, Ok(fr)) => {
+                    f = fr;
+                    (
+                        Status::MaxIterations,
+                        "in the restoration phase".to_string(),
+                    )
+                }
+                (restoration::Outcome::Restored, Ok(fr)) => {
+                    f = fr;
+                    (Status::Solved, String::new())
+                }
+            };
+            if status != Status::Solved {
+                return run.result(&sp, &kkt, status, msg, x.clone(), f, &y, &z, &err, iter);
+            }
+            nu = nu_init;
+            pi = 1.0;
+            delta_w_last = opts.qp.delta_w_init;
+            last = (0.0, 1.0, 0.0, 0, 0, 'r');
+            continue;
+        }
         if sol.delta_w > 0.0 {
             delta_w_last = (sol.delta_w / 3.0).max(1e-20);
         }
@@ -619,14 +704,24 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 &run
             );
         }
+        if radius.is_finite() {
+            let on_box = (0..n).any(|j| d[j].abs() >= 0.99 * radius * (1.0 + x[j].abs()));
+            radius = if ls > 0 {
+                (0.5 * radius).max(1e-6)
+            } else if on_box {
+                (2.0 * radius).min(1e6)
+            } else {
+                radius
+            };
+        }
         last = (step_norm, alpha, sol.delta_w, ls, qp_iters, flag);
         x = x_new;
         f = f_new;
         c = c_new;
         g = g_new;
         jac = jac_new;
+        iter += 1;
     }
-    unreachable!()
 }
 
 struct Run<'o> {

@@ -1,0 +1,245 @@
+//! A naively chosen walking trajectory (the paper's comparison, §5) and the solver's first
+//! start: key poses — start (swing foot on the ground behind), mid-swing (stance leg upright,
+//! swing foot lifted), collision (swing foot on the ground ahead), end of double support (the
+//! start pose relabelled) — joined by cubic Hermite curves in joint space; double support is
+//! projected onto the contact manifold (front foot held at the step length); the velocities
+//! obey the same boundary conditions as the optimum (swing foot at rest at lift-off, the impact
+//! map at touch-down, leg-swap periodicity), and the torques come from inverse dynamics with
+//! the same contact model. In double support the robot is over-actuated: the torques are the
+//! least-norm ones that, with some front-foot force, produce the motion.
+
+use crate::gait::{GaitOptions, KneeConstraint};
+use crate::robot::{Foot, Robot};
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
+
+/// Samples of one phase on a uniform time grid: states x = (q, q̇) and all joint torques τ.
+#[derive(Debug, Clone)]
+pub struct PhaseSamples {
+    pub duration: f64,
+    pub states: Vec<Vec<f64>>,
+    pub torques: Vec<Vec<f64>>,
+}
+
+impl PhaseSamples {
+    /// (x, τ) at normalised time s ∈ [0, 1], linear between samples.
+    pub fn at(&self, s: f64) -> (Vec<f64>, Vec<f64>) {
+        let n = self.states.len() - 1;
+        let p = (s.clamp(0.0, 1.0) * n as f64).min(n as f64 - 1e-12);
+        let (k, w) = (p.floor() as usize, p - p.floor());
+        let lerp = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x + w * (y - x)).collect();
+        (
+            lerp(&self.states[k], &self.states[k + 1]),
+            lerp(&self.torques[k], &self.torques[k + 1]),
+        )
+    }
+
+    /// ∫ Σ_{j ∈ joints} τ_j² dt by the trapezoidal rule on the samples.
+    pub fn cost(&self, joints: &[usize]) -> f64 {
+        let h = self.duration / (self.torques.len() - 1) as f64;
+        let l: Vec<f64> = self
+            .torques
+            .iter()
+            .map(|t| joints.iter().map(|&j| t[j] * t[j]).sum())
+            .collect();
+        h * (l.iter().sum::<f64>() - 0.5 * (l[0] + l[l.len() - 1]))
+    }
+}
+
+/// Joint positions or velocities at the samples of a phase.
+type Poses = Vec<Vec<f64>>;
+
+#[derive(Debug, Clone)]
+pub struct NaiveGait {
+    pub single_support: Arc<PhaseSamples>,
+    pub double_support: Arc<PhaseSamples>,
+}
+
+/// Newton's method on the task (hip position, torso angle, swing foot position) — five
+/// coordinates for the five joints — from `q`, with a forward-difference task Jacobian.
+fn inverse_kinematics(
+    robot: &dyn Robot,
+    mut q: Vec<f64>,
+    target: &[f64; 5],
+) -> Result<Vec<f64>, String> {
+    for _ in 0..50 {
+        let f = task(robot, &q);
+        let r: Vec<f64> = (0..5).map(|i| f[i] - target[i]).collect();
+        if r.iter().all(|v| v.abs() < 1e-12) {
+            return Ok(q);
+        }
+        let j = task_jacobian(robot, &q);
+        let dq = j
+            .lu()
+            .solve(&DVector::from_vec(r))
+            .ok_or("naive gait: singular pose (legs straight?)")?;
+        for k in 0..5 {
+            q[k] -= dq[k];
+        }
+    }
+    let f = task(robot, &q);
+    if (0..5).all(|i| (f[i] - target[i]).abs() < 1e-9) {
+        Ok(q)
+    } else {
+        Err(format!(
+            "naive gait: no pose reaches hip ({:.3}, {:.3}) and foot ({:.3}, {:.3})",
+            target[0], target[1], target[3], target[4]
+        ))
+    }
+}
+
+/// (hip x, hip y, torso absolute angle, swing foot x, swing foot y) of the five-link biped.
+fn task(robot: &dyn Robot, q: &[f64]) -> [f64; 5] {
+    let hip = robot.skeleton(q)[0][2];
+    let foot = robot.foot_position(q, Foot::Swing);
+    [hip[0], hip[1], q[0] + q[1] + q[2], foot[0], foot[1]]
+}
+
+fn task_jacobian(robot: &dyn Robot, q: &[f64]) -> DMatrix<f64> {
+    let f0 = task(robot, q);
+    let mut j = DMatrix::zeros(5, 5);
+    for k in 0..5 {
+        let mut qp = q.to_vec();
+        let h = 1e-7;
+        qp[k] += h;
+        let f = task(robot, &qp);
+        for i in 0..5 {
+            j[(i, k)] = (f[i] - f0[i]) / h;
+        }
+    }
+    j
+}
+
+/// The naive gait for the given options; `samples` intervals per phase. Five-link topology.
+///
+/// The hip moves at the mean speed L/T at a constant height (legs 97 % extended at the widest
+/// stance), the torso stays upright, the swing foot follows a cycloid-like arc from (−L, 0) to
+/// (L, 0) with zero velocity at both ends and `clearance` at mid-swing; in double support both
+/// feet stay put. So the boundary conditions hold by construction: the swing foot lands at
+/// rest (no impulse), and the end of double support, relabelled, is the start of single support.
+pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<NaiveGait, String> {
+    let nq = robot.nq();
+    if nq != 5 {
+        return Err("naive gait: only the five-link topology is supported".into());
+    }
+    let (l, t) = (o.step_length, o.duration);
+    let t1 = (1.0 - o.double_support) * t;
+    let t2 = o.double_support * t;
+    let v = l / t;
+    let a = 0.5 * v * t1; // hip behind the stance foot at lift-off, ahead of it at touch-down
+    let widest = a.max(l - a);
+    let reach = 0.97 * robot.leg_length();
+    if widest >= reach {
+        return Err(format!(
+            "naive gait: the legs ({:.3} m) cannot span {widest:.3} m",
+            robot.leg_length()
+        ));
+    }
+    let height = (reach * reach - widest * widest).sqrt();
+    let clearance = o.clearance.max(0.05 * robot.leg_length());
+    let two_pi = 2.0 * std::f64::consts::PI;
+    // Targets and their rates at time t of each phase.
+    let ss_target = |t: f64| -> ([f64; 5], [f64; 5]) {
+        let s = t / t1;
+        let x = -l + 2.0 * l * (s - (two_pi * s).sin() / two_pi);
+        let xd = 2.0 * l * (1.0 - (two_pi * s).cos()) / t1;
+        let y = 0.5 * clearance * (1.0 - (two_pi * s).cos());
+        let yd = 0.5 * clearance * two_pi * (two_pi * s).sin() / t1;
+        ([-a + v * t, height, 0.0, x, y], [v, 0.0, 0.0, xd, yd])
+    };
+    let ds_target = |t: f64| -> ([f64; 5], [f64; 5]) {
+        ([a + v * t, height, 0.0, l, 0.0], [v, 0.0, 0.0, 0.0, 0.0])
+    };
+    let phase = |duration: f64,
+                 target: &dyn Fn(f64) -> ([f64; 5], [f64; 5]),
+                 mut q: Vec<f64>|
+     -> Result<(Poses, Poses), String> {
+        let (mut qs, mut qds) = (vec![], vec![]);
+        for k in 0..=samples {
+            let (x, xd) = target(duration * k as f64 / samples as f64);
+            q = inverse_kinematics(robot, q, &x)?;
+            let qd = task_jacobian(robot, &q)
+                .lu()
+                .solve(&DVector::from_row_slice(&xd))
+                .ok_or("naive gait: singular pose")?;
+            qs.push(q.clone());
+            qds.push(qd.iter().copied().collect());
+        }
+        Ok((qs, qds))
+    };
+    let bent = vec![0.1, 0.3, -0.4, 0.3, -0.4];
+    let (q1, qd1) = phase(t1, &ss_target, bent.clone())?;
+    let (q2, qd2) = phase(t2, &ds_target, q1[samples].clone())?;
+    if o.knees == KneeConstraint::Human && q1.iter().chain(&q2).any(|q| q[1] < -1e-9 || q[4] > 1e-9)
+    {
+        return Err("naive gait: the knees would bend backwards".into());
+    }
+    let actuated: Vec<usize> = (0..nq)
+        .filter(|&j| robot.actuated()[j] || (j == 0 && o.ankle_actuated))
+        .collect();
+    let h1 = t1 / samples as f64;
+    let h2 = t2 / samples as f64;
+    let build =
+        |qs: &[Vec<f64>], qds: &[Vec<f64>], h: f64, duration: f64, double: bool| -> PhaseSamples {
+            let mut out = PhaseSamples {
+                duration,
+                states: vec![],
+                torques: vec![],
+            };
+            for k in 0..=samples {
+                let (i, j, w) = match k {
+                    0 => (0, 1, h),
+                    k if k == samples => (k - 1, k, h),
+                    k => (k - 1, k + 1, 2.0 * h),
+                };
+                let qdd: Vec<f64> = (0..nq).map(|r| (qds[j][r] - qds[i][r]) / w).collect();
+                let tau = if double {
+                    double_support_torques(robot, &qs[k], &qds[k], &qdd, &actuated)
+                } else {
+                    robot.inverse_dynamics(&qs[k], &qds[k], &qdd)
+                };
+                out.states
+                    .push(qs[k].iter().chain(&qds[k]).copied().collect());
+                out.torques.push(tau);
+            }
+            out
+        };
+    Ok(NaiveGait {
+        single_support: Arc::new(build(&q1, &qd1, h1, t1, false)),
+        double_support: Arc::new(build(&q2, &qd2, h2, t2, true)),
+    })
+}
+
+/// Least-norm actuated torques u with Sᵀu + Jᵀλ = M q̈ + h(q, q̇) for some front-foot force λ:
+/// u = (P Sᵀ)⁺ P r with P the projector that annihilates Jᵀλ.
+fn double_support_torques(
+    robot: &dyn Robot,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    actuated: &[usize],
+) -> Vec<f64> {
+    let nq = q.len();
+    let r = DVector::from_vec(robot.inverse_dynamics(q, qd, qdd));
+    let j = DMatrix::from_row_slice(2, nq, &robot.foot_jacobian(q, Foot::Swing));
+    let jt = j.transpose();
+    let p = match (&j * &jt).try_inverse() {
+        Some(inv) => DMatrix::identity(nq, nq) - &jt * inv * &j,
+        None => DMatrix::identity(nq, nq),
+    };
+    let st = DMatrix::from_fn(
+        nq,
+        actuated.len(),
+        |i, k| if actuated[k] == i { 1.0 } else { 0.0 },
+    );
+    let a = &p * st;
+    let u = a
+        .svd(true, true)
+        .solve(&(&p * r), 1e-12)
+        .unwrap_or_else(|_| DVector::zeros(actuated.len()));
+    let mut tau = vec![0.0; nq];
+    for (k, &i) in actuated.iter().enumerate() {
+        tau[i] = u[k];
+    }
+    tau
+}

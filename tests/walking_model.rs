@@ -1,0 +1,170 @@
+//! The hybrid walking model's physics on the generated five-link biped: the leg swap relabels
+//! the same posture, double support keeps the front foot still, the touch-down impact stops
+//! the foot without adding energy, and the ground reactions balance Newton's law.
+
+use biped::robot_adapter::GeneratedBiped;
+use biped_model::leg_swap::apply;
+use biped_model::{Foot, Robot};
+
+fn robot() -> GeneratedBiped {
+    GeneratedBiped::new(biped::find_model("five_link_biped").unwrap()).unwrap()
+}
+
+/// Deterministic pseudo-random numbers in [−1, 1] (xorshift).
+fn samples(seed: u64, n: usize) -> Vec<f64> {
+    let mut s = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    (0..n)
+        .map(|_| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        })
+        .collect()
+}
+
+#[test]
+fn leg_swap_puts_the_new_swing_foot_where_the_old_stance_foot_was() {
+    let r = robot();
+    for seed in 0..20 {
+        let q = samples(seed, 5);
+        let p = r.foot_position(&q, Foot::Swing);
+        let qs = apply(&r.leg_swap(), &q);
+        let ps = r.foot_position(&qs, Foot::Swing);
+        assert!(
+            (ps[0] + p[0]).abs() < 1e-12 && (ps[1] + p[1]).abs() < 1e-12,
+            "{p:?} → {ps:?}"
+        );
+        // The same posture: the centre of mass relative to the stance foot moves with it.
+        let (c, cs) = (r.center_of_mass(&q), r.center_of_mass(&qs));
+        assert!((cs[0] - (c[0] - p[0])).abs() < 1e-12 && (cs[1] - (c[1] - p[1])).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn double_support_holds_the_front_foot_and_balances_forces() {
+    let r = robot();
+    for seed in 0..10 {
+        let q = samples(100 + seed, 5);
+        // A velocity that keeps the front foot still: project onto the null space of J.
+        let j = r.foot_jacobian(&q, Foot::Swing);
+        let mut qd = samples(200 + seed, 5);
+        for _ in 0..2 {
+            for row in 0..2 {
+                let jr = &j[row * 5..row * 5 + 5];
+                let a: f64 = jr.iter().zip(&qd).map(|(x, y)| x * y).sum::<f64>()
+                    / jr.iter().map(|x| x * x).sum::<f64>();
+                qd.iter_mut().zip(jr).for_each(|(v, x)| *v -= a * x);
+            }
+        }
+        let tau = samples(300 + seed, 5);
+        let out = r.double_support_dynamics(&q, &qd, &tau).unwrap();
+        // d/dt (J q̇) = J q̈ + J̇ q̇ = 0, with J̇ q̇ by a central difference along q̇.
+        let h = 1e-6;
+        let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
+        let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
+        let (jp, jm) = (
+            r.foot_jacobian(&qp, Foot::Swing),
+            r.foot_jacobian(&qm, Foot::Swing),
+        );
+        for row in 0..2 {
+            let acc: f64 = (0..5)
+                .map(|k| {
+                    j[row * 5 + k] * out.value[k]
+                        + (jp[row * 5 + k] - jm[row * 5 + k]) / (2.0 * h) * qd[k]
+                })
+                .sum();
+            assert!(
+                acc.abs() < 1e-6,
+                "front-foot acceleration {acc:e} (seed {seed})"
+            );
+        }
+        // Newton–Euler with the front foot's force: M q̈ + h = τ + Jᵀ F.
+        let model = biped::find_model("five_link_biped").unwrap();
+        let (m, h) = (model.mass_matrix(&q), model.bias(&q, &qd));
+        let f = &out.extra;
+        for i in 0..5 {
+            let lhs: f64 = (0..5).map(|k| m[(i, k)] * out.value[k]).sum::<f64>() + h[i];
+            let rhs = tau[i] + j[i] * f[0] + j[5 + i] * f[1];
+            assert!(
+                (lhs - rhs).abs() < 1e-9 * (1.0 + lhs.abs()),
+                "row {i}: {lhs} vs {rhs}"
+            );
+        }
+    }
+}
+
+#[test]
+fn impact_stops_the_foot_and_never_adds_energy() {
+    let r = robot();
+    let model = biped::find_model("five_link_biped").unwrap();
+    for seed in 0..20 {
+        let q = samples(400 + seed, 5);
+        let qd: Vec<f64> = samples(500 + seed, 5).iter().map(|v| 3.0 * v).collect();
+        let out = r.impact(&q, &qd).unwrap();
+        let j = r.foot_jacobian(&q, Foot::Swing);
+        for row in 0..2 {
+            let v: f64 = (0..5).map(|k| j[row * 5 + k] * out.value[k]).sum();
+            assert!(v.abs() < 1e-10, "foot velocity after impact {v:e}");
+        }
+        let (e0, e1) = (
+            model.kinetic_energy(&q, &qd),
+            model.kinetic_energy(&q, &out.value),
+        );
+        assert!(e1 <= e0 * (1.0 + 1e-12), "impact added energy: {e0} → {e1}");
+    }
+}
+
+#[test]
+fn naive_gait_meets_the_boundary_conditions() {
+    // Touch-down at rest, so the impact is trivial, and the end of double support relabelled is
+    // the start of single support.
+    use biped_model::naive::naive_gait;
+    let r = robot();
+    let o = biped_model::GaitOptions::default();
+    let n = naive_gait(&r, &o, 200).unwrap();
+    let (ss, ds) = (&n.single_support, &n.double_support);
+    let foot = |x: &[f64]| r.foot_position(&x[..5], Foot::Swing);
+    let (a, b) = (foot(&ss.states[0]), foot(ss.states.last().unwrap()));
+    assert!(
+        (a[0] + 0.5).abs() < 1e-9 && a[1].abs() < 1e-9,
+        "lift-off at {a:?}"
+    );
+    assert!(
+        (b[0] - 0.5).abs() < 1e-9 && b[1].abs() < 1e-9,
+        "touch-down at {b:?}"
+    );
+    for x in &ds.states {
+        let p = foot(x);
+        assert!(
+            (p[0] - 0.5).abs() < 1e-9 && p[1].abs() < 1e-9,
+            "front foot at {p:?}"
+        );
+    }
+    let peak = |s: &biped_model::naive::PhaseSamples| {
+        s.torques
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    // The knees bend the human way throughout, and the torques are those of walking, not of
+    // a jerk (an ankle torque of a few hundred N m at most).
+    for x in ss.states.iter().chain(&ds.states) {
+        assert!(x[1] >= 0.0 && x[4] <= 0.0, "knees {x:?}");
+    }
+    assert!(peak(ss) < 500.0 && peak(ds) < 500.0);
+    let (last_ds, first_ss) = (ds.states.last().unwrap(), &ss.states[0]);
+    let swap = r.leg_swap();
+    let (q, qd) = (apply(&swap, &last_ds[..5]), apply(&swap, &last_ds[5..]));
+    for i in 0..5 {
+        assert!(
+            (q[i] - first_ss[i]).abs() < 1e-8 && (qd[i] - first_ss[5 + i]).abs() < 1e-6,
+            "periodicity {i}"
+        );
+    }
+    let x = ss.states.last().unwrap();
+    let jq: f64 = (0..5)
+        .map(|k| r.foot_jacobian(&x[..5], Foot::Swing)[5 + k] * x[5 + k])
+        .sum();
+    assert!(jq.abs() < 1e-9, "touch-down vertical foot speed {jq}");
+}
