@@ -2,8 +2,9 @@
 //! the terminal and `gait.json` / `gait.csv` in the output directory.
 
 use crate::robot_adapter::GeneratedBiped;
-use biped_model::double_support::DoubleSupport;
+use biped_model::double_support::{ground_force, DoubleSupport};
 use biped_model::gait::{solve_gait, validate, GaitOptions, GaitSolution};
+use biped_model::single_support::SingleSupport;
 use biped_model::{KneeConstraint, Robot};
 use optimizer::collocation::Phase;
 use serde::Serialize;
@@ -207,6 +208,7 @@ fn evaluate(
         actuated: sol.actuated.clone(),
         friction: opts.friction,
     };
+    let ss = SingleSupport::new(robot, sol.actuated.clone());
     let mut samples = Vec::new();
     let mut peak = vec![0.0f64; sol.actuated.len()];
     let mut energy = 0.0;
@@ -221,11 +223,11 @@ fn evaluate(
             let (stance_force, swing_force) = if k == 0 {
                 // Single support: the stance foot carries the whole body, F = M (a_com + g ŷ).
                 let mut xd = vec![0.0; 2 * nq];
-                biped_model::single_support::SingleSupport::new(robot, sol.actuated.clone())
-                    .dynamics(t, &x, &u, &mut xd)
-                    .map_err(|e| e.to_string())?;
-                let ds_like = com_force(robot, &x, &xd[nq..]);
-                (ds_like, [0.0, 0.0])
+                ss.dynamics(t, &x, &u, &mut xd).map_err(|e| e.to_string())?;
+                (
+                    ground_force(robot, &x[..nq], &x[nq..], &xd[nq..]),
+                    [0.0, 0.0],
+                )
             } else {
                 let (front, rear) = ds.reactions(&x, &u).map_err(|e| e.to_string())?;
                 (rear, front)
@@ -280,26 +282,6 @@ fn evaluate(
 }
 
 /// Ground force on a single stance foot: M (a_com + g ŷ), a_com by a central difference.
-fn com_force(robot: &GeneratedBiped, x: &[f64], qdd: &[f64]) -> [f64; 2] {
-    let nq = robot.nq();
-    let h = 1e-3;
-    let at = |s: f64| -> Vec<f64> {
-        (0..nq)
-            .map(|i| x[i] + s * h * x[nq + i] + 0.5 * h * h * qdd[i])
-            .collect()
-    };
-    let (p, c, m) = (
-        robot.center_of_mass(&at(1.0)),
-        robot.center_of_mass(&x[..nq]),
-        robot.center_of_mass(&at(-1.0)),
-    );
-    let mass = robot.total_mass();
-    [
-        mass * (p[0] - 2.0 * c[0] + m[0]) / (h * h),
-        mass * ((p[1] - 2.0 * c[1] + m[1]) / (h * h) + robot.gravity()),
-    ]
-}
-
 fn print_summary(s: &Summary) {
     println!();
     println!("Optimal gait ({})", s.status);

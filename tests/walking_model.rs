@@ -44,6 +44,7 @@ fn leg_swap_puts_the_new_swing_foot_where_the_old_stance_foot_was() {
 #[test]
 fn double_support_holds_the_front_foot_and_balances_forces() {
     let r = robot();
+    let model = biped::find_model("five_link_biped").unwrap();
     for seed in 0..10 {
         let q = samples(100 + seed, 5);
         // A velocity that keeps the front foot still: project onto the null space of J.
@@ -80,7 +81,6 @@ fn double_support_holds_the_front_foot_and_balances_forces() {
             );
         }
         // Newton–Euler with the front foot's force: M q̈ + h = τ + Jᵀ F.
-        let model = biped::find_model("five_link_biped").unwrap();
         let (m, h) = (model.mass_matrix(&q), model.bias(&q, &qd));
         let f = &out.extra;
         for i in 0..5 {

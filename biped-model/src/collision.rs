@@ -16,6 +16,12 @@ pub struct Touchdown<'r> {
     pub after: usize,
 }
 
+/// A force (or impulse) (F_x, F_y) inside the friction cone: all three entries ≥ 0 —
+/// F_y ≥ 0, μF_y − F_x ≥ 0, μF_y + F_x ≥ 0.
+pub(crate) fn friction_cone(f: [f64; 2], mu: f64) -> [f64; 3] {
+    [f[1], mu * f[1] - f[0], mu * f[1] + f[0]]
+}
+
 impl Touchdown<'_> {
     /// q̇⁺ and the impulse for the state just before impact.
     pub fn apply(&self, q: &[f64], qd: &[f64]) -> Result<(Vec<f64>, [f64; 2]), EvalError> {
@@ -53,9 +59,7 @@ impl Boundary for Touchdown<'_> {
             out[2 + nq + i] = xp[nq + i] - qd_plus[i];
         }
         let k = 2 + 2 * nq;
-        out[k] = lambda[1];
-        out[k + 1] = self.friction * lambda[1] - lambda[0];
-        out[k + 2] = self.friction * lambda[1] + lambda[0];
+        out[k..k + 3].copy_from_slice(&friction_cone(lambda, self.friction));
         Ok(())
     }
     fn jacobian(&self, e: &Endpoints, jac: &mut [f64]) -> EvalResult {

@@ -5,8 +5,9 @@
 //! friction cone |F_x| ≤ μ F_y. The rear (stance, base) foot's force is the rest of Newton's law
 //! for the whole body, M (a_com + g ŷ) − F_front, with a_com by a fixed-step central difference.
 
+use crate::collision::friction_cone;
 use crate::robot::Robot;
-use crate::single_support::{state_rates, torques};
+use crate::single_support::{effort, effort_gradient, rate_jacobian, state_rates, torques};
 use optimizer::collocation::Phase;
 use optimizer::{EvalError, EvalResult};
 
@@ -32,30 +33,31 @@ impl DoubleSupport<'_> {
     pub fn reactions(&self, x: &[f64], u: &[f64]) -> Result<([f64; 2], [f64; 2]), EvalError> {
         let nq = self.robot.nq();
         let r = self.solve(x, u)?;
-        let (q, qd, qdd) = (&x[..nq], &x[nq..], &r.value);
-        let h = COM_STEP;
-        let shifted = |s: f64| -> Vec<f64> {
-            (0..nq)
-                .map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i])
-                .collect()
-        };
-        let (cp, c0, cm) = (
-            self.robot.center_of_mass(&shifted(1.0)),
-            self.robot.center_of_mass(q),
-            self.robot.center_of_mass(&shifted(-1.0)),
-        );
-        let m = self.robot.total_mass();
-        let a = [
-            (cp[0] - 2.0 * c0[0] + cm[0]) / (h * h),
-            (cp[1] - 2.0 * c0[1] + cm[1]) / (h * h),
-        ];
+        let total = ground_force(self.robot, &x[..nq], &x[nq..], &r.value);
         let front = [r.extra[0], r.extra[1]];
-        let rear = [
-            m * a[0] - front[0],
-            m * (a[1] + self.robot.gravity()) - front[1],
-        ];
-        Ok((front, rear))
+        Ok((front, [total[0] - front[0], total[1] - front[1]]))
     }
+}
+
+/// The total force the ground exerts on the robot, M (a_com + g ŷ) by Newton's law for the
+/// whole body, with a_com from a central difference of the centre of mass along (q̇, q̈).
+pub fn ground_force(robot: &dyn Robot, q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; 2] {
+    let h = COM_STEP;
+    let shifted = |s: f64| -> Vec<f64> {
+        (0..q.len())
+            .map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i])
+            .collect()
+    };
+    let (cp, c0, cm) = (
+        robot.center_of_mass(&shifted(1.0)),
+        robot.center_of_mass(q),
+        robot.center_of_mass(&shifted(-1.0)),
+    );
+    let m = robot.total_mass();
+    [
+        m * (cp[0] - 2.0 * c0[0] + cm[0]) / (h * h),
+        m * ((cp[1] - 2.0 * c0[1] + cm[1]) / (h * h) + robot.gravity()),
+    ]
 }
 
 impl Phase for DoubleSupport<'_> {
@@ -67,15 +69,7 @@ impl Phase for DoubleSupport<'_> {
     }
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], xd: &mut [f64]) -> EvalResult {
         let r = self.solve(x, u)?;
-        state_rates(
-            self.robot.nq(),
-            &self.actuated,
-            x,
-            &r.value,
-            &r.d_value,
-            xd,
-            None,
-        );
+        state_rates(self.robot.nq(), x, &r.value, xd);
         Ok(())
     }
     fn dynamics_jacobian(
@@ -87,16 +81,7 @@ impl Phase for DoubleSupport<'_> {
         fu: &mut [f64],
     ) -> EvalResult {
         let r = self.solve(x, u)?;
-        let mut xd = vec![0.0; x.len()];
-        state_rates(
-            self.robot.nq(),
-            &self.actuated,
-            x,
-            &r.value,
-            &r.d_value,
-            &mut xd,
-            Some((fx, fu)),
-        );
+        rate_jacobian(self.robot.nq(), &self.actuated, &r.d_value, fx, fu);
         Ok(())
     }
     fn num_path_constraints(&self) -> usize {
@@ -108,24 +93,14 @@ impl Phase for DoubleSupport<'_> {
     }
     fn path(&self, x: &[f64], u: &[f64], g: &mut [f64]) -> EvalResult {
         let (front, rear) = self.reactions(x, u)?;
-        let mu = self.friction;
-        g.copy_from_slice(&[
-            front[1],
-            mu * front[1] - front[0],
-            mu * front[1] + front[0],
-            rear[1],
-            mu * rear[1] - rear[0],
-            mu * rear[1] + rear[0],
-        ]);
+        g[..3].copy_from_slice(&friction_cone(front, self.friction));
+        g[3..].copy_from_slice(&friction_cone(rear, self.friction));
         Ok(())
     }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
-        u.iter().map(|v| v * v).sum()
+        effort(u)
     }
     fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
-        dx.iter_mut().for_each(|v| *v = 0.0);
-        for (d, v) in du.iter_mut().zip(u) {
-            *d = 2.0 * v;
-        }
+        effort_gradient(u, dx, du)
     }
 }

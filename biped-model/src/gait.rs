@@ -7,7 +7,7 @@ use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::naive::naive_gait;
-use crate::robot::{Foot, Robot};
+use crate::robot::Robot;
 use crate::single_support::SingleSupport;
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
 use optimizer::collocation::{
@@ -43,6 +43,14 @@ pub struct GaitOptions {
     pub double_support_segments: usize,
     #[serde(skip)]
     pub sqp: SqpOptions,
+}
+
+impl GaitOptions {
+    /// Durations of single and double support.
+    pub fn phase_durations(&self) -> [f64; 2] {
+        let single = (1.0 - self.double_support) * self.duration;
+        [single, self.duration - single]
+    }
 }
 
 impl Default for GaitOptions {
@@ -128,37 +136,6 @@ impl Boundary for Periodicity {
     }
 }
 
-/// A pose with the stance foot at the origin and the swing foot at `target`, by damped
-/// Gauss–Newton from `q` (minimum-norm corrections).
-pub fn place_swing_foot(robot: &dyn Robot, mut q: Vec<f64>, target: [f64; 2]) -> Vec<f64> {
-    let nq = q.len();
-    for _ in 0..100 {
-        let p = robot.foot_position(&q, Foot::Swing);
-        let r = [p[0] - target[0], p[1] - target[1]];
-        if r[0].abs().max(r[1].abs()) < 1e-12 {
-            break;
-        }
-        let j = robot.foot_jacobian(&q, Foot::Swing);
-        // Δq = −Jᵀ (J Jᵀ + εI)⁻¹ r
-        let mut jjt = [[0.0; 2]; 2];
-        for a in 0..2 {
-            for b in 0..2 {
-                jjt[a][b] = (0..nq).map(|k| j[a * nq + k] * j[b * nq + k]).sum::<f64>()
-                    + if a == b { 1e-9 } else { 0.0 };
-            }
-        }
-        let det = jjt[0][0] * jjt[1][1] - jjt[0][1] * jjt[1][0];
-        let w = [
-            (jjt[1][1] * r[0] - jjt[0][1] * r[1]) / det,
-            (-jjt[1][0] * r[0] + jjt[0][0] * r[1]) / det,
-        ];
-        for k in 0..nq {
-            q[k] -= j[k] * w[0] + j[nq + k] * w[1];
-        }
-    }
-    q
-}
-
 /// One solve of the continuation: what it started from and how it ended.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct StageReport {
@@ -237,6 +214,11 @@ fn guess_from(f: impl Fn(f64) -> (Vec<f64>, Vec<f64>) + 'static, actuated: &[usi
     }))
 }
 
+/// Both phases of a previous stage as guesses (controls on joints `from` → joints `to`).
+fn warm_start(traj: &Trajectory, from: &[usize], nq: usize, to: &[usize]) -> [Guess; 2] {
+    [0, 1].map(|k| previous(&traj.phases[k], from, nq, to))
+}
+
 /// A previous stage's phase as a guess; its controls (on joints `from`) spread to all joints.
 fn previous(pt: &PhaseTrajectory, from: &[usize], nq: usize, to: &[usize]) -> Guess {
     let (pt, from) = (pt.clone(), from.to_vec());
@@ -284,8 +266,7 @@ fn solve_stage(
         actuated: actuated.clone(),
         friction: o.friction,
     };
-    let t1 = (1.0 - o.double_support) * o.duration;
-    let t2 = o.double_support * o.duration;
+    let [t1, t2] = o.phase_durations();
     let (mut lo, mut hi) = (
         vec![-std::f64::consts::PI; 2 * nq],
         vec![std::f64::consts::PI; 2 * nq],
@@ -374,7 +355,8 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
     ];
     let (n1, n2) = (naive.single_support.clone(), naive.double_support.clone());
     let mut stages = Vec::new();
-    let unlimited = |n: usize| vec![o.torque_limit.unwrap_or(f64::INFINITY); n];
+    let limit = o.torque_limit.unwrap_or(f64::INFINITY);
+    let unlimited = |n: usize| vec![limit; n];
     let (mut result, mut traj, report) = solve_stage(
         robot,
         o,
@@ -409,7 +391,7 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
             let limits: Vec<f64> = (0..nq)
                 .map(|j| {
                     if actuated.contains(&j) {
-                        unlimited(1)[0]
+                        limit
                     } else {
                         factor * peak
                     }
@@ -423,10 +405,7 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                     actuated: all.clone(),
                     limits,
                     segments: coarse,
-                    guesses: [
-                        previous(&traj.phases[0], &all, nq, &all),
-                        previous(&traj.phases[1], &all, nq, &all),
-                    ],
+                    guesses: warm_start(&traj, &all, nq, &all),
                 },
             )?;
             stages.push(rep);
@@ -440,10 +419,7 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                 actuated: actuated.clone(),
                 limits: unlimited(actuated.len()),
                 segments: coarse,
-                guesses: [
-                    previous(&traj.phases[0], &all, nq, &actuated),
-                    previous(&traj.phases[1], &all, nq, &actuated),
-                ],
+                guesses: warm_start(&traj, &all, nq, &actuated),
             },
         )?;
         stages.push(rep);
@@ -460,22 +436,18 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                 actuated: actuated.clone(),
                 limits: unlimited(actuated.len()),
                 segments: fine,
-                guesses: [
-                    previous(&traj.phases[0], &from, nq, &actuated),
-                    previous(&traj.phases[1], &from, nq, &actuated),
-                ],
+                guesses: warm_start(&traj, &from, nq, &actuated),
             },
         )?;
         stages.push(rep);
         (result, traj) = (r, t);
     }
-    let t1 = (1.0 - o.double_support) * o.duration;
     Ok(GaitSolution {
         cost: result.objective,
         result,
         trajectory: traj,
         actuated,
-        phase_durations: [t1, o.duration - t1],
+        phase_durations: o.phase_durations(),
         stages,
     })
 }

@@ -8,7 +8,7 @@
 //! the same contact model. In double support the robot is over-actuated: the torques are the
 //! least-norm ones that, with some front-foot force, produce the motion.
 
-use crate::gait::{GaitOptions, KneeConstraint};
+use crate::gait::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::robot::{Foot, Robot};
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
@@ -123,8 +123,7 @@ pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<
         return Err("naive gait: only the five-link topology is supported".into());
     }
     let (l, t) = (o.step_length, o.duration);
-    let t1 = (1.0 - o.double_support) * t;
-    let t2 = o.double_support * t;
+    let [t1, t2] = o.phase_durations();
     let v = l / t;
     let a = 0.5 * v * t1; // hip behind the stance foot at lift-off, ahead of it at touch-down
     let widest = a.max(l - a);
@@ -174,9 +173,7 @@ pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<
     {
         return Err("naive gait: the knees would bend backwards".into());
     }
-    let actuated: Vec<usize> = (0..nq)
-        .filter(|&j| robot.actuated()[j] || (j == 0 && o.ankle_actuated))
-        .collect();
+    let actuated = actuated_joints(robot, o);
     let h1 = t1 / samples as f64;
     let h2 = t2 / samples as f64;
     let build =

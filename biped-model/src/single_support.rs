@@ -27,34 +27,56 @@ pub(crate) fn torques(nq: usize, actuated: &[usize], u: &[f64]) -> Vec<f64> {
     tau
 }
 
-/// ẋ = (q̇, q̈) and its Jacobian from q̈'s [∂/∂q, ∂/∂q̇, ∂/∂τ].
-pub(crate) fn state_rates(
-    nq: usize,
-    actuated: &[usize],
-    x: &[f64],
-    qdd: &[f64],
-    d: &[Vec<f64>],
-    xd: &mut [f64],
-    fx: Option<(&mut [f64], &mut [f64])>,
-) {
+/// ẋ = (q̇, q̈).
+pub(crate) fn state_rates(nq: usize, x: &[f64], qdd: &[f64], xd: &mut [f64]) {
     xd[..nq].copy_from_slice(&x[nq..]);
     xd[nq..].copy_from_slice(qdd);
-    if let Some((fx, fu)) = fx {
-        let (nx, nu) = (2 * nq, actuated.len());
-        fx.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..nq {
-            fx[i * nx + nq + i] = 1.0;
-            for j in 0..nq {
-                fx[(nq + i) * nx + j] = d[0][i * nq + j];
-                fx[(nq + i) * nx + nq + j] = d[1][i * nq + j];
-            }
+}
+
+/// ∂ẋ/∂x and ∂ẋ/∂u from q̈'s [∂/∂q, ∂/∂q̇, ∂/∂τ].
+pub(crate) fn rate_jacobian(
+    nq: usize,
+    actuated: &[usize],
+    d: &[Vec<f64>],
+    fx: &mut [f64],
+    fu: &mut [f64],
+) {
+    let (nx, nu) = (2 * nq, actuated.len());
+    fx.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..nq {
+        fx[i * nx + nq + i] = 1.0;
+        for j in 0..nq {
+            fx[(nq + i) * nx + j] = d[0][i * nq + j];
+            fx[(nq + i) * nx + nq + j] = d[1][i * nq + j];
         }
-        fu.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..nq {
-            for (k, &j) in actuated.iter().enumerate() {
-                fu[(nq + i) * nu + k] = d[2][i * nq + j];
-            }
+    }
+    fu.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..nq {
+        for (k, &j) in actuated.iter().enumerate() {
+            fu[(nq + i) * nu + k] = d[2][i * nq + j];
         }
+    }
+}
+
+/// The running cost of both phases, ‖u‖² (paper eq. 9).
+pub(crate) fn effort(u: &[f64]) -> f64 {
+    u.iter().map(|v| v * v).sum()
+}
+
+pub(crate) fn effort_gradient(u: &[f64], dx: &mut [f64], du: &mut [f64]) {
+    dx.iter_mut().for_each(|v| *v = 0.0);
+    for (d, v) in du.iter_mut().zip(u) {
+        *d = 2.0 * v;
+    }
+}
+
+impl SingleSupport<'_> {
+    fn solve(&self, x: &[f64], u: &[f64]) -> Result<crate::WithDerivatives, EvalError> {
+        let nq = self.robot.nq();
+        let tau = torques(nq, &self.actuated, u);
+        self.robot
+            .forward_dynamics(&x[..nq], &x[nq..], &tau)
+            .ok_or_else(|| EvalError("forward dynamics failed".into()))
     }
 }
 
@@ -66,13 +88,8 @@ impl Phase for SingleSupport<'_> {
         self.actuated.len()
     }
     fn dynamics(&self, _t: f64, x: &[f64], u: &[f64], xd: &mut [f64]) -> EvalResult {
-        let nq = self.robot.nq();
-        let tau = torques(nq, &self.actuated, u);
-        let r = self
-            .robot
-            .forward_dynamics(&x[..nq], &x[nq..], &tau)
-            .ok_or_else(|| EvalError("forward dynamics failed".into()))?;
-        state_rates(nq, &self.actuated, x, &r.value, &r.d_value, xd, None);
+        let r = self.solve(x, u)?;
+        state_rates(self.robot.nq(), x, &r.value, xd);
         Ok(())
     }
     fn dynamics_jacobian(
@@ -83,22 +100,8 @@ impl Phase for SingleSupport<'_> {
         fx: &mut [f64],
         fu: &mut [f64],
     ) -> EvalResult {
-        let nq = self.robot.nq();
-        let tau = torques(nq, &self.actuated, u);
-        let r = self
-            .robot
-            .forward_dynamics(&x[..nq], &x[nq..], &tau)
-            .ok_or_else(|| EvalError("forward dynamics failed".into()))?;
-        let mut xd = vec![0.0; 2 * nq];
-        state_rates(
-            nq,
-            &self.actuated,
-            x,
-            &r.value,
-            &r.d_value,
-            &mut xd,
-            Some((fx, fu)),
-        );
+        let r = self.solve(x, u)?;
+        rate_jacobian(self.robot.nq(), &self.actuated, &r.d_value, fx, fu);
         Ok(())
     }
     fn num_path_constraints(&self) -> usize {
@@ -121,12 +124,9 @@ impl Phase for SingleSupport<'_> {
         Ok(())
     }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
-        u.iter().map(|v| v * v).sum()
+        effort(u)
     }
     fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
-        dx.iter_mut().for_each(|v| *v = 0.0);
-        for (d, v) in du.iter_mut().zip(u) {
-            *d = 2.0 * v;
-        }
+        effort_gradient(u, dx, du)
     }
 }

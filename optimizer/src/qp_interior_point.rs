@@ -609,6 +609,14 @@ fn finish(
 }
 
 /// Distance of v to the interval [lo, hi].
+/// ℓ1 sum and largest entry of dist(cᵢ, [c_Lᵢ, c_Uᵢ]).
+pub fn violation(c: &[f64], lo: &[f64], hi: &[f64]) -> (f64, f64) {
+    (0..c.len()).fold((0.0, 0.0f64), |(sum, max), i| {
+        let v = distance(c[i], lo[i], hi[i]);
+        (sum + v, max.max(v))
+    })
+}
+
 pub fn distance(v: f64, lo: f64, hi: f64) -> f64 {
     if v < lo {
         lo - v

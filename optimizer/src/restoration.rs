@@ -12,9 +12,9 @@
 
 use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
-use crate::qp_interior_point::{self, distance, Qp};
+use crate::qp_interior_point::{self, violation, Qp};
 use crate::scaling::Scaled;
-use crate::sqp::SqpOptions;
+use crate::sqp::{step_box, SqpOptions};
 use std::time::{Duration, Instant};
 
 pub(crate) enum Outcome {
@@ -40,17 +40,6 @@ pub(crate) struct Target {
     pub max_iter: usize,
     /// Number shown in the log for the first restoration iteration.
     pub first_iter: usize,
-}
-
-fn violation(c: &[f64], cl: &[f64], cu: &[f64]) -> (f64, f64) {
-    let mut sum = 0.0;
-    let mut max = 0.0f64;
-    for i in 0..c.len() {
-        let v = distance(c[i], cl[i], cu[i]);
-        sum += v;
-        max = max.max(v);
-    }
-    (sum, max)
 }
 
 /// Runs restoration from `x`, updating `x`, `c` and `jac` (scaled) in place.
@@ -80,12 +69,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
     let mut c_trial = vec![0.0; m];
     while stats.iterations < target.max_iter {
         let (v, v_max) = violation(c, cl, cu);
-        let (mut dl, mut du) = (vec![0.0; n], vec![0.0; n]);
-        for j in 0..n {
-            let guard = 1e3 * (1.0 + x[j].abs());
-            dl[j] = (xl[j] - x[j]).max(-guard);
-            du[j] = (xu[j] - x[j]).min(guard);
-        }
+        let (dl, du, _) = step_box(x, xl, xu, f64::INFINITY);
         let qp = Qp {
             hess: &zero_h,
             jac,

@@ -12,7 +12,7 @@ use crate::bfgs::BlockBfgs;
 use crate::derivative_check::{check_derivatives, DerivativeCheckOptions};
 use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
-use crate::qp_interior_point::{self, distance, inf_norm, Qp, QpOptions};
+use crate::qp_interior_point::{self, distance, inf_norm, violation, Qp, QpOptions};
 use crate::restoration::{self, Target};
 use crate::scaling::Scaled;
 use std::fmt;
@@ -359,15 +359,8 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         };
 
         // QP subproblem inside a safeguard box, raising ν while the linearisation stays elastic.
-        let (mut dl, mut du) = (vec![0.0; n], vec![0.0; n]);
-        let mut guard = vec![0.0; n];
-        for j in 0..n {
-            guard[j] = 1e3 * (1.0 + x[j].abs());
-            let box_j = guard[j].min(radius * (1.0 + x[j].abs()));
-            dl[j] = (xl[j] - x[j]).max(-box_j);
-            du[j] = (xu[j] - x[j]).min(box_j);
-        }
-        let viol: f64 = (0..m).map(|i| distance(c[i], cl[i], cu[i])).sum();
+        let (dl, du, guard) = step_box(&x, &xl, &xu, radius);
+        let viol = violation(&c, &cl, &cu).0;
         let mut qp_opts = opts.qp;
         qp_opts.delta_w_init = delta_w_last;
         let mut sol;
@@ -439,8 +432,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             }
             // A step held by the trust region may leave the linearisation elastic: that is
             // the Sℓ1QP step; a larger ν would only inflate the multipliers (and the Hessian).
-            let held = radius.is_finite()
-                && (0..n).any(|j| sol.d[j].abs() >= 0.99 * radius * (1.0 + x[j].abs()));
+            let held = held_by_trust_region(&sol.d, &x, radius);
             if !elastic || nu >= nu_max || held {
                 inconsistent = elastic && !held;
                 break;
@@ -705,10 +697,9 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             );
         }
         if radius.is_finite() {
-            let on_box = (0..n).any(|j| d[j].abs() >= 0.99 * radius * (1.0 + x[j].abs()));
             radius = if ls > 0 {
                 (0.5 * radius).max(1e-6)
-            } else if on_box {
+            } else if held_by_trust_region(d, &x, radius) {
                 (2.0 * radius).min(1e6)
             } else {
                 radius
@@ -841,7 +832,7 @@ fn trial_merit<P: Nlp + ?Sized>(
 ) -> Result<(f64, f64, f64), EvalError> {
     let f = sp.objective(x)?;
     sp.constraints(x, c)?;
-    let v: f64 = (0..c.len()).map(|i| distance(c[i], cl[i], cu[i])).sum();
+    let v = violation(c, cl, cu).0;
     Ok((f, f + pi * v, v))
 }
 
@@ -924,6 +915,32 @@ fn side_complementarity(mult: f64, slack_lo: f64, slack_hi: f64) -> f64 {
 }
 
 /// Whether v lies within a relative `tol` of a finite bound.
+/// Bounds of the step d: the variables' bounds, a safeguard box 10³(1 + |xⱼ|) (returned too:
+/// a step on it signals negative curvature) and the trust region r(1 + |xⱼ|).
+pub(crate) fn step_box(
+    x: &[f64],
+    xl: &[f64],
+    xu: &[f64],
+    radius: f64,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let guard: Vec<f64> = x.iter().map(|v| 1e3 * (1.0 + v.abs())).collect();
+    let (mut dl, mut du) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+    for j in 0..x.len() {
+        let box_j = guard[j].min(radius * (1.0 + x[j].abs()));
+        dl[j] = (xl[j] - x[j]).max(-box_j);
+        du[j] = (xu[j] - x[j]).min(box_j);
+    }
+    (dl, du, guard)
+}
+
+/// Whether a finite trust region holds the step d (some component on its boundary).
+fn held_by_trust_region(d: &[f64], x: &[f64], radius: f64) -> bool {
+    radius.is_finite()
+        && d.iter()
+            .zip(x)
+            .any(|(dj, xj)| dj.abs() >= 0.99 * radius * (1.0 + xj.abs()))
+}
+
 fn near(v: f64, bound: f64, tol: f64) -> bool {
     bound.is_finite() && (v - bound).abs() <= tol * (1.0 + bound.abs())
 }
