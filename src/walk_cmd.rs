@@ -170,16 +170,29 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             "free"
         },
     );
-    let sol = solve_gait(&robot, &opts)?;
-    println!("\nstages of the continuation:");
-    println!(
-        "  {:<44} {:>9} {:>12} {:>6} {:>8}  status",
-        "stage", "segments", "cost", "iter", "time"
-    );
-    for s in &sol.stages {
+    if !args.quiet {
         println!(
-            "  {:<44} {:>4} + {:<2} {:>12.4} {:>6} {:>7.2}s  {}",
-            s.name, s.segments[0], s.segments[1], s.cost, s.iterations, s.seconds, s.status
+            "solving from {} naive starts in parallel on the coarse grid, then refining the best",
+            biped_model::gait::starts().len()
+        );
+    }
+    let sol = solve_gait(&robot, &opts)?;
+    println!("\nsolves (* = the start that won):");
+    println!(
+        "  {:<56} {:>9} {:>12} {:>6} {:>8}  status",
+        "start", "segments", "cost", "iter", "time"
+    );
+    for (k, s) in sol.stages.iter().enumerate() {
+        println!(
+            "{} {:<56} {:>4} + {:<2} {:>12.4} {:>6} {:>7.2}s  {}",
+            if k == sol.winner { "*" } else { " " },
+            s.name,
+            s.segments[0],
+            s.segments[1],
+            s.cost,
+            s.iterations,
+            s.seconds,
+            s.status
         );
     }
     if !sol.result.status.is_success() {
@@ -203,11 +216,7 @@ fn evaluate(
 ) -> Result<(Summary, Vec<Sample>), String> {
     let nq = robot.nq();
     let names = robot.joint_names();
-    let ds = DoubleSupport {
-        robot,
-        actuated: sol.actuated.clone(),
-        friction: opts.friction,
-    };
+    let ds = DoubleSupport::new(robot, sol.actuated.clone(), opts.friction);
     let ss = SingleSupport::new(robot, sol.actuated.clone());
     let mut samples = Vec::new();
     let mut peak = vec![0.0f64; sol.actuated.len()];

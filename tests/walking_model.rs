@@ -47,17 +47,8 @@ fn double_support_holds_the_front_foot_and_balances_forces() {
     let model = biped::find_model("five_link_biped").unwrap();
     for seed in 0..10 {
         let q = samples(100 + seed, 5);
-        // A velocity that keeps the front foot still: project onto the null space of J.
         let j = r.foot_jacobian(&q, Foot::Swing);
-        let mut qd = samples(200 + seed, 5);
-        for _ in 0..2 {
-            for row in 0..2 {
-                let jr = &j[row * 5..row * 5 + 5];
-                let a: f64 = jr.iter().zip(&qd).map(|(x, y)| x * y).sum::<f64>()
-                    / jr.iter().map(|x| x * x).sum::<f64>();
-                qd.iter_mut().zip(jr).for_each(|(v, x)| *v -= a * x);
-            }
-        }
+        let qd = holding_velocity(&r, &q, 200 + seed);
         let tau = samples(300 + seed, 5);
         let out = r.double_support_dynamics(&q, &qd, &tau).unwrap();
         // d/dt (J q̇) = J q̈ + J̇ q̇ = 0, with J̇ q̇ by a central difference along q̇.
@@ -90,6 +81,84 @@ fn double_support_holds_the_front_foot_and_balances_forces() {
                 (lhs - rhs).abs() < 1e-9 * (1.0 + lhs.abs()),
                 "row {i}: {lhs} vs {rhs}"
             );
+        }
+    }
+}
+
+/// A velocity that keeps the front foot still: q̇ projected onto the null space of its Jacobian.
+fn holding_velocity(r: &GeneratedBiped, q: &[f64], seed: u64) -> Vec<f64> {
+    let j = r.foot_jacobian(q, Foot::Swing);
+    let mut qd = samples(seed, 5);
+    for _ in 0..3 {
+        for row in 0..2 {
+            let jr = &j[row * 5..row * 5 + 5];
+            let a: f64 = jr.iter().zip(&qd).map(|(x, y)| x * y).sum::<f64>()
+                / jr.iter().map(|x| x * x).sum::<f64>();
+            qd.iter_mut().zip(jr).for_each(|(v, x)| *v -= a * x);
+        }
+    }
+    qd
+}
+
+#[test]
+fn both_feet_reactions_add_up_to_newtons_law_and_have_exact_derivatives() {
+    // The rear foot's force comes from the leg-swapped contact solve; Newton's law for the
+    // whole body, M (a_com + g ŷ) with a_com by differences, is an independent check.
+    use biped_model::double_support::{ground_force, DoubleSupport};
+    use optimizer::collocation::Phase;
+    let r = robot();
+    for actuated in [vec![1, 2, 3, 4], vec![0, 1, 2, 3, 4]] {
+        let ds = DoubleSupport::new(&r, actuated.clone(), 0.8);
+        let nu = actuated.len();
+        for seed in 0..10 {
+            let q: Vec<f64> = samples(400 + seed, 5).iter().map(|v| 0.6 * v).collect();
+            let mut x = q.clone();
+            x.extend(holding_velocity(&r, &q, 500 + seed));
+            let u: Vec<f64> = samples(600 + seed, nu).iter().map(|v| 20.0 * v).collect();
+            let (front, rear) = ds.reactions(&x, &u).unwrap();
+            let mut xd = vec![0.0; 10];
+            ds.dynamics(0.0, &x, &u, &mut xd).unwrap();
+            let total = ground_force(&r, &x[..5], &x[5..], &xd[5..]);
+            for k in 0..2 {
+                let sum = front[k] + rear[k];
+                assert!(
+                    (sum - total[k]).abs() < 1e-6 * (1.0 + total[k].abs()),
+                    "seed {seed}, axis {k}: front + rear = {sum}, M (a_com + g) = {}",
+                    total[k]
+                );
+            }
+            // The cone rows' exact Jacobian against central differences.
+            let (mut gx, mut gu) = (vec![0.0; 60], vec![0.0; 6 * nu]);
+            ds.path_jacobian(&x, &u, &mut gx, &mut gu).unwrap();
+            let h = 1e-6;
+            let g = |x: &[f64], u: &[f64]| {
+                let mut out = vec![0.0; 6];
+                ds.path(x, u, &mut out).unwrap();
+                out
+            };
+            for c in 0..10 + nu {
+                let (mut xp, mut xm, mut up, mut um) = (x.clone(), x.clone(), u.clone(), u.clone());
+                if c < 10 {
+                    xp[c] += h;
+                    xm[c] -= h;
+                } else {
+                    up[c - 10] += h;
+                    um[c - 10] -= h;
+                }
+                let (gp, gm) = (g(&xp, &up), g(&xm, &um));
+                for row in 0..6 {
+                    let fd = (gp[row] - gm[row]) / (2.0 * h);
+                    let exact = if c < 10 {
+                        gx[row * 10 + c]
+                    } else {
+                        gu[row * nu + c - 10]
+                    };
+                    assert!(
+                        (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "seed {seed}, row {row}, column {c}: exact {exact}, differences {fd}"
+                    );
+                }
+            }
         }
     }
 }

@@ -2,12 +2,18 @@
 //! q̈ from the contact algorithm with the swing (front) foot held on the ground; the position and
 //! velocity constraints hold at the phase start (set by the collision) and the acceleration
 //! constraint keeps them. Path constraints: both feet's normal forces non-negative and inside the
-//! friction cone |F_x| ≤ μ F_y. The rear (stance, base) foot's force is the rest of Newton's law
-//! for the whole body, M (a_com + g ŷ) − F_front, with a_com by a fixed-step central difference.
+//! friction cone |F_x| ≤ μ F_y.
+//!
+//! The rear (stance, base) foot's reaction comes from the same contact algorithm in the
+//! leg-swapped coordinates q' = A q, where that foot is the held one: both feet are fixed, so
+//! the two descriptions are one physical system, and the swapped solve gives the rear force with
+//! the generated exact derivatives (chain rule through the constant A and A⁻ᵀ).
 
 use crate::collision::friction_cone;
+use crate::leg_swap::{apply, inverse_transpose};
 use crate::robot::Robot;
 use crate::single_support::{effort, effort_gradient, rate_jacobian, state_rates, torques};
+use crate::WithDerivatives;
 use optimizer::collocation::Phase;
 use optimizer::{EvalError, EvalResult};
 
@@ -15,13 +21,28 @@ pub struct DoubleSupport<'r> {
     pub robot: &'r dyn Robot,
     pub actuated: Vec<usize>,
     pub friction: f64,
+    /// A and A⁻ᵀ of the leg swap, row-major.
+    swap: Vec<f64>,
+    swap_inv_t: Vec<f64>,
 }
 
-/// Step of the central difference for the centre-of-mass acceleration.
+/// Step of the central difference for the centre-of-mass acceleration in [`ground_force`].
 const COM_STEP: f64 = 1e-3;
 
-impl DoubleSupport<'_> {
-    fn solve(&self, x: &[f64], u: &[f64]) -> Result<crate::WithDerivatives, EvalError> {
+impl<'r> DoubleSupport<'r> {
+    pub fn new(robot: &'r dyn Robot, actuated: Vec<usize>, friction: f64) -> Self {
+        let swap = robot.leg_swap();
+        let swap_inv_t = inverse_transpose(&swap, robot.nq());
+        Self {
+            robot,
+            actuated,
+            friction,
+            swap,
+            swap_inv_t,
+        }
+    }
+
+    fn solve(&self, x: &[f64], u: &[f64]) -> Result<WithDerivatives, EvalError> {
         let nq = self.robot.nq();
         let tau = torques(nq, &self.actuated, u);
         self.robot
@@ -29,35 +50,92 @@ impl DoubleSupport<'_> {
             .ok_or_else(|| EvalError("double-support contact algorithm is degenerate".into()))
     }
 
+    /// The contact algorithm in the leg-swapped coordinates: its `extra` is the rear foot's
+    /// force, its derivatives are with respect to (q', q̇', τ').
+    fn solve_swapped(&self, x: &[f64], u: &[f64]) -> Result<WithDerivatives, EvalError> {
+        let nq = self.robot.nq();
+        let tau = torques(nq, &self.actuated, u);
+        let (q, qd) = (apply(&self.swap, &x[..nq]), apply(&self.swap, &x[nq..]));
+        let tau = apply(&self.swap_inv_t, &tau);
+        self.robot
+            .double_support_dynamics(&q, &qd, &tau)
+            .ok_or_else(|| {
+                EvalError("double-support contact algorithm (rear foot) is degenerate".into())
+            })
+    }
+
     /// Ground reactions (front foot, rear foot), each (F_x, F_y), acting on the robot.
     pub fn reactions(&self, x: &[f64], u: &[f64]) -> Result<([f64; 2], [f64; 2]), EvalError> {
+        let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);
+        Ok(([f.extra[0], f.extra[1]], [r.extra[0], r.extra[1]]))
+    }
+
+    /// ∂(front, rear reactions)/∂x and ∂/∂u, row-major 4 × 2nq and 4 × nu (rows F_x, F_y of the
+    /// front foot, then of the rear foot).
+    fn reaction_jacobian(&self, x: &[f64], u: &[f64]) -> Result<(Vec<f64>, Vec<f64>), EvalError> {
         let nq = self.robot.nq();
-        let r = self.solve(x, u)?;
-        let total = ground_force(self.robot, &x[..nq], &x[nq..], &r.value);
-        let front = [r.extra[0], r.extra[1]];
-        Ok((front, [total[0] - front[0], total[1] - front[1]]))
+        let (nx, nu) = (2 * nq, self.actuated.len());
+        let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);
+        let mut fx = vec![0.0; 4 * nx];
+        let mut fu = vec![0.0; 4 * nu];
+        for i in 0..2 {
+            for j in 0..nq {
+                fx[i * nx + j] = f.d_extra[0][i * nq + j];
+                fx[i * nx + nq + j] = f.d_extra[1][i * nq + j];
+                // ∂/∂q = ∂/∂q' A, ∂/∂τ = ∂/∂τ' A⁻ᵀ.
+                let row = (2 + i) * nx;
+                for k in 0..nq {
+                    fx[row + j] += r.d_extra[0][i * nq + k] * self.swap[k * nq + j];
+                    fx[row + nq + j] += r.d_extra[1][i * nq + k] * self.swap[k * nq + j];
+                }
+            }
+            for (c, &j) in self.actuated.iter().enumerate() {
+                fu[i * nu + c] = f.d_extra[2][i * nq + j];
+                fu[(2 + i) * nu + c] = (0..nq)
+                    .map(|k| r.d_extra[2][i * nq + k] * self.swap_inv_t[k * nq + j])
+                    .sum();
+            }
+        }
+        Ok((fx, fu))
+    }
+}
+
+/// Rows of the friction-cone constraints [F_y, μF_y − F_x, μF_y + F_x] of both feet from the
+/// rows (F_x, F_y) of both feet's force Jacobians (`width` columns each): the cone is linear.
+fn cone_jacobian(d: &[f64], width: usize, mu: f64, out: &mut [f64]) {
+    for foot in 0..2 {
+        let (dfx, dfy) = (&d[2 * foot * width..], &d[(2 * foot + 1) * width..]);
+        for c in 0..width {
+            out[3 * foot * width + c] = dfy[c];
+            out[(3 * foot + 1) * width + c] = mu * dfy[c] - dfx[c];
+            out[(3 * foot + 2) * width + c] = mu * dfy[c] + dfx[c];
+        }
     }
 }
 
 /// The total force the ground exerts on the robot, M (a_com + g ŷ) by Newton's law for the
-/// whole body, with a_com from a central difference of the centre of mass along (q̇, q̈).
+/// whole body, with a_com the second derivative of the centre of mass along
+/// q + s q̇ + s²/2 q̈: central differences at steps h and h/2, Richardson-extrapolated (the
+/// O(h²) error, large at high speeds, cancels). Used for reporting single support and as an
+/// independent check of [`DoubleSupport::reactions`].
 pub fn ground_force(robot: &dyn Robot, q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; 2] {
-    let h = COM_STEP;
-    let shifted = |s: f64| -> Vec<f64> {
-        (0..q.len())
-            .map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i])
-            .collect()
+    let c0 = robot.center_of_mass(q);
+    let second = |h: f64| -> [f64; 2] {
+        let shifted = |s: f64| -> Vec<f64> {
+            (0..q.len())
+                .map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i])
+                .collect()
+        };
+        let (cp, cm) = (
+            robot.center_of_mass(&shifted(1.0)),
+            robot.center_of_mass(&shifted(-1.0)),
+        );
+        [0, 1].map(|k| (cp[k] - 2.0 * c0[k] + cm[k]) / (h * h))
     };
-    let (cp, c0, cm) = (
-        robot.center_of_mass(&shifted(1.0)),
-        robot.center_of_mass(q),
-        robot.center_of_mass(&shifted(-1.0)),
-    );
+    let (coarse, fine) = (second(COM_STEP), second(0.5 * COM_STEP));
     let m = robot.total_mass();
-    [
-        m * (cp[0] - 2.0 * c0[0] + cm[0]) / (h * h),
-        m * ((cp[1] - 2.0 * c0[1] + cm[1]) / (h * h) + robot.gravity()),
-    ]
+    let a = [0, 1].map(|k| (4.0 * fine[k] - coarse[k]) / 3.0);
+    [m * a[0], m * (a[1] + robot.gravity())]
 }
 
 impl Phase for DoubleSupport<'_> {
@@ -95,6 +173,12 @@ impl Phase for DoubleSupport<'_> {
         let (front, rear) = self.reactions(x, u)?;
         g[..3].copy_from_slice(&friction_cone(front, self.friction));
         g[3..].copy_from_slice(&friction_cone(rear, self.friction));
+        Ok(())
+    }
+    fn path_jacobian(&self, x: &[f64], u: &[f64], gx: &mut [f64], gu: &mut [f64]) -> EvalResult {
+        let (fx, fu) = self.reaction_jacobian(x, u)?;
+        cone_jacobian(&fx, 2 * self.robot.nq(), self.friction, gx);
+        cone_jacobian(&fu, self.actuated.len(), self.friction, gu);
         Ok(())
     }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {

@@ -6,7 +6,7 @@
 use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
-use crate::naive::naive_gait;
+use crate::naive::{naive_gait_shaped, NaiveShape};
 use crate::robot::Robot;
 use crate::single_support::SingleSupport;
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
@@ -136,7 +136,7 @@ impl Boundary for Periodicity {
     }
 }
 
-/// One solve of the continuation: what it started from and how it ended.
+/// One solve (a start or the refinement): what it started from and how it ended.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct StageReport {
     pub name: String,
@@ -153,7 +153,10 @@ pub struct GaitSolution {
     pub cost: f64,
     pub actuated: Vec<usize>,
     pub phase_durations: [f64; 2],
+    /// Every solve: the starts on the coarse grid, then the refinement.
     pub stages: Vec<StageReport>,
+    /// Index in `stages` of the start that won.
+    pub winner: usize,
 }
 
 /// Checks the parameters; the message says which one is wrong and why.
@@ -261,11 +264,7 @@ fn solve_stage(
         .map(|(i, j)| swap_t[i * nq + j])
         .collect();
     let ss = SingleSupport::new(robot, actuated.clone());
-    let ds = DoubleSupport {
-        robot,
-        actuated: actuated.clone(),
-        friction: o.friction,
-    };
+    let ds = DoubleSupport::new(robot, actuated.clone(), o.friction);
     let [t1, t2] = o.phase_durations();
     let (mut lo, mut hi) = (
         vec![-std::f64::consts::PI; 2 * nq],
@@ -285,7 +284,10 @@ fn solve_stage(
         PhaseSpec::new(&ss, st.segments[0], Duration::Fixed(t1))
             .state_bounds(lo.clone(), hi.clone())
             .control_bounds(ulo.clone(), st.limits.clone())
-            .guess(g1),
+            .guess(g1)
+            // The swing foot is on the ground at both ends: lift-off by periodicity, touch-down
+            // by the collision condition.
+            .path_at_endpoints(false),
         PhaseSpec::new(&ds, st.segments[1], Duration::Fixed(t2))
             .state_bounds(lo, hi)
             .control_bounds(ulo, st.limits.clone())
@@ -339,94 +341,113 @@ fn solve_stage(
     Ok((result, trajectory, report))
 }
 
-/// Solves for the periodic gait by continuation, from no user guess: (1) the naive gait with
-/// every joint actuated (its inverse-dynamics torques make it dynamically consistent), on a
-/// coarse grid; (2) for a passive ankle, the ankle torque's bound shrunk to zero; (3) the
-/// requested grid, warm-started.
+/// The starts `solve_gait` tries: naive gaits of different shapes (DESIGN §1: the problem has
+/// local minima far apart in cost, and one start often lands in a poor one).
+pub fn starts() -> Vec<NaiveShape> {
+    let base = NaiveShape::default();
+    vec![
+        base,
+        NaiveShape {
+            extension: 0.90,
+            ..base
+        },
+        NaiveShape {
+            lean: -0.15,
+            ..base
+        },
+        NaiveShape {
+            extension: 0.93,
+            lift: 0.10,
+            ..base
+        },
+    ]
+}
+
+/// Solves for the periodic gait from no user guess: each of [`starts`] on a coarse grid, with
+/// the robot's own actuation from the start (the naive gait's torques on the passive joints
+/// are dropped: the filter SQP restores the dynamics); the cheapest converged one is refined on
+/// the requested grid, warm-started. The starts run in parallel.
 pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
     validate(robot, o)?;
-    let nq = robot.nq();
     let actuated = actuated_joints(robot, o);
-    let all: Vec<usize> = (0..nq).collect();
-    let naive = naive_gait(robot, o, 200)?;
+    let limits = vec![o.torque_limit.unwrap_or(f64::INFINITY); actuated.len()];
     let coarse = [
         o.single_support_segments.min(10),
         o.double_support_segments.min(3),
     ];
-    let (n1, n2) = (naive.single_support.clone(), naive.double_support.clone());
-    let mut stages = Vec::new();
-    let limit = o.torque_limit.unwrap_or(f64::INFINITY);
-    let unlimited = |n: usize| vec![limit; n];
-    let (mut result, mut traj, report) = solve_stage(
-        robot,
-        o,
-        Stage {
-            name: "naive gait, all joints actuated".into(),
-            actuated: all.clone(),
-            limits: unlimited(nq),
-            segments: coarse,
-            guesses: [
-                guess_from(move |s| n1.at(s), &all),
-                guess_from(move |s| n2.at(s), &all),
-            ],
-        },
-    )?;
-    stages.push(report);
-    let mut from = all.clone();
-    if actuated.len() < nq {
-        // Passive joints: shrink their torque bound to zero, then drop them.
-        let peak = traj
-            .phases
-            .iter()
-            .flat_map(|p| p.controls.iter())
-            .fold(0.0f64, |a, u| {
-                a.max(
-                    (0..nq)
-                        .filter(|j| !actuated.contains(j))
-                        .map(|j| u[j].abs())
-                        .fold(0.0, f64::max),
-                )
-            });
-        for factor in [0.3, 0.1, 0.03] {
-            let limits: Vec<f64> = (0..nq)
-                .map(|j| {
-                    if actuated.contains(&j) {
-                        limit
-                    } else {
-                        factor * peak
-                    }
+    let fine = [o.single_support_segments, o.double_support_segments];
+    let mut quiet = o.clone();
+    quiet.sqp.print_level = 0;
+    let shapes = starts();
+    let runs: Vec<Result<(SolveResult, Trajectory, StageReport), String>> =
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = shapes
+                .iter()
+                .map(|&shape| {
+                    let (quiet, actuated, limits) = (&quiet, &actuated, &limits);
+                    scope.spawn(move || {
+                        let naive = naive_gait_shaped(robot, quiet, shape, 200)?;
+                        let (n1, n2) = (naive.single_support, naive.double_support);
+                        solve_stage(
+                            robot,
+                            quiet,
+                            Stage {
+                                name: format!("naive gait: {shape}"),
+                                actuated: actuated.clone(),
+                                limits: limits.clone(),
+                                segments: coarse,
+                                guesses: [
+                                    guess_from(move |s| n1.at(s), actuated),
+                                    guess_from(move |s| n2.at(s), actuated),
+                                ],
+                            },
+                        )
+                    })
                 })
                 .collect();
-            let (_, t, rep) = solve_stage(
-                robot,
-                o,
-                Stage {
-                    name: format!("passive-joint torque bound {:.2} N m", factor * peak),
-                    actuated: all.clone(),
-                    limits,
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|_| Err("a start panicked".into())))
+                .collect()
+        });
+    let mut stages = Vec::new();
+    let mut best: Option<(SolveResult, Trajectory, usize)> = None;
+    for (k, run) in runs.into_iter().enumerate() {
+        let (result, traj, report) = match run {
+            Ok(r) => r,
+            Err(e) => {
+                stages.push(StageReport {
+                    name: format!("naive gait: {}", shapes[k]),
                     segments: coarse,
-                    guesses: warm_start(&traj, &all, nq, &all),
-                },
-            )?;
-            stages.push(rep);
-            traj = t;
+                    status: format!("no start: {e}"),
+                    cost: f64::NAN,
+                    iterations: 0,
+                    seconds: 0.0,
+                });
+                continue;
+            }
+        };
+        stages.push(report);
+        if result.status.is_success()
+            && best
+                .as_ref()
+                .is_none_or(|(b, _, _)| result.objective < b.objective)
+        {
+            best = Some((result, traj, k));
         }
-        let (r, t, rep) = solve_stage(
-            robot,
-            o,
-            Stage {
-                name: "passive joints unactuated".into(),
-                actuated: actuated.clone(),
-                limits: unlimited(actuated.len()),
-                segments: coarse,
-                guesses: warm_start(&traj, &all, nq, &actuated),
-            },
-        )?;
-        stages.push(rep);
-        (result, traj) = (r, t);
-        from = actuated.clone();
     }
-    let fine = [o.single_support_segments, o.double_support_segments];
+    let Some((mut result, mut traj, winner)) = best else {
+        return Err(format!(
+            "no start converged on the {} + {} grid:\n{}",
+            coarse[0],
+            coarse[1],
+            stages
+                .iter()
+                .map(|s| format!("  {}: {} (cost {:.4})", s.name, s.status, s.cost))
+                .collect::<Vec<_>>()
+                .join("\n")
+        ));
+    };
     if fine != coarse {
         let (r, t, rep) = solve_stage(
             robot,
@@ -434,9 +455,9 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
             Stage {
                 name: "requested grid".into(),
                 actuated: actuated.clone(),
-                limits: unlimited(actuated.len()),
+                limits,
                 segments: fine,
-                guesses: warm_start(&traj, &from, nq, &actuated),
+                guesses: warm_start(&traj, &actuated, robot.nq(), &actuated),
             },
         )?;
         stages.push(rep);
@@ -449,5 +470,6 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
         actuated,
         phase_durations: o.phase_durations(),
         stages,
+        winner,
     })
 }

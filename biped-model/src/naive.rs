@@ -110,14 +110,60 @@ fn task_jacobian(robot: &dyn Robot, q: &[f64]) -> DMatrix<f64> {
     j
 }
 
-/// The naive gait for the given options; `samples` intervals per phase. Five-link topology.
-///
-/// The hip moves at the mean speed L/T at a constant height (legs 97 % extended at the widest
-/// stance), the torso stays upright, the swing foot follows a cycloid-like arc from (−L, 0) to
-/// (L, 0) with zero velocity at both ends and `clearance` at mid-swing; in double support both
-/// feet stay put. So the boundary conditions hold by construction: the swing foot lands at
-/// rest (no impulse), and the end of double support, relabelled, is the start of single support.
+/// The shape of a naive gait: how far the legs are extended at the widest stance, how the
+/// torso leans, how high the swing foot lifts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NaiveShape {
+    /// Hip–foot distance at the widest stance over the leg length.
+    pub extension: f64,
+    /// Absolute torso angle [rad] (counter-clockwise positive: negative leans forward).
+    pub lean: f64,
+    /// Mid-swing foot height over the leg length (at least the options' clearance).
+    pub lift: f64,
+}
+
+impl Default for NaiveShape {
+    fn default() -> Self {
+        Self {
+            extension: 0.97,
+            lean: 0.0,
+            lift: 0.05,
+        }
+    }
+}
+
+impl std::fmt::Display for NaiveShape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "legs {:.0} % extended, torso {:+.2} rad, lift {:.0} % leg",
+            100.0 * self.extension,
+            self.lean,
+            100.0 * self.lift
+        )
+    }
+}
+
+/// The naive gait of the default shape.
 pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<NaiveGait, String> {
+    naive_gait_shaped(robot, o, NaiveShape::default(), samples)
+}
+
+/// The naive gait for the given options and shape; `samples` intervals per phase. Five-link
+/// topology.
+///
+/// The hip moves at the mean speed L/T at a constant height (legs `extension` extended at the
+/// widest stance), the torso keeps its `lean`, the swing foot follows a cycloid-like arc from
+/// (−L, 0) to (L, 0) with zero velocity at both ends and its lift at mid-swing; in double
+/// support both feet stay put. So the boundary conditions hold by construction: the swing foot
+/// lands at rest (no impulse), and the end of double support, relabelled, is the start of
+/// single support.
+pub fn naive_gait_shaped(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    shape: NaiveShape,
+    samples: usize,
+) -> Result<NaiveGait, String> {
     let nq = robot.nq();
     if nq != 5 {
         return Err("naive gait: only the five-link topology is supported".into());
@@ -127,7 +173,7 @@ pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<
     let v = l / t;
     let a = 0.5 * v * t1; // hip behind the stance foot at lift-off, ahead of it at touch-down
     let widest = a.max(l - a);
-    let reach = 0.97 * robot.leg_length();
+    let reach = shape.extension * robot.leg_length();
     if widest >= reach {
         return Err(format!(
             "naive gait: the legs ({:.3} m) cannot span {widest:.3} m",
@@ -135,7 +181,7 @@ pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<
         ));
     }
     let height = (reach * reach - widest * widest).sqrt();
-    let clearance = o.clearance.max(0.05 * robot.leg_length());
+    let clearance = o.clearance.max(shape.lift * robot.leg_length());
     let two_pi = 2.0 * std::f64::consts::PI;
     // Targets and their rates at time t of each phase.
     let ss_target = |t: f64| -> ([f64; 5], [f64; 5]) {
@@ -144,10 +190,16 @@ pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<
         let xd = 2.0 * l * (1.0 - (two_pi * s).cos()) / t1;
         let y = 0.5 * clearance * (1.0 - (two_pi * s).cos());
         let yd = 0.5 * clearance * two_pi * (two_pi * s).sin() / t1;
-        ([-a + v * t, height, 0.0, x, y], [v, 0.0, 0.0, xd, yd])
+        (
+            [-a + v * t, height, shape.lean, x, y],
+            [v, 0.0, 0.0, xd, yd],
+        )
     };
     let ds_target = |t: f64| -> ([f64; 5], [f64; 5]) {
-        ([a + v * t, height, 0.0, l, 0.0], [v, 0.0, 0.0, 0.0, 0.0])
+        (
+            [a + v * t, height, shape.lean, l, 0.0],
+            [v, 0.0, 0.0, 0.0, 0.0],
+        )
     };
     let phase = |duration: f64,
                  target: &dyn Fn(f64) -> ([f64; 5], [f64; 5]),

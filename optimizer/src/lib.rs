@@ -14,6 +14,7 @@ pub mod bfgs;
 pub mod collocation;
 pub mod derivative_check;
 pub mod dormand_prince;
+pub mod filter;
 pub mod kkt;
 pub mod ldlt;
 pub mod nlp;
@@ -24,5 +25,5 @@ pub mod sqp;
 
 pub use nlp::{EvalError, EvalResult, Nlp};
 pub use sqp::{
-    solve, solve_with_observer, IterationInfo, SolveResult, SqpOptions, Status, Timings,
+    solve, solve_with_observer, IterationInfo, LineSearch, SolveResult, SqpOptions, Status, Timings,
 };

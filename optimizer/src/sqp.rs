@@ -1,15 +1,18 @@
-//! Sequential quadratic programming with an ℓ1 exact-penalty line search.
+//! Sequential quadratic programming with a filter (default) or ℓ1 exact-penalty line search.
 //!
 //! Each iteration linearises the constraints, solves the elastic QP subproblem
 //! (`qp_interior_point.rs`) on the sparse KKT system with inertia correction, and accepts a step
-//! along the QP direction by Armijo backtracking on the merit function φ(x) = f(x) + π‖c(x)‖₁,
-//! trying a second-order correction (one extra back-solve with the QP's final factorisation)
-//! before backtracking a full step that increased the violation (the Maratos effect).
+//! along the QP direction by backtracking, judged by the Wächter–Biegler filter (`filter.rs`)
+//! or by Armijo on the merit function φ(x) = f(x) + π‖c(x)‖₁, trying second-order corrections
+//! (extra back-solves with the QP's final factorisation) before backtracking a full step that
+//! increased the violation (the Maratos effect). A filter line search that cannot find a step
+//! hands over to the feasibility restoration (`restoration.rs`).
 //! Hessians are exact when the problem supplies them, otherwise damped block BFGS.
 //! Convergence is measured on the scaled KKT error as IPOPT does.
 
 use crate::bfgs::BlockBfgs;
 use crate::derivative_check::{check_derivatives, DerivativeCheckOptions};
+use crate::filter::{Acceptance, Filter};
 use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
 use crate::qp_interior_point::{self, distance, inf_norm, violation, Qp, QpOptions};
@@ -46,7 +49,18 @@ pub struct SqpOptions {
     /// whose Lagrangian has no curvature in many variables at the start (collocation from a
     /// guess, y = 0) otherwise take Newton steps far beyond the region the model is good in.
     pub trust_radius: f64,
+    pub line_search: LineSearch,
     pub qp: QpOptions,
+}
+
+/// How a step along the QP direction is accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineSearch {
+    /// Wächter–Biegler filter on (violation, objective), as IPOPT.
+    Filter,
+    /// Armijo on the ℓ1 exact penalty function f + π‖c‖₁ (Han, Powell; SNOPT uses an
+    /// augmented Lagrangian instead).
+    L1Merit,
 }
 
 impl Default for SqpOptions {
@@ -65,6 +79,7 @@ impl Default for SqpOptions {
             unbounded_objective: 1e20,
             derivative_test: false,
             trust_radius: f64::INFINITY,
+            line_search: LineSearch::Filter,
             qp: QpOptions::default(),
         }
     }
@@ -247,6 +262,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     let mut radius = opts.trust_radius;
 
     let nu_init = nu;
+    let mut filter = Filter::new(violation(&c, &cl, &cu).0);
     let mut iter = 0usize;
     loop {
         let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
@@ -405,6 +421,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 for (v, i) in rows.iter().take(4) {
                     println!("        linearisation leaves {} violated by {v:.3e} (c {:.3e}, bounds [{:.3e}, {:.3e}])", nlp.constraint_name(*i), c[*i], cl[*i], cu[*i]);
                 }
+                let mut big: Vec<(f64, usize)> = (0..m).map(|i| (sol.y[i].abs(), i)).collect();
+                big.sort_by(|a, b| b.0.total_cmp(&a.0));
+                for (v, i) in big.iter().take(4) {
+                    println!("        multiplier of {}: {v:.3e}", nlp.constraint_name(*i));
+                }
             }
             // A step that raises f without reducing the violation is no descent direction for
             // any merit function: the working-set convexification was not enough.
@@ -449,53 +470,60 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         {
             nu = (nu / 10.0).max(nu_init);
         }
+        // Feasibility restoration: reduce the violation alone, then resume from the restored
+        // point with fresh multipliers, penalties and a filter that keeps the point left.
+        macro_rules! restore {
+            () => {{
+                let target = Target {
+                    factor: 0.1,
+                    max_iter: opts.max_iter.saturating_sub(iter),
+                    first_iter: iter,
+                };
+                let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
+                let r = restoration::restore(
+                    &mut sp, &mut kkt, &mut x, &mut c, &mut jac, bounds, opts, target,
+                );
+                run.qp_iterations += r.qp_iterations;
+                run.qp_time += r.qp_time;
+                iter += r.iterations;
+                y.iter_mut().for_each(|v| *v = 0.0);
+                z.iter_mut().for_each(|v| *v = 0.0);
+                let evaluated = eval_point(&mut sp, &x, &mut g, &mut c, &mut jac);
+                let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
+                let (status, msg) = match (r.outcome, evaluated) {
+                    (_, Err(e)) | (restoration::Outcome::Failed(e), _) => {
+                        (Status::EvaluationError, e.to_string())
+                    }
+                    (restoration::Outcome::Infeasible(msg), Ok(fr)) => {
+                        f = fr;
+                        (Status::Infeasible, msg)
+                    }
+                    (restoration::Outcome::IterationLimit, Ok(fr)) => {
+                        f = fr;
+                        (
+                            Status::MaxIterations,
+                            "in the restoration phase".to_string(),
+                        )
+                    }
+                    (restoration::Outcome::Restored, Ok(fr)) => {
+                        f = fr;
+                        (Status::Solved, String::new())
+                    }
+                };
+                if status != Status::Solved {
+                    return run.result(&sp, &kkt, status, msg, x.clone(), f, &y, &z, &err, iter);
+                }
+                filter.add(viol, f);
+                nu = nu_init;
+                pi = 1.0;
+                delta_w_last = opts.qp.delta_w_init;
+                last = (0.0, 1.0, 0.0, 0, 0, 'r');
+                continue;
+            }};
+        }
         if inconsistent {
-            // Elastic mode cannot restore consistency: reduce the violation alone, then resume
-            // from the restored point with fresh multipliers and penalties.
-            let target = Target {
-                factor: 0.1,
-                max_iter: opts.max_iter.saturating_sub(iter),
-                first_iter: iter,
-            };
-            let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
-            let r = restoration::restore(
-                &mut sp, &mut kkt, &mut x, &mut c, &mut jac, bounds, opts, target,
-            );
-            run.qp_iterations += r.qp_iterations;
-            run.qp_time += r.qp_time;
-            iter += r.iterations;
-            y.iter_mut().for_each(|v| *v = 0.0);
-            z.iter_mut().for_each(|v| *v = 0.0);
-            let evaluated = eval_point(&mut sp, &x, &mut g, &mut c, &mut jac);
-            let err = kkt_errors(&x, &xl, &xu, &g, &c, &cl, &cu, &y, &z, &jac, &kkt, &sp);
-            let (status, msg) = match (r.outcome, evaluated) {
-                (_, Err(e)) | (restoration::Outcome::Failed(e), _) => {
-                    (Status::EvaluationError, e.to_string())
-                }
-                (restoration::Outcome::Infeasible(msg), Ok(fr)) => {
-                    f = fr;
-                    (Status::Infeasible, msg)
-                }
-                (restoration::Outcome::IterationLimit, Ok(fr)) => {
-                    f = fr;
-                    (
-                        Status::MaxIterations,
-                        "in the restoration phase".to_string(),
-                    )
-                }
-                (restoration::Outcome::Restored, Ok(fr)) => {
-                    f = fr;
-                    (Status::Solved, String::new())
-                }
-            };
-            if status != Status::Solved {
-                return run.result(&sp, &kkt, status, msg, x.clone(), f, &y, &z, &err, iter);
-            }
-            nu = nu_init;
-            pi = 1.0;
-            delta_w_last = opts.qp.delta_w_init;
-            last = (0.0, 1.0, 0.0, 0, 0, 'r');
-            continue;
+            // Elastic mode cannot restore consistency.
+            restore!();
         }
         if sol.delta_w > 0.0 {
             delta_w_last = (sol.delta_w / 3.0).max(1e-20);
@@ -565,13 +593,37 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         // QP that failed to give a descent direction must still decrease φ (Armijo with 0).
         let tiny = pred <= 1e-16 * (1.0 + phi0.abs()) && dnorm <= 1e-10 * (1.0 + inf_norm(&x));
         let pred = pred.max(0.0);
+        let grad_d = dot(&g, d);
+        let by_filter = opts.line_search == LineSearch::Filter;
+        // Below α_min no trial can be expected to pass (the filter's bound vanishes at θ = 0).
+        let alpha_min = if by_filter {
+            filter.alpha_min(viol, grad_d).max(1e-12)
+        } else {
+            1e-12
+        };
+        let mut acceptance = None;
+        // Whether the trial (f, φ, v) at step α is accepted.
+        let mut judge = |alpha: f64, ft: f64, phit: f64, vt: f64| -> bool {
+            if by_filter {
+                acceptance = filter.judge((viol, f), grad_d, alpha, (vt, ft));
+                tiny || acceptance.is_some()
+            } else {
+                tiny || phit <= phi0 - 1e-4 * alpha * pred
+            }
+        };
         loop {
             let xt: Vec<f64> = (0..n)
                 .map(|j| (x[j] + alpha * d[j]).clamp(xl[j], xu[j]))
                 .collect();
             match trial_merit(&mut sp, &xt, &mut c_trial, &cl, &cu, pi) {
                 Ok((ft, phit, vt)) => {
-                    if tiny || phit <= phi0 - 1e-4 * alpha * pred {
+                    if opts.print_level >= 5 {
+                        println!(
+                            "        trial α {alpha:.2e}: Δf {:.3e}, Δv {:.3e}, Δφ {:.3e} (π {pi:.2e}, predicted {:.3e}, ∇f·d {:.3e})",
+                            ft - f, vt - viol, phit - phi0, -alpha * pred, alpha * dot(&g, d)
+                        );
+                    }
+                    if judge(alpha, ft, phit, vt) {
                         accepted = Some((xt, ft, c_trial.clone()));
                         break;
                     }
@@ -603,7 +655,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                             else {
                                 break;
                             };
-                            if phis <= phi0 - 1e-4 * pred {
+                            if judge(1.0, fs, phis, vs) {
                                 flag = 's';
                                 accepted = Some((xs.clone(), fs, c_soc.clone()));
                                 break;
@@ -625,9 +677,16 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             }
             ls += 1;
             alpha *= 0.5;
-            if alpha < 1e-12 {
+            if alpha < alpha_min {
                 break;
             }
+        }
+        if accepted.is_none() && by_filter && err.inf_pr > opts.tol_primal && eval_failures < ls {
+            // No step is acceptable to the filter: restore feasibility.
+            restore!();
+        }
+        if by_filter && acceptance == Some(Acceptance::Violation) {
+            filter.add(viol, f);
         }
         let Some((x_new, f_new, c_new)) = accepted else {
             let (status, msg) = if eval_failures == ls {

@@ -168,6 +168,10 @@ pub struct PhaseSpec<'a> {
     pub state_bounds: (Vec<f64>, Vec<f64>),
     pub control_bounds: (Vec<f64>, Vec<f64>),
     pub guess: Guess,
+    /// Whether the path constraints hold at the phase's first and last points too (default);
+    /// off when the boundary conditions fix them there (e.g. a foot height that a touch-down
+    /// condition sets to zero).
+    pub path_at_endpoints: bool,
 }
 
 impl<'a> PhaseSpec<'a> {
@@ -187,6 +191,7 @@ impl<'a> PhaseSpec<'a> {
                 xf: vec![0.0; nx],
                 u: vec![0.0; nu],
             },
+            path_at_endpoints: true,
         }
     }
     pub fn scheme(mut self, scheme: Scheme) -> Self {
@@ -211,6 +216,10 @@ impl<'a> PhaseSpec<'a> {
     }
     pub fn linear_midpoint_controls(mut self, on: bool) -> Self {
         self.linear_midpoint_controls = on;
+        self
+    }
+    pub fn path_at_endpoints(mut self, on: bool) -> Self {
+        self.path_at_endpoints = on;
         self
     }
 }
