@@ -3,8 +3,10 @@
 
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::{ground_force, DoubleSupport};
-use biped_model::gait::{solve_gait, validate, GaitOptions, GaitSolution};
+use biped_model::gait::{actuated_joints, solve_gait, validate, GaitOptions, GaitSolution};
+use biped_model::naive::naive_gait;
 use biped_model::single_support::SingleSupport;
+use biped_model::verification::{verify, Verification};
 use biped_model::{KneeConstraint, Robot};
 use optimizer::collocation::Phase;
 use serde::Serialize;
@@ -63,6 +65,9 @@ pub struct WalkArgs {
     /// SQP iteration limit per solve.
     #[arg(long, default_value_t = 1000)]
     pub max_iter: usize,
+    /// Only evaluate the naive walking trajectory (the paper's comparison) and exit.
+    #[arg(long)]
+    pub naive: bool,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -89,6 +94,18 @@ struct Summary {
     constraint_violation: f64,
 }
 
+/// The paper's comparison: the naive trajectory's cost against the optimum's.
+#[derive(Serialize)]
+struct NaiveComparison {
+    /// ∫‖u‖² dt over the robot's actuated joints.
+    cost: f64,
+    /// ∫ τ² dt the naive motion needs at joints without a motor (it is not realisable without
+    /// them; counted here so the comparison is not flattered).
+    unactuated_cost: f64,
+    /// (cost + unactuated_cost) / optimal cost.
+    ratio: Option<f64>,
+}
+
 #[derive(Serialize)]
 struct Sample {
     t: f64,
@@ -109,7 +126,37 @@ struct GaitFile<'a> {
     joints: Vec<String>,
     actuated: Vec<String>,
     summary: &'a Summary,
+    /// Every solve (the starts on the coarse grid, then the refinement) and the winner.
+    solves: &'a [biped_model::gait::StageReport],
+    winner: usize,
+    naive: &'a NaiveComparison,
+    verification: &'a Verification,
     samples: &'a [Sample],
+}
+
+/// The naive gait's cost with the solution's actuation.
+fn naive_comparison(robot: &GeneratedBiped, opts: &GaitOptions) -> Result<NaiveComparison, String> {
+    let naive = naive_gait(robot, opts, 400)?;
+    let actuated = actuated_joints(robot, opts);
+    let passive: Vec<usize> = (0..robot.nq()).filter(|j| !actuated.contains(j)).collect();
+    let cost =
+        |joints: &[usize]| naive.single_support.cost(joints) + naive.double_support.cost(joints);
+    Ok(NaiveComparison {
+        cost: cost(&actuated),
+        unactuated_cost: cost(&passive),
+        ratio: None,
+    })
+}
+
+fn print_naive(n: &NaiveComparison) {
+    println!(
+        "naive gait (key poses, inverse-dynamics torques): ∫‖u‖² dt = {:.3} on the motors, \
+         plus {:.3} on joints without one",
+        n.cost, n.unactuated_cost
+    );
+    if let Some(r) = n.ratio {
+        println!("  naive / optimal cost = {r:.1}");
+    }
 }
 
 pub fn run(args: WalkArgs) -> Result<(), String> {
@@ -152,6 +199,11 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     opts.sqp.derivative_test = args.derivative_test;
     opts.sqp.max_iter = args.max_iter;
     validate(&robot, &opts)?;
+    let mut naive = naive_comparison(&robot, &opts)?;
+    if args.naive {
+        print_naive(&naive);
+        return Ok(());
+    }
     println!(
         "biped walk: {} ({}), step {} m in {} s, {:.0} % double support, {} ankle, {} knees",
         robot.name(),
@@ -200,7 +252,16 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     }
     let (summary, samples) = evaluate(&robot, &opts, &sol)?;
     print_summary(&summary);
-    write_outputs(&args.out, &robot, &opts, &sol, &summary, &samples)?;
+    naive.ratio = Some((naive.cost + naive.unactuated_cost) / sol.cost);
+    print_naive(&naive);
+    let verification = verify(&robot, &opts, &sol, 2000)?;
+    verification.print(opts.friction);
+    let report = Report {
+        summary: &summary,
+        naive: &naive,
+        verification: &verification,
+    };
+    write_outputs(&args.out, &robot, &opts, &sol, &report, &samples)?;
     println!(
         "wrote {}/gait.json and {}/gait.csv",
         args.out.display(),
@@ -306,12 +367,19 @@ fn print_summary(s: &Summary) {
     );
 }
 
+/// What `biped walk` found out about the gait, besides the samples.
+struct Report<'a> {
+    summary: &'a Summary,
+    naive: &'a NaiveComparison,
+    verification: &'a Verification,
+}
+
 fn write_outputs(
     dir: &Path,
     robot: &GeneratedBiped,
     opts: &GaitOptions,
     sol: &GaitSolution,
-    summary: &Summary,
+    report: &Report,
     samples: &[Sample],
 ) -> Result<(), String> {
     let names = robot.joint_names();
@@ -321,7 +389,11 @@ fn write_outputs(
         options: opts,
         joints: names.clone(),
         actuated: sol.actuated.iter().map(|&j| names[j].clone()).collect(),
-        summary,
+        summary: report.summary,
+        solves: &sol.stages,
+        winner: sol.winner,
+        naive: report.naive,
+        verification: report.verification,
         samples,
     };
     let json = serde_json::to_string_pretty(&file).map_err(|e| e.to_string())?;

@@ -245,6 +245,9 @@ struct Stage {
     limits: Vec<f64>,
     segments: [usize; 2],
     guesses: [Guess; 2],
+    /// Initial SQP trust region (unless the options set one): wide from a naive guess, narrow
+    /// from a converged coarser grid, whose neighbourhood holds the optimum.
+    trust_radius: f64,
 }
 
 /// Transcribes and solves one stage.
@@ -287,11 +290,13 @@ fn solve_stage(
             .guess(g1)
             // The swing foot is on the ground at both ends: lift-off by periodicity, touch-down
             // by the collision condition.
-            .path_at_endpoints(false),
+            .path_at_endpoints(false)
+            .linear_midpoint_controls(true),
         PhaseSpec::new(&ds, st.segments[1], Duration::Fixed(t2))
             .state_bounds(lo, hi)
             .control_bounds(ulo, st.limits.clone())
-            .guess(g2),
+            .guess(g2)
+            .linear_midpoint_controls(true),
     ];
     let touchdown = Touchdown {
         robot,
@@ -315,13 +320,21 @@ fn solve_stage(
     if !sqp.trust_radius.is_finite() {
         // From a guess the Lagrangian has no curvature in the states: keep the first steps
         // in the region the linearisation describes.
-        sqp.trust_radius = 0.3;
+        sqp.trust_radius = st.trust_radius;
     }
     if sqp.print_level > 0 {
         println!(
             "— stage: {} ({} + {} segments)",
             st.name, st.segments[0], st.segments[1]
         );
+    }
+    if sqp.print_level >= 3 {
+        use optimizer::Nlp;
+        let mut x0 = vec![0.0; tr.num_variables()];
+        tr.initial_point(&mut x0);
+        for (name, v) in optimizer::sqp::worst_violations(&tr, &x0, 5) {
+            println!("  guess violates {name} by {v:.3e}");
+        }
     }
     let result = solve(&tr, &sqp);
     if !result.status.is_success() && sqp.print_level > 0 {
@@ -365,15 +378,16 @@ pub fn starts() -> Vec<NaiveShape> {
 
 /// Solves for the periodic gait from no user guess: each of [`starts`] on a coarse grid, with
 /// the robot's own actuation from the start (the naive gait's torques on the passive joints
-/// are dropped: the filter SQP restores the dynamics); the cheapest converged one is refined on
-/// the requested grid, warm-started. The starts run in parallel.
+/// are dropped: the filter SQP restores the dynamics); the cheapest converged one is refined by
+/// doubling the grid up to the requested one, each solve warm-started from the last. The starts
+/// run in parallel.
 pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
     validate(robot, o)?;
     let actuated = actuated_joints(robot, o);
     let limits = vec![o.torque_limit.unwrap_or(f64::INFINITY); actuated.len()];
     let coarse = [
         o.single_support_segments.min(10),
-        o.double_support_segments.min(3),
+        o.double_support_segments.min(5),
     ];
     let fine = [o.single_support_segments, o.double_support_segments];
     let mut quiet = o.clone();
@@ -400,6 +414,7 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                                     guess_from(move |s| n1.at(s), actuated),
                                     guess_from(move |s| n2.at(s), actuated),
                                 ],
+                                trust_radius: 0.3,
                             },
                         )
                     })
@@ -448,16 +463,20 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                 .join("\n")
         ));
     };
-    if fine != coarse {
+    // Mesh refinement: double the grid, warm-started, until it is the requested one.
+    let mut grid = coarse;
+    while grid != fine && result.status.is_success() {
+        grid = [0, 1].map(|k| (2 * grid[k]).min(fine[k]).max(grid[k]));
         let (r, t, rep) = solve_stage(
             robot,
             o,
             Stage {
-                name: "requested grid".into(),
+                name: format!("refined: {} + {} segments", grid[0], grid[1]),
                 actuated: actuated.clone(),
-                limits,
-                segments: fine,
+                limits: limits.clone(),
+                segments: grid,
                 guesses: warm_start(&traj, &actuated, robot.nq(), &actuated),
+                trust_radius: 0.01,
             },
         )?;
         stages.push(rep);

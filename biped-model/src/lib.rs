@@ -7,6 +7,7 @@
 //!   contact algorithm's q̈) with ground-reaction constraints.
 //! - [`leg_swap`]: the relabelling of state and control when the legs exchange roles.
 //! - [`gait`]: the periodic minimum-energy gait as a two-phase collocation problem.
+//! - [`verification`]: checks of an optimum by an independent integrator and on a fine grid.
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
 #![allow(clippy::needless_range_loop)]
 pub mod collision;
@@ -16,6 +17,7 @@ pub mod leg_swap;
 pub mod naive;
 pub mod robot;
 pub mod single_support;
+pub mod verification;
 
 pub use gait::{GaitOptions, GaitSolution, KneeConstraint};
 pub use robot::{Foot, Robot, WithDerivatives};

@@ -50,6 +50,13 @@ pub struct SqpOptions {
     /// guess, y = 0) otherwise take Newton steps far beyond the region the model is good in.
     pub trust_radius: f64,
     pub line_search: LineSearch,
+    /// Start from least-squares multipliers, argmin ‖∇f + Aᵀy‖ (IPOPT's default), kept only
+    /// when ‖y‖∞ stays below this (scaled); 0 starts from y = 0. With y = 0 the first Hessian
+    /// has no constraint curvature, which a warm start from a converged coarser grid needs.
+    /// IPOPT's bound is 1e3; the default here is 1e9 because the walking gait's multipliers
+    /// legitimately reach 1e4 (from y = 0 two of the four naive starts failed or found a
+    /// worse minimum; with these multipliers all four converge to the same one).
+    pub multiplier_init_max: f64,
     pub qp: QpOptions,
 }
 
@@ -80,6 +87,7 @@ impl Default for SqpOptions {
             derivative_test: false,
             trust_radius: f64::INFINITY,
             line_search: LineSearch::Filter,
+            multiplier_init_max: 1e9,
             qp: QpOptions::default(),
         }
     }
@@ -251,6 +259,12 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     };
     let mut y = vec![0.0; m];
     let mut z = vec![0.0; n];
+    if opts.multiplier_init_max > 0.0 && m > 0 {
+        y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
+        if inf_norm(&y).is_nan() || inf_norm(&y) > opts.multiplier_init_max {
+            y.iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
     let mut pi: f64 = 1.0; // merit penalty
     let mut nu = 1e2 * (1.0 + inf_norm(&g)); // elastic penalty of the QP
     let nu_max = 1e10 * (1.0 + inf_norm(&g));
@@ -881,6 +895,43 @@ fn eval_point<P: Nlp + ?Sized>(
 }
 
 /// f, φ = f + π v and v = ‖viol(c)‖₁ at a trial point.
+/// y = argmin ‖g + Aᵀy‖ from [I Aᵀ; A −εI] [w; y] = [−g; 0], with the multipliers of inequality
+/// rows that are not active on the side their sign belongs to set to zero.
+fn least_squares_multipliers(
+    kkt: &mut KktSystem,
+    g: &[f64],
+    c: &[f64],
+    cl: &[f64],
+    cu: &[f64],
+    jac: &[f64],
+) -> Vec<f64> {
+    let (n, m) = (g.len(), c.len());
+    let zero_h = vec![0.0; kkt.hessian_len()];
+    kkt.assemble(&zero_h, jac, &vec![0.0; n], 1.0, &vec![1e-8; m]);
+    kkt.factorize();
+    let mut rhs: Vec<f64> = g
+        .iter()
+        .map(|v| -v)
+        .chain(std::iter::repeat_n(0.0, m))
+        .collect();
+    kkt.solve_in_place(&mut rhs);
+    let mut y = rhs.split_off(n);
+    let tol = 1e-8;
+    for i in 0..m {
+        if cl[i] != cu[i] {
+            let on_lower = c[i] <= cl[i] + tol * (1.0 + cl[i].abs());
+            let on_upper = c[i] >= cu[i] - tol * (1.0 + cu[i].abs());
+            if !((y[i] < 0.0 && on_lower) || (y[i] > 0.0 && on_upper)) {
+                y[i] = 0.0;
+            }
+        }
+    }
+    if y.iter().any(|v| !v.is_finite()) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+    }
+    y
+}
+
 fn trial_merit<P: Nlp + ?Sized>(
     sp: &mut Scaled<P>,
     x: &[f64],

@@ -10,7 +10,7 @@
 //! plus the duration couplings, which follow exactly from h = T Δτ.
 
 use super::interpolation::{PhaseTrajectory, Trajectory};
-use super::ocp::{Endpoints, Ocp};
+use super::ocp::{Endpoints, Ocp, Scheme};
 use super::SchemeTable;
 use crate::nlp::{EvalError, EvalResult, Nlp};
 use std::cell::RefCell;
@@ -529,6 +529,17 @@ impl Nlp for Transcription<'_, '_> {
                 let v = l.point_var(p);
                 x[v..v + l.nx].copy_from_slice(&xs);
                 x[v + l.nx..v + l.nx + l.nu].copy_from_slice(&us);
+            }
+            if spec.linear_midpoint_controls && spec.scheme == Scheme::HermiteSimpson {
+                // Start on the constraint u_m = ½(u_k + u_{k+1}): a guess sampled from another
+                // mesh is not on it wherever that mesh's nodes fall inside these segments.
+                for k in 0..l.segments {
+                    let p = l.first_point(k);
+                    let (a, m, b) = (l.point_var(p), l.point_var(p + 1), l.point_var(p + 2));
+                    for j in l.nx..l.nx + l.nu {
+                        x[m + j] = 0.5 * (x[a + j] + x[b + j]);
+                    }
+                }
             }
             if let Some(tv) = l.t_var {
                 x[tv] = spec.duration.guess();

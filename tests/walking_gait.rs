@@ -1,0 +1,134 @@
+//! End to end on the generated models: the default gait solve converges from the naive starts
+//! with no user guess, its impact, periodicity and contact constraints hold on a fine grid, the
+//! independent re-integration agrees and improves with the grid, the naive gait costs far
+//! more, and a heavier torso in a copy of the YAML (compiled by build.rs) changes the gait.
+
+use biped::robot_adapter::GeneratedBiped;
+use biped_model::gait::{solve_gait, starts, GaitOptions, GaitSolution};
+use biped_model::naive::naive_gait;
+use biped_model::verification::{verify, Verification};
+
+fn robot(name: &str) -> GeneratedBiped {
+    GeneratedBiped::new(biped::find_model(name).unwrap()).unwrap()
+}
+
+fn quiet(ss: usize, ds: usize) -> GaitOptions {
+    let mut o = GaitOptions {
+        single_support_segments: ss,
+        double_support_segments: ds,
+        ..Default::default()
+    };
+    o.sqp.print_level = 0;
+    o
+}
+
+fn solve(name: &str, o: &GaitOptions) -> (GaitSolution, Verification) {
+    let r = robot(name);
+    let sol = solve_gait(&r, o).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(
+        sol.result.status.is_success(),
+        "{name}: {}",
+        sol.result.message
+    );
+    let v = verify(&r, o, &sol, 2000).unwrap();
+    (sol, v)
+}
+
+#[test]
+fn the_default_gait_converges_and_verifies() {
+    let o = quiet(20, 5);
+    let (sol, v) = solve("five_link_biped", &o);
+    // Every start was tried and reported; the winner is the cheapest converged one.
+    assert_eq!(sol.stages.len(), starts().len() + 1);
+    let winner = &sol.stages[sol.winner];
+    for s in &sol.stages[..starts().len()] {
+        if s.status.starts_with("Optimal") || s.status.starts_with("Solved") {
+            assert!(winner.cost <= s.cost + 1e-9, "{} beat the winner", s.name);
+        }
+    }
+    // Constraints on the collocated points, re-checked outside the optimizer.
+    assert!(
+        v.collision_error < 1e-7,
+        "collision map: {}",
+        v.collision_error
+    );
+    assert!(v.touchdown_position_error < 1e-7);
+    assert!(
+        v.periodicity_error < 1e-7,
+        "periodicity: {}",
+        v.periodicity_error
+    );
+    assert!(v.impulse[1] >= -1e-7, "pulling impulse {:?}", v.impulse);
+    assert!(v.impulse[0].abs() <= o.friction * v.impulse[1] + 1e-7);
+    // Between the points the interpolant may dip by the scheme's error, no more.
+    assert!(
+        v.min_swing_height > -2e-3,
+        "swing foot at {}",
+        v.min_swing_height
+    );
+    assert!(v.mid_swing_height > 0.0);
+    for f in v.min_normal_force {
+        assert!(f > -1.0, "normal force {f}");
+    }
+    assert!(v.max_friction_ratio <= o.friction + 1e-2);
+    assert!(
+        v.front_foot_drift < 5e-3,
+        "front foot drifts {}",
+        v.front_foot_drift
+    );
+    // The independent integrator agrees with the collocated trajectory segment by segment.
+    assert!(
+        v.segment_error[0] < 1e-2 && v.segment_error[1] < 1e-2,
+        "{:?}",
+        v.segment_error
+    );
+    // The paper's comparison: the naive gait (with the torque its passive ankle would need)
+    // costs many times the optimum.
+    let r = robot("five_link_biped");
+    let naive = naive_gait(&r, &o, 400).unwrap();
+    let all: Vec<usize> = (0..5).collect();
+    let naive_cost = naive.single_support.cost(&all) + naive.double_support.cost(&all);
+    assert!(
+        naive_cost > 5.0 * sol.cost,
+        "naive {naive_cost} vs optimal {}",
+        sol.cost
+    );
+}
+
+#[test]
+fn one_segment_errors_shrink_with_the_grid() {
+    // Hermite–Simpson is fourth order: halving the single-support segments must cut the
+    // interior one-segment error by well over 2 (it measured 18× from 10 to 20 segments).
+    let (_, coarse) = solve("five_link_biped", &quiet(10, 5));
+    let (_, fine) = solve("five_link_biped", &quiet(20, 5));
+    let ratio = coarse.interior_segment_error / fine.interior_segment_error;
+    assert!(
+        ratio > 4.0,
+        "one-segment error {} → {} (ratio {ratio})",
+        coarse.interior_segment_error,
+        fine.interior_segment_error
+    );
+}
+
+#[test]
+fn a_heavier_torso_in_the_yaml_changes_the_gait() {
+    let o = quiet(10, 5);
+    let (base, _) = solve("five_link_biped", &o);
+    let (heavy, v) = solve("five_link_heavy_torso", &o);
+    assert!(v.periodicity_error < 1e-7 && v.collision_error < 1e-7);
+    // 10 kg more on the hip must cost more torque, and move differently.
+    assert!(
+        heavy.cost > 1.05 * base.cost,
+        "{} vs {}",
+        heavy.cost,
+        base.cost
+    );
+    let (a, b) = (&base.trajectory.phases[0], &heavy.trajectory.phases[0]);
+    let t = 0.5 * a.duration;
+    let diff = a
+        .state(t)
+        .iter()
+        .zip(b.state(t))
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(diff > 1e-3, "mid-swing states differ by {diff}");
+}
