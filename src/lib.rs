@@ -2,6 +2,7 @@
 //! dynamic-size view of them ([`DynamicsModel`]), and the `biped` command line.
 
 pub mod dynamics_cmd;
+pub mod plots;
 pub mod robot_adapter;
 pub mod walk_cmd;
 

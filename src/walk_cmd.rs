@@ -1,6 +1,7 @@
 //! `biped walk`: the paper's experiment — the periodic minimum-energy gait — with a summary on
 //! the terminal and `gait.json` / `gait.csv` in the output directory.
 
+use crate::plots::{animated_svg, write_charts, write_filmstrip, Chart, Frame, Series};
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::{ground_force, DoubleSupport};
 use biped_model::gait::{actuated_joints, solve_gait, validate, GaitOptions, GaitSolution};
@@ -9,6 +10,7 @@ use biped_model::single_support::SingleSupport;
 use biped_model::verification::{verify, Verification};
 use biped_model::{KneeConstraint, Robot};
 use optimizer::collocation::Phase;
+use plotters::style::RGBColor;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -261,12 +263,8 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         naive: &naive,
         verification: &verification,
     };
-    write_outputs(&args.out, &robot, &opts, &sol, &report, &samples)?;
-    println!(
-        "wrote {}/gait.json and {}/gait.csv",
-        args.out.display(),
-        args.out.display()
-    );
+    let files = write_outputs(&args.out, &robot, &opts, &sol, &report, &samples)?;
+    println!("wrote into {}: {}", args.out.display(), files.join(", "));
     Ok(())
 }
 
@@ -381,7 +379,7 @@ fn write_outputs(
     sol: &GaitSolution,
     report: &Report,
     samples: &[Sample],
-) -> Result<(), String> {
+) -> Result<Vec<String>, String> {
     let names = robot.joint_names();
     let file = GaitFile {
         model: robot.name(),
@@ -421,10 +419,177 @@ fn write_outputs(
         }
         csv.push('\n');
     }
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    for (name, text) in [("gait.json", &json), ("gait.csv", &csv)] {
-        let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Everything goes to a staging directory first and moves into DIR only when complete:
+    // a failure leaves no partial output.
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "walk-output".into());
+    let stage = dir
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(format!(".{name}.partial-{}", std::process::id()));
+    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+    std::fs::create_dir_all(&stage).map_err(|e| io(&stage, e))?;
+    let staged = (|| -> Result<Vec<String>, String> {
+        let mut files = vec!["gait.json".to_string(), "gait.csv".to_string()];
+        for (name, text) in [("gait.json", &json), ("gait.csv", &csv)] {
+            let path = stage.join(name);
+            std::fs::write(&path, text).map_err(|e| io(&path, e))?;
+        }
+        files.extend(pictures(&stage, robot, opts, sol, samples)?);
+        Ok(files)
+    })();
+    let files = match staged {
+        Ok(f) => f,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&stage);
+            return Err(e);
+        }
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    for f in &files {
+        let (from, to) = (stage.join(f), dir.join(f));
+        std::fs::rename(&from, &to).map_err(|e| io(&to, e))?;
     }
-    Ok(())
+    let _ = std::fs::remove_dir_all(&stage);
+    Ok(files)
+}
+
+/// Leg colours: the stance leg of the first half step, the other leg, the torso.
+const LEG_A: RGBColor = RGBColor(31, 119, 180);
+const LEG_B: RGBColor = RGBColor(214, 39, 40);
+const TORSO: RGBColor = RGBColor(40, 40, 40);
+
+/// The stick figure at configuration q, shifted by `dx`, legs coloured by their identity (the
+/// legs exchange roles every half step).
+fn frame(robot: &GeneratedBiped, q: &[f64], dx: f64, swapped: bool) -> Frame {
+    let sk = robot.skeleton(q);
+    let shift = |p: &[f64; 2]| (p[0] + dx, p[1]);
+    let chain: Vec<(f64, f64)> = sk[0].iter().map(shift).collect();
+    let (stance, swing) = if swapped {
+        (LEG_B, LEG_A)
+    } else {
+        (LEG_A, LEG_B)
+    };
+    Frame {
+        lines: vec![
+            (chain[..3].to_vec(), stance),
+            (chain[2..].to_vec(), swing),
+            (sk[1].iter().map(shift).collect(), TORSO),
+        ],
+    }
+}
+
+/// Plots, the filmstrip and the animation of a gait (files written into `dir`).
+fn pictures(
+    dir: &Path,
+    robot: &GeneratedBiped,
+    opts: &GaitOptions,
+    sol: &GaitSolution,
+    samples: &[Sample],
+) -> Result<Vec<String>, String> {
+    let names = robot.joint_names();
+    let nq = robot.nq();
+    let touchdown = sol.phase_durations[0];
+    let curve = |name: String, f: &dyn Fn(&Sample) -> f64| Series {
+        name,
+        points: samples.iter().map(|s| (s.t, f(s))).collect(),
+    };
+    let title = |what: &str| {
+        format!(
+            "{what} — {}, step {} m in {} s",
+            robot.name(),
+            opts.step_length,
+            opts.duration
+        )
+    };
+    let charts = vec![
+        Chart {
+            file: "joint_angles",
+            title: title("joint angles"),
+            x_label: "t [s]",
+            y_label: "q [rad]",
+            series: (0..nq)
+                .map(|j| curve(names[j].clone(), &|s| s.q[j]))
+                .collect(),
+            markers: vec![touchdown],
+        },
+        Chart {
+            file: "torques",
+            title: title("joint torques"),
+            x_label: "t [s]",
+            y_label: "u [N m]",
+            series: sol
+                .actuated
+                .iter()
+                .enumerate()
+                .map(|(k, &j)| curve(names[j].clone(), &|s| s.u[k]))
+                .collect(),
+            markers: vec![touchdown],
+        },
+        Chart {
+            file: "ground_reactions",
+            title: title("ground reactions on the robot"),
+            x_label: "t [s]",
+            y_label: "F [N]",
+            series: vec![
+                curve("stance foot F_x".into(), &|s| s.stance_force[0]),
+                curve("stance foot F_y".into(), &|s| s.stance_force[1]),
+                curve("swing foot F_x".into(), &|s| s.swing_force[0]),
+                curve("swing foot F_y".into(), &|s| s.swing_force[1]),
+            ],
+            markers: vec![touchdown],
+        },
+        Chart {
+            file: "phase_portrait",
+            title: title("phase portrait"),
+            x_label: "q [rad]",
+            y_label: "q̇ [rad/s]",
+            series: (0..nq)
+                .map(|j| Series {
+                    name: names[j].clone(),
+                    points: samples.iter().map(|s| (s.q[j], s.qd[j])).collect(),
+                })
+                .collect(),
+            markers: vec![],
+        },
+    ];
+    let mut files = write_charts(dir, &charts)?;
+    // Two half steps: the second is the first relabelled, one step length further on.
+    let at = |t: f64| -> &Sample {
+        let k = samples.partition_point(|s| s.t < t).min(samples.len() - 1);
+        &samples[k]
+    };
+    let strip: Vec<Frame> = (0..16)
+        .map(|k| {
+            let t = opts.duration * (k % 8) as f64 / 8.0;
+            let second = k >= 8;
+            let dx = if second { opts.step_length } else { 0.0 };
+            frame(robot, &at(t).q, dx, second)
+        })
+        .collect();
+    files.extend(write_filmstrip(
+        dir,
+        "walking",
+        &title("two half steps, every 1/8 of a half step"),
+        &strip,
+    )?);
+    // The animation walks on the spot (the mean advance subtracted), so its loop is seamless.
+    let per_half = 40;
+    let speed = opts.step_length / opts.duration;
+    let moving: Vec<Frame> = (0..2 * per_half)
+        .map(|k| {
+            let second = k >= per_half;
+            let t = opts.duration * (k % per_half) as f64 / per_half as f64;
+            let dx = if second { opts.step_length } else { 0.0 };
+            let time = opts.duration * k as f64 / per_half as f64;
+            frame(robot, &at(t).q, dx - speed * time, second)
+        })
+        .collect();
+    let path = dir.join("walking_animation.svg");
+    std::fs::write(&path, animated_svg(&moving, 2.0 * opts.duration))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    files.push("walking_animation.svg".into());
+    Ok(files)
 }
