@@ -354,6 +354,9 @@ fn solve_stage(
     Ok((result, trajectory, report))
 }
 
+/// Iteration limit of each start.
+pub const START_ITERATIONS: usize = 300;
+
 /// The starts `solve_gait` tries: naive gaits of different shapes (DESIGN §1: the problem has
 /// local minima far apart in cost, and one start often lands in a poor one).
 pub fn starts() -> Vec<NaiveShape> {
@@ -392,6 +395,9 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
     let fine = [o.single_support_segments, o.double_support_segments];
     let mut quiet = o.clone();
     quiet.sqp.print_level = 0;
+    // A start that has not converged in this many iterations is left behind: the others
+    // decide, and the slowest start sets the wall time.
+    quiet.sqp.max_iter = quiet.sqp.max_iter.min(START_ITERATIONS);
     let shapes = starts();
     let runs: Vec<Result<(SolveResult, Trajectory, StageReport), String>> =
         std::thread::scope(|scope| {

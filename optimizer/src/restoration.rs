@@ -4,7 +4,10 @@
 //!
 //!   min_d  Σ dist(c + A d, [c_L, c_U]) + ½ ρ ‖d‖²   s.t. bounds on x + d,
 //!
-//! (the elastic QP with H = 0, g = 0, ν = 1, δ = ρ), ρ acting as an adaptive trust region.
+//! (the elastic QP with g = 0, ν = 1, δ ≥ ρ), ρ acting as an adaptive trust region; from the
+//! second iteration on, H = Σ yᵢ ∇²cᵢ with the previous restoration QP's multipliers (|yᵢ| ≤ 1,
+//! the ℓ1 problem's own Lagrangian), made positive definite: a Newton-type step for a violation
+//! that is curved — a first-order method crawls there.
 //! The multipliers the elastic phase left (|y| ≈ ν, hence a Hessian and a regularisation
 //! of the same size and vanishing steps) are discarded on return. This is the role of IPOPT's
 //! restoration phase and of SNOPT's feasibility phase. A stationary point of v with v > 0 is
@@ -56,7 +59,8 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
 ) -> Restoration {
     let (xl, xu, cl, cu) = bounds;
     let (n, m) = (x.len(), c.len());
-    let zero_h = vec![0.0; kkt.hessian_len()];
+    let mut hess = vec![0.0; kkt.hessian_len()];
+    let mut y_prev: Option<Vec<f64>> = None;
     let zero_g = vec![0.0; n];
     let (v_entry, _) = violation(c, cl, cu);
     let mut rho: f64 = 1.0;
@@ -70,8 +74,22 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
     while stats.iterations < target.max_iter {
         let (v, v_max) = violation(c, cl, cu);
         let (dl, du, _) = step_box(x, xl, xu, f64::INFINITY);
+        let mut delta_min = rho;
+        if let Some(y) = &y_prev {
+            // The constraints' curvature, convexified on the whole space (H + δI ≻ 0).
+            if sp.hessian_with(x, 0.0, y, &mut hess).is_ok() {
+                let sigma = vec![0.0; n];
+                let free = vec![1e20; m];
+                match kkt.factorize_convexified(&hess, jac, &sigma, &free, rho, rho.max(1e-4)) {
+                    Some(d) => delta_min = d,
+                    None => hess.iter_mut().for_each(|v| *v = 0.0),
+                }
+            } else {
+                hess.iter_mut().for_each(|v| *v = 0.0);
+            }
+        }
         let qp = Qp {
-            hess: &zero_h,
+            hess: &hess,
             jac,
             g: &zero_g,
             c,
@@ -80,7 +98,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
             c_lower: cl,
             c_upper: cu,
             nu: 1.0,
-            delta_w_min: rho,
+            delta_w_min: delta_min,
         };
         let t = Instant::now();
         let sol = qp_interior_point::solve(kkt, &qp, &opts.qp);
@@ -126,6 +144,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
             rho *= 10.0;
             continue;
         };
+        y_prev = Some(sol.y.clone());
         if let Err(e) = sp.jacobian(&xt, jac) {
             stats.outcome = Outcome::Failed(e);
             return stats;

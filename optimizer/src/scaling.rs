@@ -101,12 +101,23 @@ impl<'a, P: Nlp + ?Sized> Scaled<'a, P> {
 
     /// Hessian of the scaled Lagrangian s_f f + Σ yᵢ sᵢ cᵢ for scaled multipliers y.
     pub fn hessian(&mut self, x: &[f64], y_scaled: &[f64], values: &mut [f64]) -> EvalResult {
+        self.hessian_with(x, 1.0, y_scaled, values)
+    }
+
+    /// As [`Scaled::hessian`] with the objective weighted by `obj_factor` (0: constraints only).
+    pub fn hessian_with(
+        &mut self,
+        x: &[f64],
+        obj_factor: f64,
+        y_scaled: &[f64],
+        values: &mut [f64],
+    ) -> EvalResult {
         let y: Vec<f64> = y_scaled
             .iter()
             .zip(&self.row_scale)
             .map(|(y, s)| y * s)
             .collect();
-        let sf = self.obj_scale;
+        let sf = obj_factor * self.obj_scale;
         self.timed(|p| p.hessian_values(x, sf, &y, values))?;
         check_finite("hessian", values)
     }
