@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
     let robot = GeneratedBiped::new(biped::find_model("five_link_biped").unwrap()).unwrap();
     println!("time per SQP iteration against the grid (last solve of each walk):");
     println!("  segments   variables-ish   iterations   solve [s]   per iteration [ms]");
-    for (ss, ds) in [(10, 5), (20, 5), (40, 10)] {
+    for (ss, ds) in [(10, 5), (20, 5), (20, 10)] {
         let sol = solve_gait(&robot, &options(ss, ds)).expect("walk");
         let r = &sol.result;
         let secs = r.timings.total.as_secs_f64();

@@ -4,7 +4,9 @@
 use crate::plots::{animated_svg, write_charts, write_filmstrip, Chart, Frame, Series};
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::{ground_force, DoubleSupport};
-use biped_model::gait::{actuated_joints, solve_gait, validate, GaitOptions, GaitSolution};
+use biped_model::gait::{
+    actuated_joints, solve_gait_observed, validate, GaitOptions, GaitSolution,
+};
 use biped_model::naive::naive_gait;
 use biped_model::single_support::SingleSupport;
 use biped_model::verification::{verify, Verification};
@@ -230,7 +232,30 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             biped_model::gait::starts().len()
         );
     }
-    let sol = solve_gait(&robot, &opts)?;
+    // A bar over the silent parallel starts (stderr, drawn only on a terminal).
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(biped_model::gait::starts().len() as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} starts {pos}/{len} [{elapsed}] {msg}")
+            .map_err(|e| e.to_string())?,
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let n_starts = biped_model::gait::starts().len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let sol = solve_gait_observed(&robot, &opts, &|report| {
+        if done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) < n_starts {
+            bar.inc(1);
+            bar.set_message(format!("last: cost {:.4}, {}", report.cost, report.status));
+            if bar.position() as usize == n_starts {
+                bar.finish_and_clear();
+            }
+        }
+    });
+    bar.finish_and_clear();
+    let sol = sol?;
     println!("\nsolves (* = the start that won):");
     println!(
         "  {:<56} {:>9} {:>12} {:>6} {:>8}  status",

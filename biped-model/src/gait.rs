@@ -385,6 +385,15 @@ pub fn starts() -> Vec<NaiveShape> {
 /// doubling the grid up to the requested one, each solve warm-started from the last. The starts
 /// run in parallel.
 pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
+    solve_gait_observed(robot, o, &|_| {})
+}
+
+/// [`solve_gait`], calling `observer` as each solve ends (the starts from their threads).
+pub fn solve_gait_observed(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    observer: &(dyn Fn(&StageReport) + Sync),
+) -> Result<GaitSolution, String> {
     validate(robot, o)?;
     let actuated = actuated_joints(robot, o);
     let limits = vec![o.torque_limit.unwrap_or(f64::INFINITY); actuated.len()];
@@ -408,7 +417,7 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                     scope.spawn(move || {
                         let naive = naive_gait_shaped(robot, quiet, shape, 200)?;
                         let (n1, n2) = (naive.single_support, naive.double_support);
-                        solve_stage(
+                        let run = solve_stage(
                             robot,
                             quiet,
                             Stage {
@@ -422,7 +431,11 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                                 ],
                                 trust_radius: 0.3,
                             },
-                        )
+                        );
+                        if let Ok((_, _, report)) = &run {
+                            observer(report);
+                        }
+                        run
                     })
                 })
                 .collect();
@@ -485,6 +498,7 @@ pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, St
                 trust_radius: 0.01,
             },
         )?;
+        observer(&rep);
         stages.push(rep);
         (result, traj) = (r, t);
     }
