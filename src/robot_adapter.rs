@@ -38,11 +38,12 @@ impl GeneratedBiped {
                 model.contact_names()
             ));
         }
+        // (The contact algorithm is degenerate at q = 0, both feet at one point: not a test.)
         if model
-            .constrained_dynamics_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5], &[false, true])
+            .aba_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5])
             .is_none()
-            && model
-                .aba_derivatives(&[0.0; 5], &[0.0; 5], &[0.0; 5])
+            || model
+                .contact_drift_derivatives(&[0.0; 5], &[0.0; 5])
                 .is_none()
         {
             return Err(format!(
@@ -114,6 +115,14 @@ impl Robot for GeneratedBiped {
     }
     fn foot_jacobian(&self, q: &[f64], foot: Foot) -> Vec<f64> {
         row_major(&self.model.contact_jacobians(q)[foot as usize])
+    }
+    fn foot_drift_velocity_jacobian(&self, q: &[f64], qd: &[f64], foot: Foot) -> Vec<f64> {
+        let d = self
+            .model
+            .contact_drift_derivatives(q, qd)
+            .expect("checked in new(): the model has derivatives");
+        let r = 2 * foot as usize;
+        rows(&d[1], r..r + 2)
     }
     fn center_of_mass(&self, q: &[f64]) -> [f64; 2] {
         let c = self.model.center_of_mass(q);

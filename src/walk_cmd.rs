@@ -69,6 +69,9 @@ pub struct WalkArgs {
     /// SQP iteration limit per solve.
     #[arg(long, default_value_t = 1000)]
     pub max_iter: usize,
+    /// Double support by the Reduced Dynamics Algorithm (paper §3) or as the full DAE.
+    #[arg(long, value_enum, default_value_t = DoubleSupportModel::Reduced)]
+    pub double_support_model: DoubleSupportModel,
     /// Only evaluate the naive walking trajectory (the paper's comparison) and exit.
     #[arg(long)]
     pub naive: bool,
@@ -78,6 +81,12 @@ pub struct WalkArgs {
 pub enum Ankle {
     Passive,
     Actuated,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum DoubleSupportModel {
+    Reduced,
+    Full,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -179,6 +188,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             Knees::Free => KneeConstraint::Free,
         },
         control_periodicity: !args.relaxed_controls,
+        reduced_double_support: matches!(args.double_support_model, DoubleSupportModel::Reduced),
         ..Default::default()
     };
     match args.grid.as_slice() {

@@ -132,3 +132,43 @@ fn a_heavier_torso_in_the_yaml_changes_the_gait() {
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     assert!(diff > 1e-3, "mid-swing states differ by {diff}");
 }
+
+#[test]
+fn reduced_and_full_double_support_give_the_same_gait() {
+    // The paper's claim: the reduced form (3 coordinates integrated) integrates better than the
+    // full DAE; both discretise the same problem, so their optima agree to discretisation error.
+    let mut full = quiet(10, 5);
+    full.reduced_double_support = false;
+    let reduced = quiet(10, 5);
+    assert!(
+        reduced.reduced_double_support,
+        "the reduced form is the default"
+    );
+    let (a, va) = solve("five_link_biped", &full);
+    let (b, vb) = solve("five_link_biped", &reduced);
+    let rel = (a.cost - b.cost).abs() / a.cost;
+    assert!(
+        rel < 2e-3,
+        "full {} vs reduced {} (relative {rel:.1e})",
+        a.cost,
+        b.cost
+    );
+    // The held foot: the DAE drifts between collocation points, the reduced form cannot.
+    assert!(
+        vb.front_foot_drift < 0.3 * va.front_foot_drift,
+        "front-foot drift: reduced {} vs full {}",
+        vb.front_foot_drift,
+        va.front_foot_drift
+    );
+    println!(
+        "full DAE: cost {:.4}, {} iterations, {:.2} s, drift {:.1e} m; reduced: cost {:.4}, {} iterations, {:.2} s, drift {:.1e} m",
+        a.cost,
+        a.result.iterations,
+        a.result.timings.total.as_secs_f64(),
+        va.front_foot_drift,
+        b.cost,
+        b.result.iterations,
+        b.result.timings.total.as_secs_f64(),
+        vb.front_foot_drift
+    );
+}

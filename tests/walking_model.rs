@@ -237,3 +237,81 @@ fn naive_gait_meets_the_boundary_conditions() {
         .sum();
     assert!(jq.abs() < 1e-9, "touch-down vertical foot speed {jq}");
 }
+
+#[test]
+fn reduced_dynamics_holds_the_front_foot_and_has_exact_derivatives() {
+    // ξ = (θ₁, θ̇₁) completed by the closed-form loop closure: the front foot sits at (L, 0)
+    // at rest; ξ̇ is the full contact algorithm's; both Jacobians against central differences.
+    use biped_model::double_support::DoubleSupport;
+    use biped_model::reduced_dynamics::ReducedDoubleSupport;
+    use optimizer::collocation::Phase;
+    let r = robot();
+    let l = 0.5;
+    let rds = ReducedDoubleSupport::new(DoubleSupport::new(&r, vec![1, 2, 3, 4], 0.8), l);
+    for seed in 0..10 {
+        let s = samples(700 + seed, 6);
+        // Independent joints near a double-support posture: torso over the rear thigh, front
+        // hip and knee.
+        let xi = vec![
+            -0.3 + 0.2 * s[0],
+            0.6 + 0.2 * s[1],
+            -0.2 + 0.1 * s[2],
+            s[3],
+            s[4],
+            s[5],
+        ];
+        let c = rds.complete(&xi).unwrap();
+        let (q, qd) = (&c.x[..5], &c.x[5..]);
+        let p = r.foot_position(q, Foot::Swing);
+        assert!(
+            (p[0] - l).abs() < 1e-12 && p[1].abs() < 1e-12,
+            "front foot at {p:?}"
+        );
+        let j = r.foot_jacobian(q, Foot::Swing);
+        for row in 0..2 {
+            let v: f64 = (0..5).map(|k| j[row * 5 + k] * qd[k]).sum();
+            assert!(v.abs() < 1e-12, "front foot moves at {v}");
+        }
+        assert!(r.skeleton(q)[0][1][1] > 0.0, "rear knee below the ground");
+        let h = 1e-6;
+        let shifted = |k: usize, d: f64| {
+            let mut x = xi.clone();
+            x[k] += d;
+            x
+        };
+        for k in 0..6 {
+            let (cp, cm) = (
+                rds.complete(&shifted(k, h)).unwrap(),
+                rds.complete(&shifted(k, -h)).unwrap(),
+            );
+            for i in 0..10 {
+                let fd = (cp.x[i] - cm.x[i]) / (2.0 * h);
+                let exact = c.jacobian[i * 6 + k];
+                assert!(
+                    (fd - exact).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "∂x{i}/∂ξ{k}: exact {exact}, differences {fd}"
+                );
+            }
+        }
+        let u = vec![5.0 * s[0], -3.0, 2.0 * s[2], 1.0];
+        let (mut fx, mut fu) = (vec![0.0; 36], vec![0.0; 24]);
+        rds.dynamics_jacobian(0.0, &xi, &u, &mut fx, &mut fu)
+            .unwrap();
+        let rates = |x: &[f64]| {
+            let mut xd = vec![0.0; 6];
+            rds.dynamics(0.0, x, &u, &mut xd).unwrap();
+            xd
+        };
+        for k in 0..6 {
+            let (fp, fm) = (rates(&shifted(k, h)), rates(&shifted(k, -h)));
+            for i in 0..6 {
+                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                let exact = fx[i * 6 + k];
+                assert!(
+                    (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "∂ξ̇{i}/∂ξ{k}: exact {exact}, differences {fd}"
+                );
+            }
+        }
+    }
+}

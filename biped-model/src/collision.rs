@@ -14,6 +14,9 @@ pub struct Touchdown<'r> {
     /// Phases: the single-support phase ending in the impact and the one after it.
     pub before: usize,
     pub after: usize,
+    /// The joints whose (q, q̇) the phase after holds: all of them for the full model, the
+    /// independent coordinates for the reduced one (`reduced_dynamics.rs`).
+    pub after_joints: Vec<usize>,
 }
 
 /// A force (or impulse) (F_x, F_y) inside the friction cone: all three entries ≥ 0 —
@@ -34,10 +37,10 @@ impl Touchdown<'_> {
 }
 
 impl Boundary for Touchdown<'_> {
-    /// Rows: swing foot at (L, 0) (2); q⁺ = q⁻ (nq); q̇⁺ = Δ(q⁻) q̇⁻ (nq); impulse Λ_y ≥ 0 and
-    /// μΛ_y ∓ Λ_x ≥ 0 (3).
+    /// Rows: swing foot at (L, 0) (2); q⁺ = q⁻ (k); q̇⁺ = Δ(q⁻) q̇⁻ (k) on the k joints the next
+    /// phase holds; impulse Λ_y ≥ 0 and μΛ_y ∓ Λ_x ≥ 0 (3).
     fn num_constraints(&self) -> usize {
-        2 + 2 * self.robot.nq() + 3
+        2 + 2 * self.after_joints.len() + 3
     }
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.num_constraints();
@@ -54,11 +57,12 @@ impl Boundary for Touchdown<'_> {
         out[0] = foot[0] - self.step_length;
         out[1] = foot[1];
         let (qd_plus, lambda) = self.apply(q, qd)?;
-        for i in 0..nq {
-            out[2 + i] = xp[i] - q[i];
-            out[2 + nq + i] = xp[nq + i] - qd_plus[i];
+        let n = self.after_joints.len();
+        for (i, &a) in self.after_joints.iter().enumerate() {
+            out[2 + i] = xp[i] - q[a];
+            out[2 + n + i] = xp[n + i] - qd_plus[a];
         }
-        let k = 2 + 2 * nq;
+        let k = 2 + 2 * n;
         out[k..k + 3].copy_from_slice(&friction_cone(lambda, self.friction));
         Ok(())
     }
@@ -82,18 +86,19 @@ impl Boundary for Touchdown<'_> {
             .robot
             .impact(q, qd)
             .ok_or_else(|| EvalError("impact map is degenerate".into()))?;
-        for i in 0..nq {
+        let n = self.after_joints.len();
+        for (i, &a) in self.after_joints.iter().enumerate() {
             let r = 2 + i;
             jac[r * len + col_after(i)] = 1.0;
-            jac[r * len + col_q(i)] = -1.0;
-            let r = 2 + nq + i;
-            jac[r * len + col_after(nq + i)] = 1.0;
+            jac[r * len + col_q(a)] = -1.0;
+            let r = 2 + n + i;
+            jac[r * len + col_after(n + i)] = 1.0;
             for j in 0..nq {
-                jac[r * len + col_q(j)] = -d.d_value[0][i * nq + j];
-                jac[r * len + col_qd(j)] = -d.d_value[1][i * nq + j];
+                jac[r * len + col_q(j)] = -d.d_value[0][a * nq + j];
+                jac[r * len + col_qd(j)] = -d.d_value[1][a * nq + j];
             }
         }
-        let k = 2 + 2 * nq;
+        let k = 2 + 2 * n;
         let mu = self.friction;
         for j in 0..nq {
             let (dx_q, dy_q) = (d.d_extra[0][j], d.d_extra[0][nq + j]);

@@ -7,9 +7,11 @@ use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::naive::{naive_gait_shaped, NaiveShape};
+use crate::reduced_dynamics::{ReducedDoubleSupport, INDEPENDENT};
 use crate::robot::Robot;
 use crate::single_support::SingleSupport;
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
+use optimizer::collocation::Phase;
 use optimizer::collocation::{
     Duration, Guess, Ocp, PhaseSpec, PhaseTrajectory, Trajectory, Transcription,
 };
@@ -41,6 +43,9 @@ pub struct GaitOptions {
     pub clearance: f64,
     pub single_support_segments: usize,
     pub double_support_segments: usize,
+    /// Double support by the Reduced Dynamics Algorithm (paper §3, 3 coordinates integrated)
+    /// instead of the full DAE (5 coordinates, the constraint held at the acceleration level).
+    pub reduced_double_support: bool,
     #[serde(skip)]
     pub sqp: SqpOptions,
 }
@@ -67,6 +72,7 @@ impl Default for GaitOptions {
             clearance: 0.0,
             single_support_segments: 20,
             double_support_segments: 5,
+            reduced_double_support: true,
             sqp: SqpOptions::default(),
         }
     }
@@ -74,7 +80,7 @@ impl Default for GaitOptions {
 
 /// Rows: A q(T₂) − q(0) = 0, A q̇(T₂) − q̇(0) = 0 and, optionally, S u(T₂) − u(0) = 0 with S the
 /// actuated block of A⁻ᵀ.
-pub struct Periodicity {
+pub struct Periodicity<'a> {
     pub swap: Vec<f64>,
     pub control_swap: Vec<f64>,
     pub nq: usize,
@@ -82,9 +88,11 @@ pub struct Periodicity {
     pub controls: bool,
     pub first: usize,
     pub last: usize,
+    /// The last phase's state is reduced: its full state comes from this completion.
+    pub completion: Option<&'a ReducedDoubleSupport<'a>>,
 }
 
-impl Boundary for Periodicity {
+impl Boundary for Periodicity<'_> {
     fn num_constraints(&self) -> usize {
         2 * self.nq + if self.controls { self.nu } else { 0 }
     }
@@ -95,6 +103,10 @@ impl Boundary for Periodicity {
     fn eval(&self, e: &Endpoints, out: &mut [f64]) -> EvalResult {
         let nq = self.nq;
         let (xe, x0) = (e.final_state(self.last), e.initial_state(self.first));
+        let xe = match self.completion {
+            Some(c) => c.complete(xe)?.x,
+            None => xe.to_vec(),
+        };
         let q = apply(&self.swap, &xe[..nq]);
         let qd = apply(&self.swap, &xe[nq..]);
         for i in 0..nq {
@@ -114,12 +126,35 @@ impl Boundary for Periodicity {
         let (nq, nu) = (self.nq, self.nu);
         let len = e.as_slice().len();
         jac.iter_mut().for_each(|v| *v = 0.0);
+        let completion = match self.completion {
+            Some(c) => Some(c.complete(e.final_state(self.last))?.jacobian),
+            None => None,
+        };
         for i in 0..2 * nq {
             jac[i * len + e.index(self.first, EndpointPart::InitialState, i)] = -1.0;
             let (block, r) = (i / nq, i % nq);
-            for j in 0..nq {
-                jac[i * len + e.index(self.last, EndpointPart::FinalState, block * nq + j)] =
-                    self.swap[r * nq + j];
+            // Row i of diag(A, A), times ∂x/∂ξ for a reduced last phase.
+            let a = |m: usize| {
+                if m / nq == block {
+                    self.swap[r * nq + m % nq]
+                } else {
+                    0.0
+                }
+            };
+            match &completion {
+                None => {
+                    for j in 0..nq {
+                        jac[i * len
+                            + e.index(self.last, EndpointPart::FinalState, block * nq + j)] =
+                            a(block * nq + j);
+                    }
+                }
+                Some(c) => {
+                    for k in 0..6 {
+                        jac[i * len + e.index(self.last, EndpointPart::FinalState, k)] =
+                            (0..2 * nq).map(|m| a(m) * c[m * 6 + k]).sum();
+                    }
+                }
             }
         }
         if self.controls {
@@ -268,6 +303,12 @@ fn solve_stage(
         .collect();
     let ss = SingleSupport::new(robot, actuated.clone());
     let ds = DoubleSupport::new(robot, actuated.clone(), o.friction);
+    let rds = ReducedDoubleSupport::new(
+        DoubleSupport::new(robot, actuated.clone(), o.friction),
+        o.step_length,
+    )
+    .human_knees(o.knees == KneeConstraint::Human);
+    let reduced = o.reduced_double_support;
     let [t1, t2] = o.phase_durations();
     let (mut lo, mut hi) = (
         vec![-std::f64::consts::PI; 2 * nq],
@@ -283,6 +324,29 @@ fn solve_stage(
     }
     let ulo: Vec<f64> = st.limits.iter().map(|l| -l).collect();
     let [g1, g2] = st.guesses;
+    let (g2, lo2, hi2) = if reduced {
+        // ξ = (θ₁, θ̇₁): the independent joints of a full guess.
+        let g2 = match g2 {
+            Guess::Function(f) => Guess::Function(Box::new(move |s| {
+                let (x, u) = f(s);
+                let xi = if x.len() == 2 * nq {
+                    ReducedDoubleSupport::reduce(&x, nq)
+                } else {
+                    x
+                };
+                (xi, u)
+            })),
+            other => other,
+        };
+        (
+            g2,
+            ReducedDoubleSupport::reduce(&lo, nq),
+            ReducedDoubleSupport::reduce(&hi, nq),
+        )
+    } else {
+        (g2, lo.clone(), hi.clone())
+    };
+    let phase2: &dyn Phase = if reduced { &rds } else { &ds };
     let phases = vec![
         PhaseSpec::new(&ss, st.segments[0], Duration::Fixed(t1))
             .state_bounds(lo.clone(), hi.clone())
@@ -292,8 +356,8 @@ fn solve_stage(
             // by the collision condition.
             .path_at_endpoints(false)
             .linear_midpoint_controls(true),
-        PhaseSpec::new(&ds, st.segments[1], Duration::Fixed(t2))
-            .state_bounds(lo, hi)
+        PhaseSpec::new(phase2, st.segments[1], Duration::Fixed(t2))
+            .state_bounds(lo2, hi2)
             .control_bounds(ulo, st.limits.clone())
             .guess(g2)
             .linear_midpoint_controls(true),
@@ -304,6 +368,11 @@ fn solve_stage(
         friction: o.friction,
         before: 0,
         after: 1,
+        after_joints: if reduced {
+            INDEPENDENT.to_vec()
+        } else {
+            (0..nq).collect()
+        },
     };
     let periodic = Periodicity {
         swap,
@@ -313,6 +382,7 @@ fn solve_stage(
         controls: o.control_periodicity,
         first: 0,
         last: 1,
+        completion: reduced.then_some(&rds),
     };
     let ocp = Ocp::new(phases).boundary(&touchdown).boundary(&periodic);
     let tr = Transcription::new(&ocp).map_err(|e| e.to_string())?;
@@ -352,6 +422,25 @@ fn solve_stage(
         seconds: result.timings.total.as_secs_f64(),
     };
     Ok((result, trajectory, report))
+}
+
+/// A reduced double-support trajectory in full coordinates: every point's ξ completed to
+/// (q, q̇), its rates from the full model (the cubic interpolant then differs from the reduced
+/// one by the scheme's error).
+fn full_coordinates(
+    rds: &ReducedDoubleSupport,
+    pt: &PhaseTrajectory,
+) -> Result<PhaseTrajectory, optimizer::EvalError> {
+    let mut out = pt.clone();
+    for p in 0..pt.states.len() {
+        let x = rds.complete(&pt.states[p])?.x;
+        let mut xd = vec![0.0; x.len()];
+        rds.full
+            .dynamics(pt.times[p], &x, &pt.controls[p], &mut xd)?;
+        out.states[p] = x;
+        out.rates[p] = xd;
+    }
+    Ok(out)
 }
 
 /// Iteration limit of each start.
@@ -501,6 +590,14 @@ pub fn solve_gait_observed(
         observer(&rep);
         stages.push(rep);
         (result, traj) = (r, t);
+    }
+    if o.reduced_double_support {
+        // Outputs and checks see the full state: complete ξ at every point.
+        let rds = ReducedDoubleSupport::new(
+            DoubleSupport::new(robot, actuated.clone(), o.friction),
+            o.step_length,
+        );
+        traj.phases[1] = full_coordinates(&rds, &traj.phases[1]).map_err(|e| e.to_string())?;
     }
     Ok(GaitSolution {
         cost: result.objective,

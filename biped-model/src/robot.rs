@@ -35,6 +35,8 @@ pub trait Robot: Sync {
     fn foot_position(&self, q: &[f64], foot: Foot) -> [f64; 2];
     /// ∂(foot position)/∂q, 2 × nq.
     fn foot_jacobian(&self, q: &[f64], foot: Foot) -> Vec<f64>;
+    /// ∂(J̇ q̇)/∂q̇ of a foot, 2 × nq (= 2 ∂(J q̇)/∂q: the drift is quadratic in q̇).
+    fn foot_drift_velocity_jacobian(&self, q: &[f64], qd: &[f64], foot: Foot) -> Vec<f64>;
     fn center_of_mass(&self, q: &[f64]) -> [f64; 2];
     /// Points of the stick figure (joint and end positions) for pictures, as polylines.
     fn skeleton(&self, q: &[f64]) -> Vec<Vec<[f64; 2]>>;

@@ -84,6 +84,7 @@ pub fn verify(
         friction: o.friction,
         before: 0,
         after: 1,
+        after_joints: (0..nq).collect(),
     };
     let (qd_plus, impulse) = e(touchdown.apply(&xm[..nq], &xm[nq..]))?;
     let collision_error = (0..nq)

@@ -1,0 +1,271 @@
+//! Phase 2, double support, by the Reduced Dynamics Algorithm (paper §3): the state is
+//! ξ = (θ₁, θ̇₁) of the independent coordinates only; the dependent θ₂ follow from θ₁ by
+//! inverse kinematics (the front foot held at (L, 0)), θ̇₂ = −J₂⁻¹ J₁ θ̇₁, θ̈ comes from the
+//! contact algorithm, and only ξ̇ = (θ̇₁, θ̈₁) is integrated. The constraint cannot drift.
+//!
+//! Coordinates: θ₂ = (q₁, q₂), the rear leg's ankle and knee, θ₁ = (q₃, q₄, q₅). Measured on the
+//! optimal gait, the front knee is straight at touch-down (so the front leg's joints would make
+//! J₂ singular at the phase start) while the rear knee stays bent; with the rear leg's joints
+//! det J₂ = −L · (rear knee height), never small in walking. The inverse kinematics is closed
+//! form: above the rear knee the robot is rigid for given θ₁, so the knee lies on the circle of
+//! shin length about the rear foot and on the circle of radius |front foot − knee| about the
+//! front foot; the intersection above the ground is the one.
+//!
+//! Path constraints and every derivative are those of the full model (`double_support.rs`)
+//! chained through the completion Jacobian ∂(q, q̇)/∂ξ, exact: ∂θ₂/∂θ₁ = −J₂⁻¹J₁, and
+//! ∂θ̇₂/∂θ₁ = −J₂⁻¹ ∂(J q̇)/∂q · ∂q/∂θ₁ with ∂(J q̇)/∂q = ½ ∂(J̇ q̇)/∂q̇ (generated).
+
+use crate::double_support::DoubleSupport;
+use crate::robot::{Foot, Robot};
+use crate::single_support::{effort, effort_gradient};
+use nalgebra::{Matrix2, Vector2};
+use optimizer::collocation::Phase;
+use optimizer::{EvalError, EvalResult};
+
+/// Dependent (rear leg) and independent joints.
+pub const DEPENDENT: [usize; 2] = [0, 1];
+pub const INDEPENDENT: [usize; 3] = [2, 3, 4];
+
+pub struct ReducedDoubleSupport<'r> {
+    pub full: DoubleSupport<'r>,
+    pub step_length: f64,
+    /// The rear knee q₂ is dependent, so its human-knee bound q₂ ≥ 0 becomes a path row.
+    pub human_knees: bool,
+}
+
+/// The full state from ξ, and ∂x/∂ξ (row-major 2nq × 6).
+pub struct Completion {
+    pub x: Vec<f64>,
+    pub jacobian: Vec<f64>,
+}
+
+fn angle(from: [f64; 2], to: [f64; 2]) -> f64 {
+    let cross = from[0] * to[1] - from[1] * to[0];
+    let dot = from[0] * to[0] + from[1] * to[1];
+    cross.atan2(dot)
+}
+
+fn wrap(a: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    (a + pi).rem_euclid(2.0 * pi) - pi
+}
+
+impl<'r> ReducedDoubleSupport<'r> {
+    pub fn new(full: DoubleSupport<'r>, step_length: f64) -> Self {
+        Self {
+            full,
+            step_length,
+            human_knees: false,
+        }
+    }
+
+    pub fn human_knees(mut self, on: bool) -> Self {
+        self.human_knees = on;
+        self
+    }
+
+    fn robot(&self) -> &'r dyn Robot {
+        self.full.robot
+    }
+
+    /// θ₂ for θ₁ with the front foot at (L, 0), the rear knee above the ground.
+    pub fn dependent(&self, theta1: &[f64]) -> Result<[f64; 2], EvalError> {
+        let r = self.robot();
+        let mut q = vec![0.0; r.nq()];
+        for (k, &j) in INDEPENDENT.iter().enumerate() {
+            q[j] = theta1[k];
+        }
+        let knee0 = r.skeleton(&q)[0][1];
+        let foot0 = r.foot_position(&q, Foot::Swing);
+        let shin = knee0[0].hypot(knee0[1]);
+        let w0 = [foot0[0] - knee0[0], foot0[1] - knee0[1]];
+        let rho = w0[0].hypot(w0[1]);
+        let l = self.step_length;
+        // Circles |k| = shin and |k − (L, 0)| = ρ.
+        let a = (shin * shin - rho * rho + l * l) / (2.0 * l);
+        let h2 = shin * shin - a * a;
+        if !(h2 >= 0.0) {
+            return Err(EvalError(format!(
+                "reduced dynamics: the legs cannot close the loop (shin {shin:.3}, knee to front foot {rho:.3}, feet {l:.3} apart)"
+            )));
+        }
+        let knee = [a, h2.sqrt()];
+        let q0 = angle(knee0, knee);
+        let w = [l - knee[0], -knee[1]];
+        let q1 = wrap(angle(w0, w) - q0);
+        Ok([wrap(q0), q1])
+    }
+
+    /// x = (q, q̇) from ξ and its Jacobian.
+    pub fn complete(&self, xi: &[f64]) -> Result<Completion, EvalError> {
+        let r = self.robot();
+        let nq = r.nq();
+        let (theta1, theta1_d) = (&xi[..3], &xi[3..]);
+        let t2 = self.dependent(theta1)?;
+        let mut q = vec![0.0; nq];
+        for (k, &j) in INDEPENDENT.iter().enumerate() {
+            q[j] = theta1[k];
+        }
+        for (k, &j) in DEPENDENT.iter().enumerate() {
+            q[j] = t2[k];
+        }
+        let jac = r.foot_jacobian(&q, Foot::Swing);
+        let col = |row: usize, j: usize| jac[row * nq + j];
+        let j2 = Matrix2::new(col(0, 0), col(0, 1), col(1, 0), col(1, 1));
+        let j2_inv = j2
+            .try_inverse()
+            .ok_or_else(|| EvalError("reduced dynamics: singular rear-leg Jacobian".into()))?;
+        // G = −J₂⁻¹ J₁ (2 × 3): θ̇₂ = G θ̇₁, ∂θ₂/∂θ₁ = G.
+        let mut g = [[0.0; 3]; 2];
+        for (k, &j) in INDEPENDENT.iter().enumerate() {
+            let c = -(j2_inv * Vector2::new(col(0, j), col(1, j)));
+            g[0][k] = c[0];
+            g[1][k] = c[1];
+        }
+        let mut qd = vec![0.0; nq];
+        for (k, &j) in INDEPENDENT.iter().enumerate() {
+            qd[j] = theta1_d[k];
+        }
+        for (i, &j) in DEPENDENT.iter().enumerate() {
+            qd[j] = (0..3).map(|k| g[i][k] * theta1_d[k]).sum();
+        }
+        // P = ∂q/∂θ₁ (nq × 3).
+        let mut p = vec![[0.0; 3]; nq];
+        for (k, &j) in INDEPENDENT.iter().enumerate() {
+            p[j][k] = 1.0;
+        }
+        for (i, &j) in DEPENDENT.iter().enumerate() {
+            p[j] = g[i];
+        }
+        // ∂θ̇₂/∂θ₁ at fixed θ̇₁ = −J₂⁻¹ ∂(J q̇)/∂q P, with ∂(J q̇)/∂q = ½ ∂(J̇q̇)/∂q̇.
+        let dd = r.foot_drift_velocity_jacobian(&q, &qd, Foot::Swing);
+        let mut jqp = [[0.0; 3]; 2];
+        for row in 0..2 {
+            for k in 0..3 {
+                jqp[row][k] = (0..nq).map(|m| 0.5 * dd[row * nq + m] * p[m][k]).sum();
+            }
+        }
+        let mut v = vec![[0.0; 3]; nq];
+        for k in 0..3 {
+            let c = -(j2_inv * Vector2::new(jqp[0][k], jqp[1][k]));
+            v[DEPENDENT[0]][k] = c[0];
+            v[DEPENDENT[1]][k] = c[1];
+        }
+        let mut jacobian = vec![0.0; 2 * nq * 6];
+        for i in 0..nq {
+            for k in 0..3 {
+                jacobian[i * 6 + k] = p[i][k];
+                jacobian[(nq + i) * 6 + k] = v[i][k];
+                jacobian[(nq + i) * 6 + 3 + k] = p[i][k];
+            }
+        }
+        let x = q.into_iter().chain(qd).collect();
+        Ok(Completion { x, jacobian })
+    }
+
+    /// ξ of a full state (its independent coordinates).
+    pub fn reduce(x: &[f64], nq: usize) -> Vec<f64> {
+        INDEPENDENT
+            .iter()
+            .map(|&j| x[j])
+            .chain(INDEPENDENT.iter().map(|&j| x[nq + j]))
+            .collect()
+    }
+}
+
+/// out (rows × 6) = a (rows × 2nq) · c (2nq × 6).
+fn chain(a: &[f64], c: &[f64], rows: usize, nx: usize, out: &mut [f64]) {
+    for r in 0..rows {
+        for k in 0..6 {
+            out[r * 6 + k] = (0..nx).map(|m| a[r * nx + m] * c[m * 6 + k]).sum();
+        }
+    }
+}
+
+impl Phase for ReducedDoubleSupport<'_> {
+    fn num_states(&self) -> usize {
+        6
+    }
+    fn num_controls(&self) -> usize {
+        self.full.actuated.len()
+    }
+    fn dynamics(&self, t: f64, xi: &[f64], u: &[f64], xd: &mut [f64]) -> EvalResult {
+        let c = self.complete(xi)?;
+        let nq = self.robot().nq();
+        let mut full = vec![0.0; 2 * nq];
+        self.full.dynamics(t, &c.x, u, &mut full)?;
+        xd.copy_from_slice(&Self::reduce(&full, nq));
+        Ok(())
+    }
+    fn dynamics_jacobian(
+        &self,
+        t: f64,
+        xi: &[f64],
+        u: &[f64],
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) -> EvalResult {
+        let c = self.complete(xi)?;
+        let nq = self.robot().nq();
+        let (nx, nu) = (2 * nq, self.num_controls());
+        let (mut ffx, mut ffu) = (vec![0.0; nx * nx], vec![0.0; nx * nu]);
+        self.full
+            .dynamics_jacobian(t, &c.x, u, &mut ffx, &mut ffu)?;
+        // Rows of ξ̇ = (θ̇₁, θ̈₁) in the full rates.
+        let rows: Vec<usize> = INDEPENDENT
+            .iter()
+            .copied()
+            .chain(INDEPENDENT.iter().map(|&j| nq + j))
+            .collect();
+        let a: Vec<f64> = rows
+            .iter()
+            .flat_map(|&r| ffx[r * nx..(r + 1) * nx].to_vec())
+            .collect();
+        chain(&a, &c.jacobian, 6, nx, fx);
+        for (i, &r) in rows.iter().enumerate() {
+            fu[i * nu..(i + 1) * nu].copy_from_slice(&ffu[r * nu..(r + 1) * nu]);
+        }
+        Ok(())
+    }
+    fn num_path_constraints(&self) -> usize {
+        self.full.num_path_constraints() + usize::from(self.human_knees)
+    }
+    fn path_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        let n = self.full.num_path_constraints();
+        self.full.path_bounds(&mut lower[..n], &mut upper[..n]);
+        if self.human_knees {
+            (lower[n], upper[n]) = (0.0, f64::INFINITY);
+        }
+    }
+    fn path(&self, xi: &[f64], u: &[f64], g: &mut [f64]) -> EvalResult {
+        let c = self.complete(xi)?;
+        let n = self.full.num_path_constraints();
+        self.full.path(&c.x, u, &mut g[..n])?;
+        if self.human_knees {
+            g[n] = c.x[DEPENDENT[1]];
+        }
+        Ok(())
+    }
+    fn path_jacobian(&self, xi: &[f64], u: &[f64], gx: &mut [f64], gu: &mut [f64]) -> EvalResult {
+        let c = self.complete(xi)?;
+        let nx = 2 * self.robot().nq();
+        let nu = self.num_controls();
+        let n = self.full.num_path_constraints();
+        let mut full = vec![0.0; n * nx];
+        self.full
+            .path_jacobian(&c.x, u, &mut full, &mut gu[..n * nu])?;
+        chain(&full, &c.jacobian, n, nx, &mut gx[..n * 6]);
+        if self.human_knees {
+            let r = DEPENDENT[1];
+            gx[n * 6..(n + 1) * 6].copy_from_slice(&c.jacobian[r * 6..(r + 1) * 6]);
+            gu[n * nu..(n + 1) * nu].iter_mut().for_each(|v| *v = 0.0);
+        }
+        Ok(())
+    }
+    fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
+        effort(u)
+    }
+    fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
+        effort_gradient(u, dx, du)
+    }
+}
