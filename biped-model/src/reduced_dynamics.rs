@@ -84,7 +84,7 @@ impl<'r> ReducedDoubleSupport<'r> {
         // Circles |k| = shin and |k − (L, 0)| = ρ.
         let a = (shin * shin - rho * rho + l * l) / (2.0 * l);
         let h2 = shin * shin - a * a;
-        if !(h2 >= 0.0) {
+        if h2.is_nan() || h2 < 0.0 {
             return Err(EvalError(format!(
                 "reduced dynamics: the legs cannot close the loop (shin {shin:.3}, knee to front foot {rho:.3}, feet {l:.3} apart)"
             )));
