@@ -362,18 +362,15 @@ fn solve_stage(
             .guess(g2)
             .linear_midpoint_controls(true),
     ];
-    let touchdown = Touchdown {
+    let touchdown = touchdown(
         robot,
-        step_length: o.step_length,
-        friction: o.friction,
-        before: 0,
-        after: 1,
-        after_joints: if reduced {
+        o,
+        if reduced {
             INDEPENDENT.to_vec()
         } else {
             (0..nq).collect()
         },
-    };
+    );
     let periodic = Periodicity {
         swap,
         control_swap,
@@ -441,6 +438,22 @@ fn full_coordinates(
         out.rates[p] = xd;
     }
     Ok(out)
+}
+
+/// The touch-down between the gait's phase 0 and phase 1, the latter holding `after_joints`.
+pub(crate) fn touchdown<'r>(
+    robot: &'r dyn Robot,
+    o: &GaitOptions,
+    after_joints: Vec<usize>,
+) -> Touchdown<'r> {
+    Touchdown {
+        robot,
+        step_length: o.step_length,
+        friction: o.friction,
+        before: 0,
+        after: 1,
+        after_joints,
+    }
 }
 
 /// Iteration limit of each start.

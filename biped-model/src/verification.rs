@@ -5,9 +5,8 @@
 //! fine time grid of the interpolant, and the drift of the held front foot; (d) the whole-phase
 //! open-loop drift — a stability figure, not an error: the optimal gait is open-loop unstable.
 
-use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
-use crate::gait::{GaitOptions, GaitSolution};
+use crate::gait::{touchdown, GaitOptions, GaitSolution};
 use crate::leg_swap::apply;
 use crate::robot::{Foot, Robot};
 use crate::single_support::SingleSupport;
@@ -78,14 +77,7 @@ pub fn verify(
     ];
 
     let (xm, xp) = (p1.states.last().unwrap(), &p2.states[0]);
-    let touchdown = Touchdown {
-        robot,
-        step_length: o.step_length,
-        friction: o.friction,
-        before: 0,
-        after: 1,
-        after_joints: (0..nq).collect(),
-    };
+    let touchdown = touchdown(robot, o, (0..nq).collect());
     let (qd_plus, impulse) = e(touchdown.apply(&xm[..nq], &xm[nq..]))?;
     let collision_error = (0..nq)
         .map(|i| (xp[i] - xm[i]).abs().max((xp[nq + i] - qd_plus[i]).abs()))
