@@ -69,6 +69,9 @@ pub struct WalkArgs {
     /// SQP iteration limit per solve.
     #[arg(long, default_value_t = 1000)]
     pub max_iter: usize,
+    /// Minimum swing-foot height at mid-swing [m].
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub clearance: f64,
     /// Double support by the Reduced Dynamics Algorithm (paper §3) or as the full DAE.
     #[arg(long, value_enum, default_value_t = DoubleSupportModel::Reduced)]
     pub double_support_model: DoubleSupportModel,
@@ -188,6 +191,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             Knees::Free => KneeConstraint::Free,
         },
         control_periodicity: !args.relaxed_controls,
+        clearance: args.clearance,
         reduced_double_support: matches!(args.double_support_model, DoubleSupportModel::Reduced),
         ..Default::default()
     };

@@ -97,6 +97,10 @@ fn walk_rejects_impossible_parameters_before_solving() {
             "double-support fraction must lie in (0, 1)",
         ),
         (vec!["--mu", "0"], "friction coefficient must be positive"),
+        (
+            vec!["--clearance", "-0.1"],
+            "mid-swing clearance must lie in",
+        ),
         (vec!["--grid", "1,1"], "segments"),
         (vec!["--model", "no_such_model"], "unknown model"),
     ] {

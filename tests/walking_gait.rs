@@ -172,3 +172,16 @@ fn reduced_and_full_double_support_give_the_same_gait() {
         vb.front_foot_drift
     );
 }
+
+#[test]
+fn a_mid_swing_clearance_is_kept() {
+    // The default optimum lifts the foot about 0.136 m at mid-swing; ask for more.
+    let mut o = quiet(10, 5);
+    o.clearance = 0.16;
+    let (_, v) = solve("five_link_biped", &o);
+    assert!(
+        v.mid_swing_height >= 0.16 - 1e-6,
+        "mid-swing height {}",
+        v.mid_swing_height
+    );
+}

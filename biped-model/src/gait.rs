@@ -39,7 +39,8 @@ pub struct GaitOptions {
     pub knees: KneeConstraint,
     /// Impose the leg-swapped control at the end equal to the start (the paper's pointwise form).
     pub control_periodicity: bool,
-    /// Minimum swing-foot height at mid-swing [m] (0: only never below the ground).
+    /// Minimum swing-foot height at mid-swing [m] (0: only never below the ground), imposed on
+    /// the collocation points within half a segment of mid-swing.
     pub clearance: f64,
     pub single_support_segments: usize,
     pub double_support_segments: usize,
@@ -229,6 +230,12 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
             o.friction
         ));
     }
+    if !(o.clearance >= 0.0 && o.clearance < leg) {
+        return Err(format!(
+            "mid-swing clearance must lie in [0, {leg}) m, the leg length (got {})",
+            o.clearance
+        ));
+    }
     if o.single_support_segments < 2 || o.double_support_segments < 1 {
         return Err("need at least 2 single-support and 1 double-support segments".into());
     }
@@ -323,6 +330,7 @@ fn solve_stage(
         hi[4] = 0.0;
     }
     let ulo: Vec<f64> = st.limits.iter().map(|l| -l).collect();
+    let (clearance, half_segment) = (o.clearance, 0.5 / st.segments[0] as f64);
     let [g1, g2] = st.guesses;
     let (g2, lo2, hi2) = if reduced {
         // ξ = (θ₁, θ̇₁): the independent joints of a full guess.
@@ -355,6 +363,12 @@ fn solve_stage(
             // The swing foot is on the ground at both ends: lift-off by periodicity, touch-down
             // by the collision condition.
             .path_at_endpoints(false)
+            .path_lower_bound(move |tau, lower| {
+                // The minimum clearance at mid-swing: on the points of the segment(s) at τ = ½.
+                if (tau - 0.5).abs() <= half_segment + 1e-12 {
+                    lower[0] = lower[0].max(clearance);
+                }
+            })
             .linear_midpoint_controls(true),
         PhaseSpec::new(phase2, st.segments[1], Duration::Fixed(t2))
             .state_bounds(lo2, hi2)

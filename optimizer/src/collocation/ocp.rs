@@ -172,7 +172,14 @@ pub struct PhaseSpec<'a> {
     /// off when the boundary conditions fix them there (e.g. a foot height that a touch-down
     /// condition sets to zero).
     pub path_at_endpoints: bool,
+    /// Raises the path constraints' lower bounds at chosen points: called with each point's
+    /// normalised time τ ∈ [0, 1] and its lower bounds (e.g. a swing foot's clearance at
+    /// mid-swing).
+    pub path_lower_bound: Option<PointBound<'a>>,
 }
+
+/// See [`PhaseSpec::path_lower_bound`].
+pub type PointBound<'a> = Box<dyn Fn(f64, &mut [f64]) + 'a>;
 
 impl<'a> PhaseSpec<'a> {
     /// A phase on a uniform mesh of `segments`, unbounded states and controls, zero guess.
@@ -192,6 +199,7 @@ impl<'a> PhaseSpec<'a> {
                 u: vec![0.0; nu],
             },
             path_at_endpoints: true,
+            path_lower_bound: None,
         }
     }
     pub fn scheme(mut self, scheme: Scheme) -> Self {
@@ -220,6 +228,10 @@ impl<'a> PhaseSpec<'a> {
     }
     pub fn path_at_endpoints(mut self, on: bool) -> Self {
         self.path_at_endpoints = on;
+        self
+    }
+    pub fn path_lower_bound(mut self, f: impl Fn(f64, &mut [f64]) + 'a) -> Self {
+        self.path_lower_bound = Some(Box::new(f));
         self
     }
 }

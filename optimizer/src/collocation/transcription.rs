@@ -511,6 +511,9 @@ impl Nlp for Transcription<'_, '_> {
                 } else {
                     lower[r..r + l.ng].copy_from_slice(&lo);
                     upper[r..r + l.ng].copy_from_slice(&hi);
+                    if let Some(f) = &self.ocp.phases[i].path_lower_bound {
+                        f(l.tau[p], &mut lower[r..r + l.ng]);
+                    }
                 }
             }
         }
