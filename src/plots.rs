@@ -230,10 +230,9 @@ pub fn animated_svg(frames: &[Frame], period: f64) -> String {
         s.push_str("</svg>\n");
         return s;
     };
-    for (i, (line, colour)) in first.lines.iter().enumerate() {
+    for (i, (_, colour)) in first.lines.iter().enumerate() {
         let points = |f: &Frame| f.lines[i].0.iter().map(&px).collect::<Vec<_>>().join(" ");
         let values: Vec<String> = frames.iter().map(points).collect();
-        let _ = line;
         writeln!(
             s,
             r##"<polyline fill="none" stroke="#{:02x}{:02x}{:02x}" stroke-width="4" stroke-linejoin="round" points="{}"><animate attributeName="points" dur="{period:.3}s" repeatCount="indefinite" values="{}"/></polyline>"##,
