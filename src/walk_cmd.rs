@@ -257,13 +257,13 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             .map_err(|e| e.to_string())?,
     );
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
-    let n_starts = biped_model::gait::starts().len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    let n_starts = bar.length().unwrap_or(0);
     let sol = solve_gait_observed(&robot, &opts, &|report| {
-        if done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) < n_starts {
+        // The starts report first (the refinements only after all of them have ended).
+        if bar.position() < n_starts {
             bar.inc(1);
             bar.set_message(format!("last: cost {:.4}, {}", report.cost, report.status));
-            if bar.position() as usize == n_starts {
+            if bar.position() == n_starts {
                 bar.finish_and_clear();
             }
         }

@@ -259,32 +259,33 @@ fn guess_from(f: impl Fn(f64) -> (Vec<f64>, Vec<f64>) + 'static, actuated: &[usi
     }))
 }
 
-/// Both phases of a previous stage as guesses (controls on joints `from` → joints `to`).
-fn warm_start(traj: &Trajectory, from: &[usize], nq: usize, to: &[usize]) -> [Guess; 2] {
-    [0, 1].map(|k| previous(&traj.phases[k], from, nq, to))
-}
-
-/// A previous stage's phase as a guess; its controls (on joints `from`) spread to all joints.
-fn previous(pt: &PhaseTrajectory, from: &[usize], nq: usize, to: &[usize]) -> Guess {
-    let (pt, from) = (pt.clone(), from.to_vec());
-    guess_from(
-        move |s| {
+/// Both phases of a previous solve (same actuation) as guesses, from their interpolants.
+fn warm_start(traj: &Trajectory) -> [Guess; 2] {
+    [0, 1].map(|k| {
+        let pt = traj.phases[k].clone();
+        Guess::Function(Box::new(move |s| {
             let t = s * pt.duration;
-            let mut tau = vec![0.0; nq];
-            for (k, v) in pt.control(t).into_iter().enumerate() {
-                tau[from[k]] = v;
-            }
-            (pt.state(t), tau)
-        },
-        to,
-    )
+            (pt.state(t), pt.control(t))
+        }))
+    })
 }
 
+/// Double support in both formulations: the reduced phase holds the full one.
+fn double_support<'r>(
+    robot: &'r dyn Robot,
+    o: &GaitOptions,
+    actuated: Vec<usize>,
+) -> ReducedDoubleSupport<'r> {
+    ReducedDoubleSupport::new(
+        DoubleSupport::new(robot, actuated, o.friction),
+        o.step_length,
+    )
+    .human_knees(o.knees == KneeConstraint::Human)
+}
+
+/// One solve; the actuation and torque bounds come from the options.
 struct Stage {
     name: String,
-    actuated: Vec<usize>,
-    /// Bound on |u| per control.
-    limits: Vec<f64>,
     segments: [usize; 2],
     guesses: [Guess; 2],
     /// Initial SQP trust region (unless the options set one): wide from a naive guess, narrow
@@ -299,8 +300,9 @@ fn solve_stage(
     st: Stage,
 ) -> Result<(SolveResult, Trajectory, StageReport), String> {
     let nq = robot.nq();
-    let actuated = st.actuated;
+    let actuated = actuated_joints(robot, o);
     let nu = actuated.len();
+    let limits = vec![o.torque_limit.unwrap_or(f64::INFINITY); nu];
     let swap = robot.leg_swap();
     let swap_t = inverse_transpose(&swap, nq);
     let control_swap: Vec<f64> = actuated
@@ -309,12 +311,7 @@ fn solve_stage(
         .map(|(i, j)| swap_t[i * nq + j])
         .collect();
     let ss = SingleSupport::new(robot, actuated.clone());
-    let ds = DoubleSupport::new(robot, actuated.clone(), o.friction);
-    let rds = ReducedDoubleSupport::new(
-        DoubleSupport::new(robot, actuated.clone(), o.friction),
-        o.step_length,
-    )
-    .human_knees(o.knees == KneeConstraint::Human);
+    let rds = double_support(robot, o, actuated.clone());
     let reduced = o.reduced_double_support;
     let [t1, t2] = o.phase_durations();
     let (mut lo, mut hi) = (
@@ -329,7 +326,7 @@ fn solve_stage(
         lo[1] = 0.0;
         hi[4] = 0.0;
     }
-    let ulo: Vec<f64> = st.limits.iter().map(|l| -l).collect();
+    let ulo: Vec<f64> = limits.iter().map(|l| -l).collect();
     let (clearance, half_segment) = (o.clearance, 0.5 / st.segments[0] as f64);
     let [g1, g2] = st.guesses;
     let (g2, lo2, hi2) = if reduced {
@@ -354,11 +351,11 @@ fn solve_stage(
     } else {
         (g2, lo.clone(), hi.clone())
     };
-    let phase2: &dyn Phase = if reduced { &rds } else { &ds };
+    let phase2: &dyn Phase = if reduced { &rds } else { &rds.full };
     let phases = vec![
         PhaseSpec::new(&ss, st.segments[0], Duration::Fixed(t1))
             .state_bounds(lo.clone(), hi.clone())
-            .control_bounds(ulo.clone(), st.limits.clone())
+            .control_bounds(ulo.clone(), limits.clone())
             .guess(g1)
             // The swing foot is on the ground at both ends: lift-off by periodicity, touch-down
             // by the collision condition.
@@ -372,7 +369,7 @@ fn solve_stage(
             .linear_midpoint_controls(true),
         PhaseSpec::new(phase2, st.segments[1], Duration::Fixed(t2))
             .state_bounds(lo2, hi2)
-            .control_bounds(ulo, st.limits.clone())
+            .control_bounds(ulo, limits)
             .guess(g2)
             .linear_midpoint_controls(true),
     ];
@@ -512,7 +509,6 @@ pub fn solve_gait_observed(
 ) -> Result<GaitSolution, String> {
     validate(robot, o)?;
     let actuated = actuated_joints(robot, o);
-    let limits = vec![o.torque_limit.unwrap_or(f64::INFINITY); actuated.len()];
     let coarse = [
         o.single_support_segments.min(10),
         o.double_support_segments.min(5),
@@ -529,7 +525,7 @@ pub fn solve_gait_observed(
             let handles: Vec<_> = shapes
                 .iter()
                 .map(|&shape| {
-                    let (quiet, actuated, limits) = (&quiet, &actuated, &limits);
+                    let (quiet, actuated) = (&quiet, &actuated);
                     scope.spawn(move || {
                         let naive = naive_gait_shaped(robot, quiet, shape, 200)?;
                         let (n1, n2) = (naive.single_support, naive.double_support);
@@ -538,8 +534,6 @@ pub fn solve_gait_observed(
                             quiet,
                             Stage {
                                 name: format!("naive gait: {shape}"),
-                                actuated: actuated.clone(),
-                                limits: limits.clone(),
                                 segments: coarse,
                                 guesses: [
                                     guess_from(move |s| n1.at(s), actuated),
@@ -607,10 +601,8 @@ pub fn solve_gait_observed(
             o,
             Stage {
                 name: format!("refined: {} + {} segments", grid[0], grid[1]),
-                actuated: actuated.clone(),
-                limits: limits.clone(),
                 segments: grid,
-                guesses: warm_start(&traj, &actuated, robot.nq(), &actuated),
+                guesses: warm_start(&traj),
                 trust_radius: 0.01,
             },
         )?;
@@ -620,10 +612,7 @@ pub fn solve_gait_observed(
     }
     if o.reduced_double_support {
         // Outputs and checks see the full state: complete ξ at every point.
-        let rds = ReducedDoubleSupport::new(
-            DoubleSupport::new(robot, actuated.clone(), o.friction),
-            o.step_length,
-        );
+        let rds = double_support(robot, o, actuated.clone());
         traj.phases[1] = full_coordinates(&rds, &traj.phases[1]).map_err(|e| e.to_string())?;
     }
     Ok(GaitSolution {

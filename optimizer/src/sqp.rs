@@ -367,10 +367,8 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             .collect();
         let working: Vec<f64> = (0..m)
             .map(|i| {
-                let active = cl[i] == cu[i]
-                    || c[i] <= cl[i] + tol_act * (1.0 + cl[i].abs())
-                    || c[i] >= cu[i] - tol_act * (1.0 + cu[i].abs())
-                    || y[i] != 0.0;
+                let (on_lower, on_upper) = on_bounds(c[i], cl[i], cu[i], tol_act);
+                let active = cl[i] == cu[i] || on_lower || on_upper || y[i] != 0.0;
                 let active = active && !(cl[i].is_infinite() && cu[i].is_infinite());
                 if active {
                     1e-8
@@ -427,18 +425,12 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             if opts.print_level >= 5 {
                 let mut ad = vec![0.0; m];
                 kkt.jac_mul(&jac, &sol.d, &mut ad);
-                let mut rows: Vec<(f64, usize)> = (0..m)
-                    .map(|i| (distance(c[i] + ad[i], cl[i], cu[i]), i))
-                    .filter(|e| e.0 > 1e-9)
-                    .collect();
-                rows.sort_by(|a, b| b.0.total_cmp(&a.0));
-                for (v, i) in rows.iter().take(4) {
-                    println!("        linearisation leaves {} violated by {v:.3e} (c {:.3e}, bounds [{:.3e}, {:.3e}])", nlp.constraint_name(*i), c[*i], cl[*i], cu[*i]);
+                let left = (0..m).map(|i| distance(c[i] + ad[i], cl[i], cu[i]));
+                for (i, v) in largest(left, 1e-9, 4) {
+                    println!("        linearisation leaves {} violated by {v:.3e} (c {:.3e}, bounds [{:.3e}, {:.3e}])", nlp.constraint_name(i), c[i], cl[i], cu[i]);
                 }
-                let mut big: Vec<(f64, usize)> = (0..m).map(|i| (sol.y[i].abs(), i)).collect();
-                big.sort_by(|a, b| b.0.total_cmp(&a.0));
-                for (v, i) in big.iter().take(4) {
-                    println!("        multiplier of {}: {v:.3e}", nlp.constraint_name(*i));
+                for (i, v) in largest(sol.y.iter().map(|v| v.abs()), 0.0, 4) {
+                    println!("        multiplier of {}: {v:.3e}", nlp.constraint_name(i));
                 }
             }
             // A step that raises f without reducing the violation is no descent direction for
@@ -634,7 +626,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     if opts.print_level >= 5 {
                         println!(
                             "        trial α {alpha:.2e}: Δf {:.3e}, Δv {:.3e}, Δφ {:.3e} (π {pi:.2e}, predicted {:.3e}, ∇f·d {:.3e})",
-                            ft - f, vt - viol, phit - phi0, -alpha * pred, alpha * dot(&g, d)
+                            ft - f, vt - viol, phit - phi0, -alpha * pred, alpha * grad_d
                         );
                     }
                     if judge(alpha, ft, phit, vt) {
@@ -894,7 +886,6 @@ fn eval_point<P: Nlp + ?Sized>(
     Ok(f)
 }
 
-/// f, φ = f + π v and v = ‖viol(c)‖₁ at a trial point.
 /// y = argmin ‖g + Aᵀy‖ from [I Aᵀ; A −εI] [w; y] = [−g; 0], with the multipliers of inequality
 /// rows that are not active on the side their sign belongs to set to zero.
 fn least_squares_multipliers(
@@ -916,11 +907,9 @@ fn least_squares_multipliers(
         .collect();
     kkt.solve_in_place(&mut rhs);
     let mut y = rhs.split_off(n);
-    let tol = 1e-8;
     for i in 0..m {
         if cl[i] != cu[i] {
-            let on_lower = c[i] <= cl[i] + tol * (1.0 + cl[i].abs());
-            let on_upper = c[i] >= cu[i] - tol * (1.0 + cu[i].abs());
+            let (on_lower, on_upper) = on_bounds(c[i], cl[i], cu[i], 1e-8);
             if !((y[i] < 0.0 && on_lower) || (y[i] > 0.0 && on_upper)) {
                 y[i] = 0.0;
             }
@@ -932,6 +921,7 @@ fn least_squares_multipliers(
     y
 }
 
+/// f, φ = f + π v and v = ‖viol(c)‖₁ at a trial point.
 fn trial_merit<P: Nlp + ?Sized>(
     sp: &mut Scaled<P>,
     x: &[f64],
@@ -1024,7 +1014,6 @@ fn side_complementarity(mult: f64, slack_lo: f64, slack_hi: f64) -> f64 {
     }
 }
 
-/// Whether v lies within a relative `tol` of a finite bound.
 /// Bounds of the step d: the variables' bounds, a safeguard box 10³(1 + |xⱼ|) (returned too:
 /// a step on it signals negative curvature) and the trust region r(1 + |xⱼ|).
 pub(crate) fn step_box(
@@ -1051,6 +1040,15 @@ fn held_by_trust_region(d: &[f64], x: &[f64], radius: f64) -> bool {
             .any(|(dj, xj)| dj.abs() >= 0.99 * radius * (1.0 + xj.abs()))
 }
 
+/// Whether a row value lies at (within a relative `tol`) or beyond its lower and its upper bound.
+fn on_bounds(c: f64, lo: f64, hi: f64, tol: f64) -> (bool, bool) {
+    (
+        c <= lo + tol * (1.0 + lo.abs()),
+        c >= hi - tol * (1.0 + hi.abs()),
+    )
+}
+
+/// Whether v lies within a relative `tol` of a finite bound.
 fn near(v: f64, bound: f64, tol: f64) -> bool {
     bound.is_finite() && (v - bound).abs() <= tol * (1.0 + bound.abs())
 }
@@ -1135,10 +1133,16 @@ pub fn worst_violations<P: Nlp + ?Sized>(nlp: &P, x: &[f64], k: usize) -> Vec<(S
     if nlp.constraints(x, &mut c).is_err() {
         return vec![];
     }
-    let mut v: Vec<(String, f64)> = (0..m)
-        .map(|i| (nlp.constraint_name(i), distance(c[i], lo[i], hi[i])))
-        .filter(|e| e.1 > 0.0)
-        .collect();
+    let v = (0..m).map(|i| distance(c[i], lo[i], hi[i]));
+    largest(v, 0.0, k)
+        .into_iter()
+        .map(|(i, v)| (nlp.constraint_name(i), v))
+        .collect()
+}
+
+/// The `k` largest values above `floor`, with their indices, largest first.
+fn largest(values: impl Iterator<Item = f64>, floor: f64, k: usize) -> Vec<(usize, f64)> {
+    let mut v: Vec<(usize, f64)> = values.enumerate().filter(|e| e.1 > floor).collect();
     v.sort_by(|a, b| b.1.total_cmp(&a.1));
     v.truncate(k);
     v
