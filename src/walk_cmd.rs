@@ -78,6 +78,17 @@ pub struct WalkArgs {
     /// Only evaluate the naive walking trajectory (the paper's comparison) and exit.
     #[arg(long)]
     pub naive: bool,
+    /// NLP algorithm: the primal–dual interior-point method (default) or SQP.
+    #[arg(long, value_enum, default_value_t = Solver::Ip)]
+    pub solver: Solver,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Solver {
+    /// Sequential quadratic programming (an interior-point QP per iteration).
+    Sqp,
+    /// Primal–dual barrier method with a filter line search (IPOPT's algorithm).
+    Ip,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -216,6 +227,10 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     opts.sqp.print_level = if args.quiet { 0 } else { args.print_level };
     opts.sqp.derivative_test = args.derivative_test;
     opts.sqp.max_iter = args.max_iter;
+    opts.sqp.algorithm = match args.solver {
+        Solver::Sqp => optimizer::Algorithm::Sqp,
+        Solver::Ip => optimizer::Algorithm::InteriorPoint,
+    };
     validate(&robot, &opts)?;
     let mut naive = naive_comparison(&robot, &opts)?;
     if args.naive {

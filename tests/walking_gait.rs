@@ -185,3 +185,39 @@ fn a_mid_swing_clearance_is_kept() {
         v.mid_swing_height
     );
 }
+
+#[test]
+fn sqp_and_interior_point_find_the_same_gait() {
+    // Two independent outer algorithms on the same transcription: the interior-point method
+    // (the default) and the SQP must reach the same optimum from the same starts.
+    let ip = quiet(10, 5);
+    assert_eq!(ip.sqp.algorithm, optimizer::Algorithm::InteriorPoint);
+    let mut sqp = quiet(10, 5);
+    sqp.sqp.algorithm = optimizer::Algorithm::Sqp;
+    sqp.sqp.tol_primal = optimizer::SqpOptions::default().tol_primal;
+    let (a, va) = solve("five_link_biped", &ip);
+    let (b, vb) = solve("five_link_biped", &sqp);
+    let rel = (a.cost - b.cost).abs() / b.cost;
+    assert!(
+        rel < 1e-7,
+        "interior point {} vs SQP {} (relative {rel:.1e})",
+        a.cost,
+        b.cost
+    );
+    for v in [&va, &vb] {
+        assert!(v.collision_error < 1e-7 && v.periodicity_error < 1e-7);
+    }
+    let factorisations =
+        |s: &GaitSolution| s.result.factorizations as f64 / s.result.iterations as f64;
+    println!(
+        "interior point: cost {:.6}, {} iterations, {:.1} factorisations each, {:.2} s; SQP: cost {:.6}, {} iterations, {:.1} factorisations each, {:.2} s",
+        a.cost,
+        a.result.iterations,
+        factorisations(&a),
+        a.result.timings.total.as_secs_f64(),
+        b.cost,
+        b.result.iterations,
+        factorisations(&b),
+        b.result.timings.total.as_secs_f64()
+    );
+}

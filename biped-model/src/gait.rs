@@ -74,7 +74,15 @@ impl Default for GaitOptions {
             single_support_segments: 20,
             double_support_segments: 5,
             reduced_double_support: true,
-            sqp: SqpOptions::default(),
+            // One factorisation per iteration instead of the SQP's ~15: 5–20× faster here
+            // (docs/benchmarks.md); the SQP stays available and is cross-checked in the tests.
+            // The constraints to 1e-11 (scaled): the SQP's final Newton steps reach that
+            // anyway, and the verification re-applies the collision map to this accuracy.
+            sqp: SqpOptions {
+                algorithm: optimizer::Algorithm::InteriorPoint,
+                tol_primal: 1e-11,
+                ..SqpOptions::default()
+            },
         }
     }
 }

@@ -1,6 +1,8 @@
 //! Model-agnostic nonlinear programming: a sparse SQP solver (and direct collocation on top).
 //!
 //! - [`nlp`]: the problem interface (bounds, sparse Jacobian, optional exact Hessian).
+//! - [`interior_point`]: the primal–dual barrier method (IPOPT's algorithm), one KKT
+//!   factorisation per iteration.
 //! - [`sqp`]: the SQP driver — ℓ1 merit line search, second-order correction, KKT tests, log.
 //! - [`qp_interior_point`]: the elastic QP subproblem, Mehrotra predictor–corrector.
 //! - [`kkt`] / [`ldlt`]: the sparse KKT system and faer's LDLᵀ with inertia.
@@ -15,6 +17,7 @@ pub mod collocation;
 pub mod derivative_check;
 pub mod dormand_prince;
 pub mod filter;
+pub mod interior_point;
 pub mod kkt;
 pub mod ldlt;
 pub mod nlp;
@@ -25,5 +28,6 @@ pub mod sqp;
 
 pub use nlp::{EvalError, EvalResult, Nlp};
 pub use sqp::{
-    solve, solve_with_observer, IterationInfo, LineSearch, SolveResult, SqpOptions, Status, Timings,
+    solve, solve_with_observer, Algorithm, IterationInfo, LineSearch, SolveResult, SqpOptions,
+    Status, Timings,
 };

@@ -58,6 +58,20 @@ pub struct SqpOptions {
     /// worse minimum; with these multipliers all four converge to the same one).
     pub multiplier_init_max: f64,
     pub qp: QpOptions,
+    /// SQP (this module) or the primal–dual interior-point method (`interior_point.rs`).
+    pub algorithm: Algorithm,
+    /// The interior-point method's initial barrier parameter (IPOPT's `mu_init`); a warm
+    /// start near the solution wants a small one.
+    pub mu_init: f64,
+}
+
+/// The outer algorithm of [`solve`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algorithm {
+    /// Sequential quadratic programming with an elastic interior-point QP per iteration.
+    Sqp,
+    /// Primal–dual barrier method, one KKT factorisation per iteration (IPOPT's algorithm).
+    InteriorPoint,
 }
 
 /// How a step along the QP direction is accepted.
@@ -89,6 +103,8 @@ impl Default for SqpOptions {
             line_search: LineSearch::Filter,
             multiplier_init_max: 1e9,
             qp: QpOptions::default(),
+            algorithm: Algorithm::Sqp,
+            mu_init: 0.1,
         }
     }
 }
@@ -197,6 +213,9 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     opts: &SqpOptions,
     observer: &mut dyn FnMut(&IterationInfo),
 ) -> SolveResult {
+    if opts.algorithm == Algorithm::InteriorPoint {
+        return crate::interior_point::solve_with_observer(nlp, opts, observer);
+    }
     let start = Instant::now();
     let (n, m) = (nlp.num_variables(), nlp.num_constraints());
     let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
@@ -232,14 +251,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         None => nlp.hessian_structure().unwrap(),
     };
     let mut sp = Scaled::new(nlp, jac_rows);
-    let mut run = Run {
-        n,
-        m,
-        opts,
-        start,
-        qp_time: Duration::ZERO,
-        qp_iterations: 0,
-    };
+    let mut run = Run::new(n, m, opts, start);
     if let Err(e) = sp.choose_scales(&x, opts.scaling) {
         return run.failure(&sp, x, Status::EvaluationError, e);
     }
@@ -780,7 +792,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     }
 }
 
-struct Run<'o> {
+pub(crate) struct Run<'o> {
     n: usize,
     m: usize,
     opts: &'o SqpOptions,
@@ -789,9 +801,26 @@ struct Run<'o> {
     qp_iterations: usize,
 }
 
-impl Run<'_> {
+impl<'o> Run<'o> {
+    pub(crate) fn new(n: usize, m: usize, opts: &'o SqpOptions, start: Instant) -> Self {
+        Self {
+            n,
+            m,
+            opts,
+            start,
+            qp_time: Duration::ZERO,
+            qp_iterations: 0,
+        }
+    }
+
+    /// Counts a restoration phase's QP work.
+    pub(crate) fn add_restoration(&mut self, r: &restoration::Restoration) {
+        self.qp_iterations += r.qp_iterations;
+        self.qp_time += r.qp_time;
+    }
+
     #[allow(clippy::too_many_arguments)]
-    fn result<P: Nlp + ?Sized>(
+    pub(crate) fn result<P: Nlp + ?Sized>(
         &self,
         sp: &Scaled<P>,
         kkt: &KktSystem,
@@ -837,7 +866,7 @@ impl Run<'_> {
         r
     }
 
-    fn failure<P: Nlp + ?Sized>(
+    pub(crate) fn failure<P: Nlp + ?Sized>(
         &self,
         sp: &Scaled<P>,
         x: Vec<f64>,
@@ -872,7 +901,7 @@ impl Run<'_> {
     }
 }
 
-fn eval_point<P: Nlp + ?Sized>(
+pub(crate) fn eval_point<P: Nlp + ?Sized>(
     sp: &mut Scaled<P>,
     x: &[f64],
     g: &mut [f64],
@@ -888,7 +917,7 @@ fn eval_point<P: Nlp + ?Sized>(
 
 /// y = argmin ‖g + Aᵀy‖ from [I Aᵀ; A −εI] [w; y] = [−g; 0], with the multipliers of inequality
 /// rows that are not active on the side their sign belongs to set to zero.
-fn least_squares_multipliers(
+pub(crate) fn least_squares_multipliers(
     kkt: &mut KktSystem,
     g: &[f64],
     c: &[f64],
@@ -936,18 +965,18 @@ fn trial_merit<P: Nlp + ?Sized>(
     Ok((f, f + pi * v, v))
 }
 
-struct KktErrors {
-    inf_pr: f64,
-    unscaled_violation: f64,
-    inf_du: f64,
-    compl: f64,
+pub(crate) struct KktErrors {
+    pub inf_pr: f64,
+    pub unscaled_violation: f64,
+    pub inf_du: f64,
+    pub compl: f64,
 }
 
 /// Scaled KKT errors (IPOPT's scaled dual infeasibility and complementarity). Bound
 /// multipliers z = z_L − z_U come from the QPs; a multiplier pushing against a bound that does
 /// not exist counts in full.
 #[allow(clippy::too_many_arguments)]
-fn kkt_errors<P: Nlp + ?Sized>(
+pub(crate) fn kkt_errors<P: Nlp + ?Sized>(
     x: &[f64],
     xl: &[f64],
     xu: &[f64],
@@ -1109,10 +1138,17 @@ fn print_summary(r: &SolveResult, evaluations: usize) {
         "Complementarity.........: {:.3e} (scaled)",
         r.complementarity
     );
-    println!(
-        "QP iterations {}, factorisations {}, callback evaluations {}",
-        r.qp_iterations, r.factorizations, evaluations
-    );
+    if r.qp_iterations > 0 {
+        println!(
+            "QP iterations {}, factorisations {}, callback evaluations {}",
+            r.qp_iterations, r.factorizations, evaluations
+        );
+    } else {
+        println!(
+            "factorisations {}, callback evaluations {}",
+            r.factorizations, evaluations
+        );
+    }
     let t = &r.timings;
     println!(
         "Time: total {:.3} s = callbacks {:.3} s + linear algebra {:.3} s + other {:.3} s (QPs {:.3} s)",

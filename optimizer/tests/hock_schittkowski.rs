@@ -2,19 +2,25 @@
 //! compared with its published optimal objective (relative 1e-6, absolute 1e-8 when f* = 0).
 mod common;
 
-use optimizer::{solve, SqpOptions, Status};
+use optimizer::{solve, Algorithm, SqpOptions, Status};
 
 /// Problems whose published starting point leads to another local minimum (a KKT point the
 /// test still requires the solver to reach): hs016 starts at (−2, 1), outside x₁ ≥ −0.5; from
 /// its projection (−0.5, 1) the vertex (−0.5, √½) with f = 23.1447 is a local minimum.
 const OTHER_LOCAL_MINIMUM: &[&str] = &["hs016"];
 
-fn check(exact: bool) {
+/// The same for the interior-point method, whose central path from hs044's starting point
+/// (0, 0, 0, 0) leads to the vertex (3, 0, 4, 0) with f = −13, a local minimum of this
+/// nonconvex QP (f* = −15 is at the vertex (0, 3, 0, 4)).
+const OTHER_LOCAL_MINIMUM_INTERIOR_POINT: &[&str] = &["hs016", "hs044"];
+
+fn check(exact: bool, algorithm: Algorithm) {
     let problems = common::hs::all();
     assert!(problems.len() >= 40);
     let opts = SqpOptions {
         print_level: 0,
         exact_hessian: exact,
+        algorithm,
         ..Default::default()
     };
     let mut failures = Vec::new();
@@ -32,7 +38,11 @@ fn check(exact: bool) {
         let r = solve(p, &opts);
         total_iter += r.iterations;
         let err = (r.objective - p.fstar).abs() / p.fstar.abs().max(1.0);
-        let local = OTHER_LOCAL_MINIMUM.contains(&p.name);
+        let local = match algorithm {
+            Algorithm::Sqp => OTHER_LOCAL_MINIMUM,
+            Algorithm::InteriorPoint => OTHER_LOCAL_MINIMUM_INTERIOR_POINT,
+        }
+        .contains(&p.name);
         let ok = r.status.is_success() && (err <= 1e-6 || local);
         if ok && !local {
             matched += 1;
@@ -78,10 +88,20 @@ fn check(exact: bool) {
 
 #[test]
 fn hock_schittkowski_exact_hessian() {
-    check(true);
+    check(true, Algorithm::Sqp);
 }
 
 #[test]
 fn hock_schittkowski_bfgs() {
-    check(false);
+    check(false, Algorithm::Sqp);
+}
+
+#[test]
+fn hock_schittkowski_interior_point() {
+    check(true, Algorithm::InteriorPoint);
+}
+
+#[test]
+fn hock_schittkowski_interior_point_bfgs() {
+    check(false, Algorithm::InteriorPoint);
 }

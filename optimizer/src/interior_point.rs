@@ -1,0 +1,917 @@
+//! Primal–dual interior-point method with a filter line search: the algorithm of IPOPT
+//! (Wächter & Biegler, Math. Program. 106, 2006; equation numbers below are that paper's).
+//!
+//! Each inequality row gets a slack, cᵢ(x) − sᵢ = 0 with c_L ≤ s ≤ c_U, and every finite bound
+//! of x and s a logarithmic barrier. One Newton step on the barrier problem's primal–dual
+//! equations is one factorisation of the same KKT matrix the SQP's subproblem uses
+//! (`kkt.rs`), with the bound multipliers and slacks eliminated exactly:
+//!
+//! ```text
+//!   [ W + Σₓ + δ_w I    Jᵀ ] [dx]     [ ∇φ_μ(x) + Jᵀy              ]
+//!   [ J                −D  ] [dy] = − [ c − s + (∇φ_μ(s) − y) / Σₛ  ]     D = Σₛ⁻¹ (+ δ_c)
+//! ```
+//!
+//! so an iteration costs one factorisation (plus inertia corrections), where the SQP's
+//! interior-point QP needs ten to twenty. The barrier parameter μ falls monotonically
+//! (Fiacco–McCormick, eq. 7); steps keep a fraction τ of the distance to the bounds (eq. 15);
+//! the filter (`filter.rs`) judges (θ, φ_μ) with second-order corrections (§2.4); a line
+//! search that fails hands over to the SQP's feasibility restoration (`restoration.rs`).
+
+use crate::bfgs::BlockBfgs;
+use crate::filter::{Acceptance, Filter};
+use crate::kkt::KktSystem;
+use crate::nlp::Nlp;
+use crate::qp_interior_point::inf_norm;
+use crate::restoration::{self, Target};
+use crate::scaling::Scaled;
+use crate::sqp::{
+    eval_point, kkt_errors, least_squares_multipliers, IterationInfo, Run, SolveResult, SqpOptions,
+    Status,
+};
+use std::time::Instant;
+
+/// IPOPT's defaults: bound_push, bound_frac, κ_Σ (eq. 16), κ_ε, κ_μ, θ_μ (eq. 7), τ_min.
+const BOUND_PUSH: f64 = 1e-2;
+const BOUND_FRAC: f64 = 1e-2;
+const KAPPA_SIGMA: f64 = 1e10;
+const KAPPA_EPS: f64 = 10.0;
+const KAPPA_MU: f64 = 0.2;
+const THETA_MU: f64 = 1.5;
+const TAU_MIN: f64 = 0.99;
+const MAX_SOC: usize = 4;
+/// Largest relative widening of the bounds (IPOPT's bound_relax_factor).
+const BOUND_RELAX: f64 = 1e-8;
+
+/// What a constraint row is to the barrier problem.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Row {
+    /// c_L = c_U: no slack.
+    Equality,
+    /// A slack s ∈ [c_L, c_U] with at least one finite side.
+    Slack,
+    /// No finite bound: the row plays no part (y = 0).
+    Free,
+}
+
+/// The barrier's primal variables p = (x, s) with their bounds and multipliers z_L, z_U ≥ 0
+/// (zero on an infinite side). Entries of rows without a slack carry infinite bounds.
+struct Bounded {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    zl: Vec<f64>,
+    zu: Vec<f64>,
+}
+
+impl Bounded {
+    fn has_lo(&self, k: usize) -> bool {
+        self.lo[k] > f64::NEG_INFINITY
+    }
+    fn has_hi(&self, k: usize) -> bool {
+        self.hi[k] < f64::INFINITY
+    }
+    /// Σₖ = z_L/(p − p_L) + z_U/(p_U − p).
+    fn sigma(&self, p: &[f64], k: usize) -> f64 {
+        let mut s = 0.0;
+        if self.has_lo(k) {
+            s += self.zl[k] / (p[k] - self.lo[k]);
+        }
+        if self.has_hi(k) {
+            s += self.zu[k] / (self.hi[k] - p[k]);
+        }
+        s
+    }
+    /// ∂/∂pₖ of −μ Σ ln(distance to the bounds).
+    fn barrier_gradient(&self, p: &[f64], k: usize, mu: f64) -> f64 {
+        let mut g = 0.0;
+        if self.has_lo(k) {
+            g -= mu / (p[k] - self.lo[k]);
+        }
+        if self.has_hi(k) {
+            g += mu / (self.hi[k] - p[k]);
+        }
+        g
+    }
+    fn barrier(&self, p: &[f64], mu: f64) -> f64 {
+        let mut b = 0.0;
+        for k in 0..p.len() {
+            if self.has_lo(k) {
+                b -= mu * (p[k] - self.lo[k]).ln();
+            }
+            if self.has_hi(k) {
+                b -= mu * (self.hi[k] - p[k]).ln();
+            }
+        }
+        b
+    }
+    /// max |(p − p_L) z_L − μ|, |(p_U − p) z_U − μ| (the complementarity error of eq. 5).
+    fn complementarity(&self, p: &[f64], mu: f64) -> f64 {
+        let mut e = 0.0f64;
+        for k in 0..p.len() {
+            if self.has_lo(k) {
+                e = e.max(((p[k] - self.lo[k]) * self.zl[k] - mu).abs());
+            }
+            if self.has_hi(k) {
+                e = e.max(((self.hi[k] - p[k]) * self.zu[k] - mu).abs());
+            }
+        }
+        e
+    }
+    /// Largest α ≤ 1 with p + α dp keeping the fraction τ of its distance to each bound (eq. 15).
+    fn max_step(&self, p: &[f64], dp: &[f64], tau: f64) -> f64 {
+        let mut a = 1.0f64;
+        for k in 0..p.len() {
+            if dp[k] < 0.0 && self.has_lo(k) {
+                a = a.min(-tau * (p[k] - self.lo[k]) / dp[k]);
+            }
+            if dp[k] > 0.0 && self.has_hi(k) {
+                a = a.min(tau * (self.hi[k] - p[k]) / dp[k]);
+            }
+        }
+        a
+    }
+    /// The bound multipliers' Newton steps for the primal step dp (eq. 11).
+    fn z_steps(&self, p: &[f64], dp: &[f64], mu: f64) -> (Vec<f64>, Vec<f64>) {
+        let n = p.len();
+        let (mut dzl, mut dzu) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..n {
+            if self.has_lo(k) {
+                let d = p[k] - self.lo[k];
+                dzl[k] = mu / d - self.zl[k] - self.zl[k] / d * dp[k];
+            }
+            if self.has_hi(k) {
+                let d = self.hi[k] - p[k];
+                dzu[k] = mu / d - self.zu[k] + self.zu[k] / d * dp[k];
+            }
+        }
+        (dzl, dzu)
+    }
+    /// Keeps each z within a factor κ_Σ of μ / distance (eq. 16): Σ stays a good model of the
+    /// barrier's Hessian however far the multipliers strayed.
+    fn safeguard(&mut self, p: &[f64], mu: f64) {
+        for k in 0..p.len() {
+            if self.has_lo(k) {
+                let b = mu / (p[k] - self.lo[k]);
+                self.zl[k] = self.zl[k].clamp(b / KAPPA_SIGMA, b * KAPPA_SIGMA);
+            }
+            if self.has_hi(k) {
+                let b = mu / (self.hi[k] - p[k]);
+                self.zu[k] = self.zu[k].clamp(b / KAPPA_SIGMA, b * KAPPA_SIGMA);
+            }
+        }
+    }
+    /// Moves p strictly inside its bounds (IPOPT's bound_push and bound_frac).
+    fn push_inside(&self, p: &mut [f64]) {
+        for k in 0..p.len() {
+            let (lo, hi) = (self.lo[k], self.hi[k]);
+            let width = hi - lo;
+            if self.has_lo(k) {
+                let push = (BOUND_PUSH * lo.abs().max(1.0)).min(BOUND_FRAC * width);
+                p[k] = p[k].max(lo + push);
+            }
+            if self.has_hi(k) {
+                let push = (BOUND_PUSH * hi.abs().max(1.0)).min(BOUND_FRAC * width);
+                p[k] = p[k].min(hi - push);
+            }
+            if self.has_lo(k) && self.has_hi(k) && !(p[k] > lo && p[k] < hi) {
+                p[k] = 0.5 * (lo + hi);
+            }
+        }
+    }
+    /// Resets the multipliers to μ / distance (the central path) where they exceed `cap`.
+    fn reset_multipliers(&mut self, p: &[f64], mu: f64, cap: f64) {
+        for k in 0..p.len() {
+            if self.has_lo(k) {
+                self.zl[k] = (mu / (p[k] - self.lo[k])).min(cap);
+            }
+            if self.has_hi(k) {
+                self.zu[k] = (mu / (self.hi[k] - p[k])).min(cap);
+            }
+        }
+    }
+}
+
+/// The primal–dual iterate: p = (x, s), row multipliers y, bound multipliers in `b`.
+struct Iterate {
+    p: Vec<f64>,
+    y: Vec<f64>,
+    b: Bounded,
+}
+
+/// Solves the NLP by the interior-point method (selected by [`crate::Algorithm`]); the same
+/// options, result and log conventions as the SQP.
+pub fn solve_with_observer<P: Nlp + ?Sized>(
+    nlp: &P,
+    opts: &SqpOptions,
+    observer: &mut dyn FnMut(&IterationInfo),
+) -> SolveResult {
+    let start = Instant::now();
+    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+    let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+    nlp.variable_bounds(&mut xl, &mut xu);
+    let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
+    nlp.constraint_bounds(&mut cl, &mut cu);
+    let mut x = vec![0.0; n];
+    nlp.initial_point(&mut x);
+
+    let jac_structure = nlp.jacobian_structure();
+    let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
+    let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
+    let mut bfgs = (!exact).then(|| BlockBfgs::new(n, nlp.hessian_blocks()));
+    let hess_structure = match &bfgs {
+        Some(b) => b.structure(),
+        None => nlp.hessian_structure().unwrap(),
+    };
+    let mut sp = Scaled::new(nlp, jac_rows);
+    let mut run = Run::new(n, m, opts, start);
+    for j in 0..n {
+        x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
+    }
+    if let Err(e) = sp.choose_scales(&x, opts.scaling) {
+        return run.failure(&sp, x, Status::EvaluationError, e);
+    }
+    sp.scaled_row_bounds(&mut cl, &mut cu);
+    let rows: Vec<Row> = (0..m)
+        .map(|i| {
+            if cl[i] == cu[i] {
+                Row::Equality
+            } else if cl[i].is_infinite() && cu[i].is_infinite() {
+                Row::Free
+            } else {
+                Row::Slack
+            }
+        })
+        .collect();
+    let mut it = Iterate {
+        p: vec![0.0; n + m],
+        y: vec![0.0; m],
+        b: Bounded {
+            lo: xl
+                .iter()
+                .copied()
+                .chain((0..m).map(|i| {
+                    if rows[i] == Row::Slack {
+                        cl[i]
+                    } else {
+                        f64::NEG_INFINITY
+                    }
+                }))
+                .collect(),
+            hi: xu
+                .iter()
+                .copied()
+                .chain((0..m).map(|i| {
+                    if rows[i] == Row::Slack {
+                        cu[i]
+                    } else {
+                        f64::INFINITY
+                    }
+                }))
+                .collect(),
+            zl: vec![0.0; n + m],
+            zu: vec![0.0; n + m],
+        },
+    };
+    // IPOPT's bound_relax_factor: bounds widened (relatively) so that an optimum on a bound
+    // stays a positive distance away from it in floating point; for the rows, by less than
+    // the primal tolerance, which measures the violation of the original bounds.
+    let relax = BOUND_RELAX.min(0.1 * opts.tol_primal);
+    for k in 0..n + m {
+        it.b.lo[k] -= relax * it.b.lo[k].abs().max(1.0);
+        it.b.hi[k] += relax * it.b.hi[k].abs().max(1.0);
+    }
+    it.p[..n].copy_from_slice(&x);
+    {
+        let mut p = it.p.clone();
+        it.b.push_inside(&mut p);
+        it.p[..n].copy_from_slice(&p[..n]);
+    }
+    if opts.print_level >= 2 {
+        print_header(n, m, jac_structure.len(), hess_structure.len(), exact, &sp);
+    }
+
+    let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
+    let nj = sp.jac_rows.len();
+    let mut hess = vec![0.0; hess_structure.len()];
+    let (mut g, mut c, mut jac) = (vec![0.0; n], vec![0.0; m], vec![0.0; nj]);
+    let mut f = match eval_point(&mut sp, &it.p[..n], &mut g, &mut c, &mut jac) {
+        Ok(f) => f,
+        Err(e) => return run.failure(&sp, it.p[..n].to_vec(), Status::EvaluationError, e),
+    };
+    for i in 0..m {
+        it.p[n + i] = if rows[i] == Row::Slack { c[i] } else { 0.0 };
+    }
+    {
+        let mut ps = it.p.clone();
+        it.b.push_inside(&mut ps);
+        it.p[n..].copy_from_slice(&ps[n..]);
+    }
+    for k in 0..n + m {
+        if it.b.has_lo(k) {
+            it.b.zl[k] = 1.0;
+        }
+        if it.b.has_hi(k) {
+            it.b.zu[k] = 1.0;
+        }
+    }
+    if opts.multiplier_init_max > 0.0 && m > 0 {
+        let y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
+        if inf_norm(&y) <= opts.multiplier_init_max {
+            it.y = y;
+        }
+    }
+
+    let mut mu = opts.mu_init;
+    // Complementarity is measured against tol_dual; primal feasibility needs no smaller μ.
+    let mu_min = 0.1 * opts.tol_dual.min(1e-8);
+    let theta = |c: &[f64], p: &[f64]| -> f64 {
+        (0..m)
+            .map(|i| match rows[i] {
+                Row::Equality => (c[i] - cl[i]).abs(),
+                Row::Slack => (c[i] - p[n + i]).abs(),
+                Row::Free => 0.0,
+            })
+            .sum()
+    };
+    let theta0 = theta(&c, &it.p);
+    let mut filter = Filter::new(theta0);
+    let mut delta_w_last = 0.0;
+    let mut acceptable_count = 0;
+    let mut iter = 0usize;
+    let mut last = LogLine::default();
+    loop {
+        let x = &it.p[..n];
+        let z: Vec<f64> = (0..n).map(|j| it.b.zl[j] - it.b.zu[j]).collect();
+        let err = kkt_errors(x, &xl, &xu, &g, &c, &cl, &cu, &it.y, &z, &jac, &kkt, &sp);
+        // The barrier problem's optimality error E_μ (eq. 5), scaled like IPOPT's.
+        let e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
+        if opts.print_level >= 2 {
+            print_iteration(
+                iter,
+                f / sp.obj_scale,
+                err.unscaled_violation,
+                err.inf_du,
+                mu,
+                last,
+            );
+        }
+        observer(&IterationInfo {
+            iter,
+            objective: f / sp.obj_scale,
+            inf_pr: err.inf_pr,
+            inf_du: err.inf_du,
+            step_norm: last.step,
+            alpha: last.alpha_pr,
+            delta_w: last.delta_w,
+        });
+        macro_rules! done {
+            ($status:expr, $msg:expr) => {
+                run.result(
+                    &sp,
+                    &kkt,
+                    $status,
+                    $msg,
+                    (0..n).map(|j| it.p[j].clamp(xl[j], xu[j])).collect(),
+                    f,
+                    &it.y,
+                    &z,
+                    &err,
+                    iter,
+                )
+            };
+        }
+        if err.inf_pr <= opts.tol_primal
+            && err.inf_du <= opts.tol_dual
+            && err.compl <= opts.tol_dual
+        {
+            return done!(Status::Solved, String::new());
+        }
+        if err.inf_pr <= opts.acceptable_primal
+            && err.inf_du <= opts.acceptable_dual
+            && err.compl <= opts.acceptable_dual
+        {
+            acceptable_count += 1;
+            if acceptable_count >= opts.acceptable_iter {
+                return done!(Status::Acceptable, String::new());
+            }
+        } else {
+            acceptable_count = 0;
+        }
+        if inf_norm(x) > opts.unbounded_objective
+            || (err.inf_pr <= opts.acceptable_primal
+                && f / sp.obj_scale < -opts.unbounded_objective)
+        {
+            return done!(Status::Unbounded, format!("‖x‖∞ = {:.3e}", inf_norm(x)));
+        }
+        if opts.print_level >= 5 {
+            for (name, v) in crate::sqp::worst_violations(nlp, &it.p[..n], 4) {
+                println!("        violated: {name} by {v:.3e}");
+            }
+        }
+        if iter >= opts.max_iter {
+            return done!(Status::MaxIterations, String::new());
+        }
+        if start.elapsed() > opts.max_time {
+            return done!(Status::Timeout, String::new());
+        }
+        // Fiacco–McCormick: a new barrier problem once this one is solved to κ_ε μ (eq. 7).
+        let mut e_mu = e_mu;
+        let mut mu_changed = false;
+        while e_mu <= KAPPA_EPS * mu && mu > mu_min {
+            mu = mu_min.max((KAPPA_MU * mu).min(mu.powf(THETA_MU)));
+            e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
+            mu_changed = true;
+        }
+        if mu_changed {
+            filter = Filter::new(theta0);
+        }
+        let tau = TAU_MIN.max(1.0 - mu);
+
+        match &bfgs {
+            Some(b) => b.values(&mut hess),
+            None => {
+                if let Err(e) = sp.hessian(x, &it.y, &mut hess) {
+                    return done!(Status::EvaluationError, e.to_string());
+                }
+            }
+        }
+        let sigma: Vec<f64> = (0..n).map(|j| it.b.sigma(&it.p, j)).collect();
+        let sigma_s: Vec<f64> = (0..m).map(|i| it.b.sigma(&it.p, n + i)).collect();
+        let Some((delta_w, _delta_c)) = factorize_with_inertia_correction(
+            &mut kkt,
+            &hess,
+            &jac,
+            &sigma,
+            &sigma_s,
+            &rows,
+            mu,
+            &mut delta_w_last,
+        ) else {
+            return done!(
+                Status::EvaluationError,
+                "the KKT matrix cannot be given the right inertia (Hessian not finite?)".into()
+            );
+        };
+
+        // Newton step on the barrier problem; ∇φ_μ of (x, s).
+        let bgrad: Vec<f64> = (0..n + m)
+            .map(|k| it.b.barrier_gradient(&it.p, k, mu) + if k < n { g[k] } else { 0.0 })
+            .collect();
+        let residual_rows: Vec<f64> = (0..m)
+            .map(|i| match rows[i] {
+                Row::Equality => c[i] - cl[i],
+                Row::Slack => c[i] - it.p[n + i],
+                Row::Free => 0.0,
+            })
+            .collect();
+        let step = newton_step(
+            &mut kkt,
+            &jac,
+            &it,
+            &rows,
+            &bgrad,
+            &residual_rows,
+            &sigma_s,
+            n,
+        );
+        let (dp, dy) = step;
+
+        // Line search on the barrier function with the filter (§2.3).
+        let theta_cur = theta(&c, &it.p);
+        let phi_cur = f + it.b.barrier(&it.p, mu);
+        let grad_d: f64 = (0..n + m).map(|k| bgrad[k] * dp[k]).sum();
+        let alpha_max = it.b.max_step(&it.p, &dp, tau);
+        let alpha_min = filter.alpha_min(theta_cur, grad_d);
+        let dnorm = inf_norm(&dp[..n]);
+        let tiny = (0..n).all(|j| dp[j].abs() <= 1e-14 * (1.0 + it.p[j].abs()));
+        let mut alpha = alpha_max;
+        let mut ls = 0;
+        let mut flag = ' ';
+        let mut c_trial = vec![0.0; m];
+        let mut accepted: Option<Accepted> = None;
+        let mut acceptance = None;
+        loop {
+            let pt: Vec<f64> = (0..n + m).map(|k| it.p[k] + alpha * dp[k]).collect();
+            let trial = sp
+                .objective(&pt[..n])
+                .and_then(|ft| sp.constraints(&pt[..n], &mut c_trial).map(|_| ft));
+            match trial {
+                Ok(ft) => {
+                    let (theta_t, phi_t) = (theta(&c_trial, &pt), ft + it.b.barrier(&pt, mu));
+                    acceptance =
+                        filter.judge((theta_cur, phi_cur), grad_d, alpha, (theta_t, phi_t));
+                    if tiny || acceptance.is_some() {
+                        accepted = Some(Accepted {
+                            p: pt,
+                            dp: dp.clone(),
+                            dy: dy.iter().map(|v| alpha * v).collect(),
+                            f: ft,
+                            alpha,
+                        });
+                        break;
+                    }
+                    if ls == 0 && theta_t >= theta_cur {
+                        // Second-order corrections (§2.4): the rows' residual at the trial point
+                        // enters the right-hand side, c_soc ← α c_soc + c(x + d_soc).
+                        let mut c_soc: Vec<f64> = residual_rows.iter().map(|r| alpha * r).collect();
+                        let mut theta_soc_old = theta_cur;
+                        let mut theta_soc = theta_t;
+                        let mut pt_soc = pt.clone();
+                        for _ in 0..MAX_SOC {
+                            for i in 0..m {
+                                c_soc[i] += match rows[i] {
+                                    Row::Equality => c_trial[i] - cl[i],
+                                    Row::Slack => c_trial[i] - pt_soc[n + i],
+                                    Row::Free => 0.0,
+                                };
+                            }
+                            let (dps, dys) = newton_step(
+                                &mut kkt, &jac, &it, &rows, &bgrad, &c_soc, &sigma_s, n,
+                            );
+                            let a_soc = it.b.max_step(&it.p, &dps, tau);
+                            pt_soc = (0..n + m).map(|k| it.p[k] + a_soc * dps[k]).collect();
+                            let Ok(fs) = sp.objective(&pt_soc[..n]).and_then(|fs| {
+                                sp.constraints(&pt_soc[..n], &mut c_trial).map(|_| fs)
+                            }) else {
+                                break;
+                            };
+                            theta_soc_old = theta_soc_old.min(theta_soc);
+                            theta_soc = theta(&c_trial, &pt_soc);
+                            let phi_soc = fs + it.b.barrier(&pt_soc, mu);
+                            acceptance = filter.judge(
+                                (theta_cur, phi_cur),
+                                grad_d,
+                                alpha,
+                                (theta_soc, phi_soc),
+                            );
+                            if acceptance.is_some() {
+                                flag = 's';
+                                let dys = dys.iter().map(|v| a_soc * v).collect();
+                                accepted = Some(Accepted {
+                                    p: pt_soc.clone(),
+                                    dp: dps,
+                                    dy: dys,
+                                    f: fs,
+                                    alpha: a_soc,
+                                });
+                                break;
+                            }
+                            if theta_soc > 0.99 * theta_soc_old {
+                                break;
+                            }
+                            c_soc.iter_mut().for_each(|v| *v *= a_soc);
+                        }
+                        if accepted.is_some() {
+                            break;
+                        }
+                    }
+                }
+                Err(_) => flag = 'e',
+            }
+            ls += 1;
+            alpha *= 0.5;
+            if alpha < alpha_min {
+                break;
+            }
+        }
+
+        let Some(Accepted {
+            p: p_new,
+            dp: dp_dir,
+            dy: dy_taken,
+            f: f_new,
+            alpha: alpha_pr,
+        }) = accepted
+        else {
+            if err.inf_pr <= opts.tol_primal {
+                let status =
+                    if err.inf_du <= opts.acceptable_dual && err.compl <= opts.acceptable_dual {
+                        Status::Acceptable
+                    } else {
+                        Status::LineSearchFailed
+                    };
+                return done!(
+                    status,
+                    format!("no acceptable step along ‖d‖∞ = {dnorm:.2e} at a feasible point")
+                );
+            }
+            // Feasibility restoration: reduce θ alone, then re-enter the barrier problem.
+            filter.add(theta_cur, phi_cur);
+            let target = Target {
+                factor: 0.1,
+                max_iter: opts.max_iter.saturating_sub(iter),
+                first_iter: iter,
+            };
+            let mut xr = it.p[..n].to_vec();
+            let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
+            let r = restoration::restore(
+                &mut sp, &mut kkt, &mut xr, &mut c, &mut jac, bounds, opts, target,
+            );
+            run.add_restoration(&r);
+            iter += r.iterations;
+            match r.outcome {
+                restoration::Outcome::Restored => {}
+                restoration::Outcome::Infeasible(msg) => {
+                    it.p[..n].copy_from_slice(&xr);
+                    return done!(Status::Infeasible, msg);
+                }
+                restoration::Outcome::IterationLimit => {
+                    return done!(Status::MaxIterations, "in the restoration phase".into());
+                }
+                restoration::Outcome::Failed(e) => {
+                    return done!(Status::EvaluationError, e.to_string())
+                }
+            }
+            let mut p = xr.clone();
+            p.extend_from_slice(&it.p[n..]);
+            it.b.push_inside(&mut p);
+            it.p[..n].copy_from_slice(&p[..n]);
+            f = match eval_point(&mut sp, &it.p[..n], &mut g, &mut c, &mut jac) {
+                Ok(f) => f,
+                Err(e) => return done!(Status::EvaluationError, e.to_string()),
+            };
+            for i in 0..m {
+                if rows[i] == Row::Slack {
+                    it.p[n + i] = c[i];
+                }
+            }
+            let mut p = it.p.clone();
+            it.b.push_inside(&mut p);
+            it.p = p;
+            it.b.reset_multipliers(&it.p, mu, 1e3);
+            it.y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
+            if inf_norm(&it.y) > opts.multiplier_init_max {
+                it.y.iter_mut().for_each(|v| *v = 0.0);
+            }
+            last = LogLine {
+                restoration: true,
+                ..LogLine::default()
+            };
+            iter += 1;
+            continue;
+        };
+        if acceptance == Some(Acceptance::Violation) {
+            filter.add(theta_cur, phi_cur);
+        }
+
+        // Multipliers: y with the primal step, z with its own fraction to the boundary.
+        // dz from the computed direction, not from p_new − p: near a bound Σ dx matters even
+        // where dx is below the round-off of x.
+        let (dzl, dzu) = it.b.z_steps(&it.p, &dp_dir, mu);
+        let alpha_du = max_multiplier_step(&it.b, &dzl, &dzu, tau);
+        for k in 0..n + m {
+            it.b.zl[k] += alpha_du * dzl[k];
+            it.b.zu[k] += alpha_du * dzu[k];
+        }
+        let (mut g_new, mut jac_new) = (vec![0.0; n], vec![0.0; nj]);
+        if let Err(e) = sp
+            .gradient(&p_new[..n], &mut g_new)
+            .and_then(|_| sp.jacobian(&p_new[..n], &mut jac_new))
+        {
+            return done!(Status::EvaluationError, e.to_string());
+        }
+        let y_new: Vec<f64> = (0..m).map(|i| it.y[i] + dy_taken[i]).collect();
+        if let Some(b) = bfgs.as_mut() {
+            let s: Vec<f64> = (0..n).map(|j| p_new[j] - it.p[j]).collect();
+            let (mut jty_new, mut jty_old) = (vec![0.0; n], vec![0.0; n]);
+            kkt.jac_t_mul(&jac_new, &y_new, &mut jty_new);
+            kkt.jac_t_mul(&jac, &y_new, &mut jty_old);
+            let yl: Vec<f64> = (0..n)
+                .map(|j| g_new[j] - g[j] + jty_new[j] - jty_old[j])
+                .collect();
+            b.update(&s, &yl);
+        }
+        let step = (0..n).fold(0.0f64, |a, j| a.max((p_new[j] - it.p[j]).abs()));
+        it.p = p_new;
+        it.y = y_new;
+        it.b.safeguard(&it.p, mu);
+        last = LogLine {
+            step,
+            alpha_pr,
+            alpha_du,
+            delta_w,
+            ls,
+            flag,
+            restoration: false,
+        };
+        f = f_new;
+        g = g_new;
+        jac = jac_new;
+        // The last trial evaluated is the accepted point.
+        c.copy_from_slice(&c_trial);
+        iter += 1;
+    }
+}
+
+/// The trial point a line search accepted: p, the direction it lies along, the multiplier
+/// step taken (α dy), f there and α.
+struct Accepted {
+    p: Vec<f64>,
+    dp: Vec<f64>,
+    dy: Vec<f64>,
+    f: f64,
+    alpha: f64,
+}
+
+/// Assembles and factorises K with IPOPT's inertia correction: δ_w = 0 first, then from a third
+/// of the last δ_w that worked (1e-4 the first time) by factors of 8 (100 the first time);
+/// δ_c = 10⁻⁸ μ^¼ on the equality rows once a zero pivot shows a rank-deficient Jacobian.
+#[allow(clippy::too_many_arguments)]
+fn factorize_with_inertia_correction(
+    kkt: &mut KktSystem,
+    hess: &[f64],
+    jac: &[f64],
+    sigma: &[f64],
+    sigma_s: &[f64],
+    rows: &[Row],
+    mu: f64,
+    delta_w_last: &mut f64,
+) -> Option<(f64, f64)> {
+    let mut delta_w = 0.0;
+    let mut delta_c = 0.0;
+    loop {
+        let d_rows: Vec<f64> = rows
+            .iter()
+            .zip(sigma_s)
+            .map(|(r, &s)| match r {
+                Row::Equality => delta_c,
+                Row::Slack => 1.0 / s + delta_c,
+                Row::Free => 1e20,
+            })
+            .collect();
+        kkt.assemble(hess, jac, sigma, delta_w, &d_rows);
+        let inertia = kkt.factorize();
+        if kkt.has_correct_inertia(inertia) {
+            if delta_w > 0.0 {
+                *delta_w_last = delta_w;
+            }
+            return Some((delta_w, delta_c));
+        }
+        if inertia.is_none() && delta_c == 0.0 {
+            delta_c = 1e-8 * mu.powf(0.25);
+            continue;
+        }
+        delta_w = if delta_w == 0.0 {
+            if *delta_w_last == 0.0 {
+                1e-4
+            } else {
+                (*delta_w_last / 3.0).max(1e-20)
+            }
+        } else if *delta_w_last == 0.0 {
+            100.0 * delta_w
+        } else {
+            8.0 * delta_w
+        };
+        if delta_w > 1e40 {
+            return None;
+        }
+    }
+}
+
+/// Solves K [dx; dy] = −[∇φ_μ(x) + Jᵀy; r + (∇φ_μ(s) − y)/Σₛ] with the factorised K and
+/// recovers ds = (dy + y − ∇φ_μ(s)) / Σₛ. `r` is the rows' residual (c − s, c − c_L, or a
+/// second-order correction of it). Returns (dp, dy) with dp = (dx, ds).
+#[allow(clippy::too_many_arguments)]
+fn newton_step(
+    kkt: &mut KktSystem,
+    jac: &[f64],
+    it: &Iterate,
+    rows: &[Row],
+    bgrad: &[f64],
+    r: &[f64],
+    sigma_s: &[f64],
+    n: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let m = rows.len();
+    let mut jty = vec![0.0; n];
+    kkt.jac_t_mul(jac, &it.y, &mut jty);
+    let mut rhs = vec![0.0; n + m];
+    for j in 0..n {
+        rhs[j] = -(bgrad[j] + jty[j]);
+    }
+    for i in 0..m {
+        rhs[n + i] = match rows[i] {
+            Row::Equality => -r[i],
+            Row::Slack => -r[i] - (bgrad[n + i] - it.y[i]) / sigma_s[i],
+            Row::Free => 0.0,
+        };
+    }
+    kkt.solve_in_place(&mut rhs);
+    let dy = rhs.split_off(n);
+    let mut dp = rhs;
+    dp.extend((0..m).map(|i| match rows[i] {
+        Row::Slack => (dy[i] + it.y[i] - bgrad[n + i]) / sigma_s[i],
+        _ => 0.0,
+    }));
+    (dp, dy)
+}
+
+/// Largest α ≤ 1 keeping the fraction τ of each bound multiplier (eq. 15b).
+fn max_multiplier_step(b: &Bounded, dzl: &[f64], dzu: &[f64], tau: f64) -> f64 {
+    let mut a = 1.0f64;
+    for k in 0..dzl.len() {
+        if b.has_lo(k) && dzl[k] < 0.0 {
+            a = a.min(-tau * b.zl[k] / dzl[k]);
+        }
+        if b.has_hi(k) && dzu[k] < 0.0 {
+            a = a.min(-tau * b.zu[k] / dzu[k]);
+        }
+    }
+    a
+}
+
+/// E_μ (eq. 5): dual infeasibility of x and s, the rows' residual and the μ-complementarity,
+/// with IPOPT's scaling s_d, s_c of the multiplier-dependent parts.
+#[allow(clippy::too_many_arguments)]
+fn barrier_error(
+    it: &Iterate,
+    rows: &[Row],
+    g: &[f64],
+    c: &[f64],
+    cl: &[f64],
+    jac: &[f64],
+    kkt: &KktSystem,
+    mu: f64,
+    n: usize,
+) -> f64 {
+    let m = rows.len();
+    let mut jty = vec![0.0; n];
+    kkt.jac_t_mul(jac, &it.y, &mut jty);
+    let mut dual = 0.0f64;
+    for j in 0..n {
+        dual = dual.max((g[j] + jty[j] - it.b.zl[j] + it.b.zu[j]).abs());
+    }
+    let mut primal = 0.0f64;
+    for i in 0..m {
+        match rows[i] {
+            Row::Equality => primal = primal.max((c[i] - cl[i]).abs()),
+            Row::Slack => {
+                primal = primal.max((c[i] - it.p[n + i]).abs());
+                let k = n + i;
+                dual = dual.max((-it.y[i] - it.b.zl[k] + it.b.zu[k]).abs());
+            }
+            Row::Free => {}
+        }
+    }
+    let s_max = 100.0;
+    let zsum: f64 = it.b.zl.iter().chain(&it.b.zu).map(|v| v.abs()).sum();
+    let nz = (0..n + m)
+        .map(|k| it.b.has_lo(k) as usize + it.b.has_hi(k) as usize)
+        .sum::<usize>();
+    let ysum: f64 = it.y.iter().map(|v| v.abs()).sum();
+    let s_d = ((ysum + zsum) / (m + nz).max(1) as f64).max(s_max) / s_max;
+    let s_c = (zsum / nz.max(1) as f64).max(s_max) / s_max;
+    (dual / s_d)
+        .max(primal)
+        .max(it.b.complementarity(&it.p, mu) / s_c)
+}
+
+/// What the log line of the next iteration shows about the step that led to it.
+#[derive(Clone, Copy, Default)]
+struct LogLine {
+    step: f64,
+    alpha_pr: f64,
+    alpha_du: f64,
+    delta_w: f64,
+    ls: usize,
+    flag: char,
+    restoration: bool,
+}
+
+fn print_header<P: Nlp + ?Sized>(
+    n: usize,
+    m: usize,
+    nnz_jac: usize,
+    nnz_hess: usize,
+    exact: bool,
+    sp: &Scaled<P>,
+) {
+    println!(
+        "Interior point (filter line search, faer LDLᵀ): {n} variables, {m} constraints, \
+         {nnz_jac} Jacobian and {nnz_hess} Hessian non-zeros, {} Hessian",
+        if exact { "exact" } else { "damped-BFGS" }
+    );
+    let smin = sp.row_scale.iter().cloned().fold(1.0, f64::min);
+    println!(
+        "scaling: objective {:.2e}, smallest constraint row {smin:.2e}",
+        sp.obj_scale
+    );
+    println!("iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls");
+}
+
+fn print_iteration(iter: usize, f: f64, inf_pr: f64, inf_du: f64, mu: f64, l: LogLine) {
+    let rg = if l.delta_w > 0.0 {
+        format!("{:6.1}", l.delta_w.log10())
+    } else {
+        "     -".to_string()
+    };
+    let mark = if l.restoration { 'r' } else { ' ' };
+    let flag = if l.flag == '\0' { ' ' } else { l.flag };
+    println!(
+        "{iter:4}{mark} {f:14.7e} {inf_pr:8.2e} {inf_du:8.2e} {:5.1} {:8.2e} {rg} {:8.2e} {:8.2e}{flag} {:2}",
+        mu.log10(),
+        l.step,
+        l.alpha_du,
+        l.alpha_pr,
+        l.ls
+    );
+}
