@@ -116,8 +116,13 @@ struct Summary {
     cost_per_metre: f64,
     mean_mechanical_power: f64,
     peak_torques: Vec<(String, f64)>,
+    /// Iterations and time of the final solve (on the requested grid).
     iterations: usize,
     solve_seconds: f64,
+    /// Wall time of the whole solve: every start (in parallel) and every refinement.
+    total_solve_seconds: f64,
+    /// Iterations of all solves together.
+    total_iterations: usize,
     constraint_violation: f64,
 }
 
@@ -397,13 +402,14 @@ fn evaluate(
                 .collect(),
             iterations: r.iterations,
             solve_seconds: r.timings.total.as_secs_f64(),
+            total_solve_seconds: sol.seconds,
+            total_iterations: sol.stages.iter().map(|s| s.iterations).sum(),
             constraint_violation: r.constraint_violation,
         },
         samples,
     ))
 }
 
-/// Ground force on a single stance foot: M (a_com + g ŷ), a_com by a central difference.
 fn print_summary(s: &Summary) {
     println!();
     println!("Optimal gait ({})", s.status);
@@ -414,8 +420,12 @@ fn print_summary(s: &Summary) {
         println!("  peak torque {j:<12} {p:8.3} N m");
     }
     println!(
-        "  SQP iterations ....... {} ({:.3} s)",
-        s.iterations, s.solve_seconds
+        "  iterations ........... {} in the final solve ({:.3} s); {} in all solves",
+        s.iterations, s.solve_seconds, s.total_iterations
+    );
+    println!(
+        "  solve time ........... {:.3} s wall (starts in parallel, then refinement)",
+        s.total_solve_seconds
     );
 }
 

@@ -14,7 +14,7 @@ use crate::leg_swap::{apply, inverse_transpose};
 use crate::robot::Robot;
 use crate::single_support::{effort, effort_gradient, rate_jacobian, state_rates, torques};
 use crate::WithDerivatives;
-use optimizer::collocation::Phase;
+use optimizer::collocation::{Phase, PointEval};
 use optimizer::{EvalError, EvalResult};
 
 pub struct DoubleSupport<'r> {
@@ -72,10 +72,10 @@ impl<'r> DoubleSupport<'r> {
 
     /// ∂(front, rear reactions)/∂x and ∂/∂u, row-major 4 × 2nq and 4 × nu (rows F_x, F_y of the
     /// front foot, then of the rear foot).
-    fn reaction_jacobian(&self, x: &[f64], u: &[f64]) -> Result<(Vec<f64>, Vec<f64>), EvalError> {
+    /// From the front solve `f` and the leg-swapped solve `r` at one point.
+    fn reaction_jacobian(&self, f: &WithDerivatives, r: &WithDerivatives) -> (Vec<f64>, Vec<f64>) {
         let nq = self.robot.nq();
         let (nx, nu) = (2 * nq, self.actuated.len());
-        let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);
         let mut fx = vec![0.0; 4 * nx];
         let mut fu = vec![0.0; 4 * nu];
         for i in 0..2 {
@@ -96,7 +96,27 @@ impl<'r> DoubleSupport<'r> {
                     .sum();
             }
         }
-        Ok((fx, fu))
+        (fx, fu)
+    }
+
+    /// The path rows (both feet's friction cones) and, with `derivatives`, their Jacobians from
+    /// the two solves at one point.
+    fn cones(
+        &self,
+        f: &WithDerivatives,
+        r: &WithDerivatives,
+        derivatives: bool,
+        g: &mut [f64],
+        gx: &mut [f64],
+        gu: &mut [f64],
+    ) {
+        g[..3].copy_from_slice(&friction_cone([f.extra[0], f.extra[1]], self.friction));
+        g[3..].copy_from_slice(&friction_cone([r.extra[0], r.extra[1]], self.friction));
+        if derivatives {
+            let (fx, fu) = self.reaction_jacobian(f, r);
+            cone_jacobian(&fx, 2 * self.robot.nq(), self.friction, gx);
+            cone_jacobian(&fu, self.actuated.len(), self.friction, gu);
+        }
     }
 }
 
@@ -170,16 +190,36 @@ impl Phase for DoubleSupport<'_> {
         upper.iter_mut().for_each(|v| *v = f64::INFINITY);
     }
     fn path(&self, x: &[f64], u: &[f64], g: &mut [f64]) -> EvalResult {
-        let (front, rear) = self.reactions(x, u)?;
-        g[..3].copy_from_slice(&friction_cone(front, self.friction));
-        g[3..].copy_from_slice(&friction_cone(rear, self.friction));
+        let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);
+        self.cones(&f, &r, false, g, &mut [], &mut []);
         Ok(())
     }
     fn path_jacobian(&self, x: &[f64], u: &[f64], gx: &mut [f64], gu: &mut [f64]) -> EvalResult {
-        let (fx, fu) = self.reaction_jacobian(x, u)?;
-        cone_jacobian(&fx, 2 * self.robot.nq(), self.friction, gx);
-        cone_jacobian(&fu, self.actuated.len(), self.friction, gu);
+        let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);
+        let mut g = [0.0; 6];
+        self.cones(&f, &r, true, &mut g, gx, gu);
         Ok(())
+    }
+    /// Two contact solves (front foot held, and leg-swapped) for everything at the point.
+    fn evaluate(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        derivatives: bool,
+        e: &mut PointEval,
+    ) -> EvalResult {
+        let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);
+        let nq = self.robot.nq();
+        state_rates(nq, x, &f.value, &mut e.f);
+        if derivatives {
+            rate_jacobian(nq, &self.actuated, &f.d_value, &mut e.fx, &mut e.fu);
+        }
+        self.cones(&f, &r, derivatives, &mut e.g, &mut e.gx, &mut e.gu);
+        Ok(())
+    }
+    fn exact_jacobians(&self) -> bool {
+        true
     }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
         effort(u)

@@ -201,6 +201,8 @@ pub struct GaitSolution {
     pub stages: Vec<StageReport>,
     /// Index in `stages` of the start that won.
     pub winner: usize,
+    /// Wall time of the whole solve (starts and refinements) [s].
+    pub seconds: f64,
 }
 
 /// Checks the parameters; the message says which one is wrong and why.
@@ -502,7 +504,7 @@ pub fn starts() -> Vec<NaiveShape> {
 
 /// Solves for the periodic gait from no user guess: each of [`starts`] on a coarse grid, with
 /// the robot's own actuation from the start (the naive gait's torques on the passive joints
-/// are dropped: the filter SQP restores the dynamics); the cheapest converged one is refined by
+/// are dropped: the NLP solver restores the dynamics); the cheapest converged one is refined by
 /// doubling the grid up to the requested one, each solve warm-started from the last. The starts
 /// run in parallel.
 pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
@@ -515,6 +517,7 @@ pub fn solve_gait_observed(
     o: &GaitOptions,
     observer: &(dyn Fn(&StageReport) + Sync),
 ) -> Result<GaitSolution, String> {
+    let started = std::time::Instant::now();
     validate(robot, o)?;
     let actuated = actuated_joints(robot, o);
     let coarse = [
@@ -631,5 +634,6 @@ pub fn solve_gait_observed(
         phase_durations: o.phase_durations(),
         stages,
         winner,
+        seconds: started.elapsed().as_secs_f64(),
     })
 }

@@ -19,7 +19,7 @@ use crate::double_support::DoubleSupport;
 use crate::robot::{Foot, Robot};
 use crate::single_support::{effort, effort_gradient};
 use nalgebra::{Matrix2, Vector2};
-use optimizer::collocation::Phase;
+use optimizer::collocation::{Phase, PointEval};
 use optimizer::{EvalError, EvalResult};
 
 /// Dependent (rear leg) and independent joints.
@@ -182,6 +182,54 @@ fn chain(a: &[f64], c: &[f64], rows: usize, nx: usize, out: &mut [f64]) {
     }
 }
 
+impl ReducedDoubleSupport<'_> {
+    /// ∂ξ̇/∂ξ = (rows θ₁ of ∂ẋ/∂x) · ∂x/∂ξ, and ∂ξ̇/∂u, from the full phase's Jacobians.
+    fn reduce_dynamics_jacobian(
+        &self,
+        c: &Completion,
+        full: &PointEval,
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) {
+        let nq = self.robot().nq();
+        let (nx, nu) = (2 * nq, self.num_controls());
+        // Rows of ξ̇ = (θ̇₁, θ̈₁) in the full rates.
+        let rows: Vec<usize> = INDEPENDENT
+            .iter()
+            .copied()
+            .chain(INDEPENDENT.iter().map(|&j| nq + j))
+            .collect();
+        let a: Vec<f64> = rows
+            .iter()
+            .flat_map(|&r| full.fx[r * nx..(r + 1) * nx].to_vec())
+            .collect();
+        chain(&a, &c.jacobian, 6, nx, fx);
+        for (i, &r) in rows.iter().enumerate() {
+            fu[i * nu..(i + 1) * nu].copy_from_slice(&full.fu[r * nu..(r + 1) * nu]);
+        }
+    }
+
+    /// The full path rows chained through ∂x/∂ξ, and the human-knee row (the rear knee angle).
+    fn reduce_path_jacobian(
+        &self,
+        c: &Completion,
+        full: &PointEval,
+        gx: &mut [f64],
+        gu: &mut [f64],
+    ) {
+        let nx = 2 * self.robot().nq();
+        let nu = self.num_controls();
+        let n = self.full.num_path_constraints();
+        chain(&full.gx, &c.jacobian, n, nx, &mut gx[..n * 6]);
+        gu[..n * nu].copy_from_slice(&full.gu);
+        if self.human_knees {
+            let r = DEPENDENT[1];
+            gx[n * 6..(n + 1) * 6].copy_from_slice(&c.jacobian[r * 6..(r + 1) * 6]);
+            gu[n * nu..(n + 1) * nu].iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+}
+
 impl Phase for ReducedDoubleSupport<'_> {
     fn num_states(&self) -> usize {
         6
@@ -206,25 +254,10 @@ impl Phase for ReducedDoubleSupport<'_> {
         fu: &mut [f64],
     ) -> EvalResult {
         let c = self.complete(xi)?;
-        let nq = self.robot().nq();
-        let (nx, nu) = (2 * nq, self.num_controls());
-        let (mut ffx, mut ffu) = (vec![0.0; nx * nx], vec![0.0; nx * nu]);
+        let mut e = PointEval::for_phase(&self.full);
         self.full
-            .dynamics_jacobian(t, &c.x, u, &mut ffx, &mut ffu)?;
-        // Rows of ξ̇ = (θ̇₁, θ̈₁) in the full rates.
-        let rows: Vec<usize> = INDEPENDENT
-            .iter()
-            .copied()
-            .chain(INDEPENDENT.iter().map(|&j| nq + j))
-            .collect();
-        let a: Vec<f64> = rows
-            .iter()
-            .flat_map(|&r| ffx[r * nx..(r + 1) * nx].to_vec())
-            .collect();
-        chain(&a, &c.jacobian, 6, nx, fx);
-        for (i, &r) in rows.iter().enumerate() {
-            fu[i * nu..(i + 1) * nu].copy_from_slice(&ffu[r * nu..(r + 1) * nu]);
-        }
+            .dynamics_jacobian(t, &c.x, u, &mut e.fx, &mut e.fu)?;
+        self.reduce_dynamics_jacobian(&c, &e, fx, fu);
         Ok(())
     }
     fn num_path_constraints(&self) -> usize {
@@ -248,19 +281,38 @@ impl Phase for ReducedDoubleSupport<'_> {
     }
     fn path_jacobian(&self, xi: &[f64], u: &[f64], gx: &mut [f64], gu: &mut [f64]) -> EvalResult {
         let c = self.complete(xi)?;
-        let nx = 2 * self.robot().nq();
-        let nu = self.num_controls();
+        let mut e = PointEval::for_phase(&self.full);
+        self.full.path_jacobian(&c.x, u, &mut e.gx, &mut e.gu)?;
+        self.reduce_path_jacobian(&c, &e, gx, gu);
+        Ok(())
+    }
+    /// One completion and one full evaluation (two contact solves) for everything at the point.
+    fn evaluate(
+        &self,
+        t: f64,
+        xi: &[f64],
+        u: &[f64],
+        derivatives: bool,
+        e: &mut PointEval,
+    ) -> EvalResult {
+        let c = self.complete(xi)?;
+        let nq = self.robot().nq();
+        let mut full = PointEval::for_phase(&self.full);
+        self.full.evaluate(t, &c.x, u, derivatives, &mut full)?;
+        e.f.copy_from_slice(&Self::reduce(&full.f, nq));
         let n = self.full.num_path_constraints();
-        let mut full = vec![0.0; n * nx];
-        self.full
-            .path_jacobian(&c.x, u, &mut full, &mut gu[..n * nu])?;
-        chain(&full, &c.jacobian, n, nx, &mut gx[..n * 6]);
+        e.g[..n].copy_from_slice(&full.g);
         if self.human_knees {
-            let r = DEPENDENT[1];
-            gx[n * 6..(n + 1) * 6].copy_from_slice(&c.jacobian[r * 6..(r + 1) * 6]);
-            gu[n * nu..(n + 1) * nu].iter_mut().for_each(|v| *v = 0.0);
+            e.g[n] = c.x[DEPENDENT[1]];
+        }
+        if derivatives {
+            self.reduce_dynamics_jacobian(&c, &full, &mut e.fx, &mut e.fu);
+            self.reduce_path_jacobian(&c, &full, &mut e.gx, &mut e.gu);
         }
         Ok(())
+    }
+    fn exact_jacobians(&self) -> bool {
+        true
     }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
         effort(u)

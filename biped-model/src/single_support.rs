@@ -123,6 +123,9 @@ impl Phase for SingleSupport<'_> {
         gu.iter_mut().for_each(|v| *v = 0.0);
         Ok(())
     }
+    fn exact_jacobians(&self) -> bool {
+        true
+    }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
         effort(u)
     }

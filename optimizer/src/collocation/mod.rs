@@ -19,7 +19,7 @@ pub mod verification;
 
 pub use interpolation::{PhaseTrajectory, Trajectory};
 pub use mesh_refinement::{refine_and_solve, RefinementOptions, RefinementReport};
-pub use ocp::{Boundary, Duration, Guess, Ocp, Phase, PhaseSpec, Scheme};
+pub use ocp::{Boundary, Duration, Guess, Ocp, Phase, PhaseSpec, PointEval, Scheme};
 pub use transcription::Transcription;
 
 /// A scheme's defects written as linear combinations over the points of one segment:

@@ -55,6 +55,66 @@ pub trait Phase {
             Ok(())
         });
     }
+    /// Whether `dynamics_jacobian` and `path_jacobian` are exact (overridden with analytic
+    /// derivatives). The transcription then builds the Hessian by forward differences of them
+    /// (w Jacobian evaluations per point instead of central differences' 2w); differencing
+    /// the default finite-difference Jacobians needs the central scheme.
+    fn exact_jacobians(&self) -> bool {
+        false
+    }
+    /// f, g and, with `derivatives`, their Jacobians at one point — what the transcription
+    /// asks for at every collocation point. The default calls the separate methods; a phase
+    /// whose dynamics and path constraints share work (one contact solve for both) overrides it.
+    fn evaluate(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        derivatives: bool,
+        e: &mut PointEval,
+    ) -> EvalResult {
+        self.dynamics(t, x, u, &mut e.f)?;
+        self.path(x, u, &mut e.g)?;
+        if derivatives {
+            self.dynamics_jacobian(t, x, u, &mut e.fx, &mut e.fu)?;
+            self.path_jacobian(x, u, &mut e.gx, &mut e.gu)?;
+        }
+        Ok(())
+    }
+}
+
+/// A phase's values at one point: f (nx), g (ng) and the row-major Jacobians ∂f/∂x, ∂f/∂u,
+/// ∂g/∂x, ∂g/∂u.
+#[derive(Debug, Clone)]
+pub struct PointEval {
+    pub f: Vec<f64>,
+    pub g: Vec<f64>,
+    pub fx: Vec<f64>,
+    pub fu: Vec<f64>,
+    pub gx: Vec<f64>,
+    pub gu: Vec<f64>,
+}
+
+impl PointEval {
+    pub fn new(nx: usize, nu: usize, ng: usize) -> Self {
+        Self {
+            f: vec![0.0; nx],
+            g: vec![0.0; ng],
+            fx: vec![0.0; nx * nx],
+            fu: vec![0.0; nx * nu],
+            gx: vec![0.0; ng * nx],
+            gu: vec![0.0; ng * nu],
+        }
+    }
+
+    /// Sized for `phase`.
+    pub fn for_phase(phase: &(impl Phase + ?Sized)) -> Self {
+        Self::new(
+            phase.num_states(),
+            phase.num_controls(),
+            phase.num_path_constraints(),
+        )
+    }
 }
 
 /// Central differences of a vector function of (x, u): rows × nx and rows × nu, row-major.

@@ -10,7 +10,7 @@
 //! plus the duration couplings, which follow exactly from h = T Δτ.
 
 use super::interpolation::{PhaseTrajectory, Trajectory};
-use super::ocp::{Endpoints, Ocp, Scheme};
+use super::ocp::{Endpoints, Ocp, PointEval, Scheme};
 use super::SchemeTable;
 use crate::nlp::{EvalError, EvalResult, Nlp};
 use std::cell::RefCell;
@@ -204,28 +204,22 @@ impl<'o, 'a> Transcription<'o, 'a> {
             let phase = self.ocp.phases[i].phase;
             let t_total = self.duration(i, x);
             let (nx, nu, ng) = (l.nx, l.nu, l.ng);
+            let mut e = PointEval::new(nx, nu, ng);
             for p in 0..l.points {
                 let v = l.point_var(p);
                 let (xs, us) = (&x[v..v + nx], &x[v + nx..v + nx + nu]);
                 let t = t_total * l.tau[p];
-                let mut f = vec![0.0; nx];
-                phase.dynamics(t, xs, us, &mut f)?;
-                check(&f, "dynamics", i, p)?;
-                let mut g = vec![0.0; ng];
-                phase.path(xs, us, &mut g)?;
-                check(&g, "path constraints", i, p)?;
+                phase.evaluate(t, xs, us, derivatives, &mut e)?;
+                check(&e.f, "dynamics", i, p)?;
+                check(&e.g, "path constraints", i, p)?;
                 let lv = phase.lagrange(xs, us);
                 check(&[lv], "running cost", i, p)?;
-                d.f[i].push(f);
-                d.g[i].push(g);
+                d.f[i].push(e.f.clone());
+                d.g[i].push(e.g.clone());
                 d.l[i].push(lv);
                 if derivatives {
-                    let (mut fx, mut fu) = (vec![0.0; nx * nx], vec![0.0; nx * nu]);
-                    phase.dynamics_jacobian(t, xs, us, &mut fx, &mut fu)?;
-                    check(&fx, "dynamics Jacobian", i, p)?;
-                    check(&fu, "dynamics Jacobian", i, p)?;
-                    let (mut gx, mut gu) = (vec![0.0; ng * nx], vec![0.0; ng * nu]);
-                    phase.path_jacobian(xs, us, &mut gx, &mut gu)?;
+                    check(&e.fx, "dynamics Jacobian", i, p)?;
+                    check(&e.fu, "dynamics Jacobian", i, p)?;
                     let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
                     phase.lagrange_gradient(xs, us, &mut lx, &mut lu);
                     let mut ft = vec![0.0; nx];
@@ -239,10 +233,10 @@ impl<'o, 'a> Transcription<'o, 'a> {
                             ft[r] = (fp[r] - fm[r]) / (2.0 * h);
                         }
                     }
-                    d.fx[i].push(fx);
-                    d.fu[i].push(fu);
-                    d.gx[i].push(gx);
-                    d.gu[i].push(gu);
+                    d.fx[i].push(e.fx.clone());
+                    d.fu[i].push(e.fu.clone());
+                    d.gx[i].push(e.gx.clone());
+                    d.gu[i].push(e.gu.clone());
                     d.lx[i].push(lx);
                     d.lu[i].push(lu);
                     d.ft[i].push(ft);
@@ -691,32 +685,21 @@ impl Nlp for Transcription<'_, '_> {
                 }
             }
             // ∇_(x,u) of μᵀf + νᵀg + σ w L at a point, from the exact first derivatives.
-            let grad = |xs: &[f64],
-                        us: &[f64],
-                        t: f64,
-                        mu: &[f64],
-                        nu_: &[f64],
-                        sw: f64|
-             -> Result<Vec<f64>, EvalError> {
-                let (mut fx, mut fu) = (vec![0.0; nx * nx], vec![0.0; nx * nu]);
-                phase.dynamics_jacobian(t, xs, us, &mut fx, &mut fu)?;
-                let (mut gx, mut gu) = (vec![0.0; ng * nx], vec![0.0; ng * nu]);
-                phase.path_jacobian(xs, us, &mut gx, &mut gu)?;
-                let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
+            let mut e = PointEval::new(nx, nu, ng);
+            let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
+            let mut grad = |xs: &[f64],
+                            us: &[f64],
+                            t: f64,
+                            weights: (&[f64], &[f64], f64),
+                            out: &mut [f64]|
+             -> EvalResult {
+                phase.evaluate(t, xs, us, true, &mut e)?;
                 phase.lagrange_gradient(xs, us, &mut lx, &mut lu);
-                let mut out = vec![0.0; w];
-                for c in 0..nx {
-                    out[c] = (0..nx).map(|r| mu[r] * fx[r * nx + c]).sum::<f64>()
-                        + (0..ng).map(|r| nu_[r] * gx[r * nx + c]).sum::<f64>()
-                        + sw * lx[c];
-                }
-                for c in 0..nu {
-                    out[nx + c] = (0..nx).map(|r| mu[r] * fu[r * nu + c]).sum::<f64>()
-                        + (0..ng).map(|r| nu_[r] * gu[r * nu + c]).sum::<f64>()
-                        + sw * lu[c];
-                }
-                Ok(out)
+                let jac = [&e.fx[..], &e.fu[..], &e.gx[..], &e.gu[..], &lx[..], &lu[..]];
+                weighted_gradient(jac, weights, out);
+                Ok(())
             };
+            let (mut gp, mut gm) = (vec![0.0; w], vec![0.0; w]);
             for p in 0..l.points {
                 let v = l.point_var(p);
                 let t = t_total * l.tau[p];
@@ -726,17 +709,36 @@ impl Nlp for Transcription<'_, '_> {
                     mu[p].iter().any(|m| *m != 0.0) || nu_p.iter().any(|m| *m != 0.0) || sw != 0.0;
                 let mut block = vec![0.0; w * w];
                 if active {
+                    // Exact Jacobians: forward differences from the point's own (already
+                    // evaluated), w evaluations instead of 2w, relative error ~1e-7 — far below
+                    // what the Newton steps need (the gait takes the same iterations either
+                    // way, in half the time). Finite-difference Jacobians: central differences.
+                    let forward = phase.exact_jacobians();
+                    if forward {
+                        let base = [
+                            &d.fx[i][p][..],
+                            &d.fu[i][p][..],
+                            &d.gx[i][p][..],
+                            &d.gu[i][p][..],
+                            &d.lx[i][p][..],
+                            &d.lu[i][p][..],
+                        ];
+                        weighted_gradient(base, (&mu[p], nu_p, sw), &mut gm);
+                    }
                     let mut z = x[v..v + w].to_vec();
                     for j in 0..w {
-                        let h = 1e-6 * z[j].abs().max(1.0);
+                        let h = if forward { 1e-7 } else { 1e-6 } * z[j].abs().max(1.0);
                         let z0 = z[j];
                         z[j] = z0 + h;
-                        let gp = grad(&z[..nx], &z[nx..], t, &mu[p], nu_p, sw)?;
-                        z[j] = z0 - h;
-                        let gm = grad(&z[..nx], &z[nx..], t, &mu[p], nu_p, sw)?;
+                        grad(&z[..nx], &z[nx..], t, (&mu[p], nu_p, sw), &mut gp)?;
+                        if !forward {
+                            z[j] = z0 - h;
+                            grad(&z[..nx], &z[nx..], t, (&mu[p], nu_p, sw), &mut gm)?;
+                        }
                         z[j] = z0;
+                        let span = if forward { h } else { 2.0 * h };
                         for r in 0..w {
-                            block[r * w + j] = (gp[r] - gm[r]) / (2.0 * h);
+                            block[r * w + j] = (gp[r] - gm[r]) / span;
                         }
                     }
                 }
@@ -896,5 +898,23 @@ impl Transcription<'_, '_> {
             }
         }
         Ok(hess)
+    }
+}
+
+/// ∇_(x,u) (μᵀf + νᵀg + σ L) from the Jacobians [f_x, f_u, g_x, g_u, L_x, L_u] of one point
+/// and the weights (μ, ν, σ).
+fn weighted_gradient(jac: [&[f64]; 6], weights: (&[f64], &[f64], f64), out: &mut [f64]) {
+    let [fx, fu, gx, gu, lx, lu] = jac;
+    let (mu, nu, sw) = weights;
+    let (nx, nuc, ng) = (lx.len(), lu.len(), nu.len());
+    for c in 0..nx {
+        out[c] = (0..nx).map(|r| mu[r] * fx[r * nx + c]).sum::<f64>()
+            + (0..ng).map(|r| nu[r] * gx[r * nx + c]).sum::<f64>()
+            + sw * lx[c];
+    }
+    for c in 0..nuc {
+        out[nx + c] = (0..nx).map(|r| mu[r] * fu[r * nuc + c]).sum::<f64>()
+            + (0..ng).map(|r| nu[r] * gu[r * nuc + c]).sum::<f64>()
+            + sw * lu[c];
     }
 }
