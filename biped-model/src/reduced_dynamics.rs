@@ -314,6 +314,10 @@ impl Phase for ReducedDoubleSupport<'_> {
     fn exact_jacobians(&self) -> bool {
         true
     }
+    /// q̈ and the contact forces are linear in τ.
+    fn controls_affine(&self) -> bool {
+        true
+    }
     fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
         effort(u)
     }

@@ -532,3 +532,93 @@ fn segments_agree_with_an_adaptive_integrator_and_errors_shrink() {
     assert!(errs[3] < 1e-7, "{errs:?}");
     assert!(p > 3.5, "one-segment errors {errs:?} shrink at order {p}");
 }
+
+/// A phase with exact Jacobians whose f and g are affine in u with state-dependent
+/// coefficients, and a running cost coupling x and u: the Hessian's forward-difference and
+/// affine-control shortcuts must still give the exact second derivatives.
+struct AffineInControls;
+impl Phase for AffineInControls {
+    fn num_states(&self) -> usize {
+        2
+    }
+    fn num_controls(&self) -> usize {
+        2
+    }
+    fn dynamics(&self, _: f64, x: &[f64], u: &[f64], xd: &mut [f64]) -> EvalResult {
+        xd[0] = x[1] + x[0].sin() * u[1];
+        xd[1] = u[0] * x[0].cos() - x[1].sin() + x[0] * x[1] * u[1];
+        Ok(())
+    }
+    fn dynamics_jacobian(
+        &self,
+        _: f64,
+        x: &[f64],
+        u: &[f64],
+        fx: &mut [f64],
+        fu: &mut [f64],
+    ) -> EvalResult {
+        fx.copy_from_slice(&[
+            x[0].cos() * u[1],
+            1.0,
+            -u[0] * x[0].sin() + x[1] * u[1],
+            -x[1].cos() + x[0] * u[1],
+        ]);
+        fu.copy_from_slice(&[0.0, x[0].sin(), x[0].cos(), x[0] * x[1]]);
+        Ok(())
+    }
+    fn num_path_constraints(&self) -> usize {
+        1
+    }
+    fn path_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower[0] = -10.0;
+        upper[0] = 10.0;
+    }
+    fn path(&self, x: &[f64], u: &[f64], g: &mut [f64]) -> EvalResult {
+        g[0] = x[0].sin() * u[0] + x[1] * x[1] - x[0] * u[1];
+        Ok(())
+    }
+    fn path_jacobian(&self, x: &[f64], u: &[f64], gx: &mut [f64], gu: &mut [f64]) -> EvalResult {
+        gx.copy_from_slice(&[x[0].cos() * u[0] - u[1], 2.0 * x[1]]);
+        gu.copy_from_slice(&[x[0].sin(), -x[0]]);
+        Ok(())
+    }
+    fn lagrange(&self, x: &[f64], u: &[f64]) -> f64 {
+        u[0] * u[0] + u[0] * u[1] * x[1] + 2.0 * u[1] * u[1] + x[0] * x[0] * x[1]
+    }
+    fn lagrange_gradient(&self, x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
+        dx.copy_from_slice(&[2.0 * x[0] * x[1], u[0] * u[1] + x[0] * x[0]]);
+        du.copy_from_slice(&[2.0 * u[0] + u[1] * x[1], u[0] * x[1] + 4.0 * u[1]]);
+    }
+    fn exact_jacobians(&self) -> bool {
+        true
+    }
+    fn controls_affine(&self) -> bool {
+        true
+    }
+}
+
+#[test]
+fn hessian_shortcuts_for_exact_affine_phases_match_finite_differences() {
+    let b = FnBoundary {
+        lower: vec![0.0],
+        upper: vec![0.0],
+        f: |e: &Endpoints, o: &mut [f64]| {
+            o[0] = e.final_state(0)[0] - e.initial_state(0)[1];
+            Ok(())
+        },
+    };
+    for scheme in [Scheme::HermiteSimpson, Scheme::Trapezoidal] {
+        let phases =
+            vec![PhaseSpec::new(&AffineInControls, 4, Duration::Fixed(1.3)).scheme(scheme)];
+        let ocp = Ocp::new(phases).boundary(&b);
+        let tr = Transcription::new(&ocp).unwrap();
+        let mut x = vec![0.0; tr.num_variables()];
+        tr.initial_point(&mut x);
+        for (k, v) in x.iter_mut().enumerate() {
+            *v += 0.5 * ((k * 5 % 13) as f64 / 13.0 - 0.4);
+        }
+        let report = check_derivatives(&tr, &x, &DerivativeCheckOptions::default()).unwrap();
+        assert!(report.passed(), "{scheme:?}: {report}");
+        assert!(report.entries_checked > 100, "{report}");
+    }
+}

@@ -62,6 +62,12 @@ pub trait Phase {
     fn exact_jacobians(&self) -> bool {
         false
     }
+    /// Whether f and g are affine in u (rigid-body dynamics are: accelerations and contact
+    /// forces are linear in the joint torques). The Hessian then differences only the states
+    /// of f and g (and the running cost along u).
+    fn controls_affine(&self) -> bool {
+        false
+    }
     /// f, g and, with `derivatives`, their Jacobians at one point — what the transcription
     /// asks for at every collocation point. The default calls the separate methods; a phase
     /// whose dynamics and path constraints share work (one contact solve for both) overrides it.

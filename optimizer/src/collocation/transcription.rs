@@ -726,7 +726,11 @@ impl Nlp for Transcription<'_, '_> {
                         weighted_gradient(base, (&mu[p], nu_p, sw), &mut gm);
                     }
                     let mut z = x[v..v + w].to_vec();
-                    for j in 0..w {
+                    // f and g affine in u: their u–u block is zero and the u rows of the x
+                    // columns hold the u–x block, so only L is differenced along u.
+                    let affine = phase.controls_affine();
+                    let columns = if affine { nx } else { w };
+                    for j in 0..columns {
                         let h = if forward { 1e-7 } else { 1e-6 } * z[j].abs().max(1.0);
                         let z0 = z[j];
                         z[j] = z0 + h;
@@ -739,6 +743,26 @@ impl Nlp for Transcription<'_, '_> {
                         let span = if forward { h } else { 2.0 * h };
                         for r in 0..w {
                             block[r * w + j] = (gp[r] - gm[r]) / span;
+                        }
+                    }
+                    if affine {
+                        let (xs, us) = (&z[..nx], &z[nx..]);
+                        let (mut lx0, mut lu0) = (vec![0.0; nx], vec![0.0; nu]);
+                        phase.lagrange_gradient(xs, us, &mut lx0, &mut lu0);
+                        let mut up = us.to_vec();
+                        for k in 0..nu {
+                            let h = 1e-6 * up[k].abs().max(1.0);
+                            up[k] += h;
+                            let (mut lxp, mut lup) = (vec![0.0; nx], vec![0.0; nu]);
+                            phase.lagrange_gradient(xs, &up, &mut lxp, &mut lup);
+                            up[k] = us[k];
+                            let j = nx + k;
+                            for r in 0..nx {
+                                block[r * w + j] = block[j * w + r];
+                            }
+                            for c in 0..nu {
+                                block[(nx + c) * w + j] = sw * (lup[c] - lu0[c]) / h;
+                            }
                         }
                     }
                 }
