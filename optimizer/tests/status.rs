@@ -4,7 +4,7 @@ mod common;
 
 use common::hyperdual::Hd;
 use common::{problem, Dense};
-use optimizer::{solve, EvalError, EvalResult, Nlp, SqpOptions, Status};
+use optimizer::{solve, Algorithm, EvalError, EvalResult, Nlp, SolveResult, SqpOptions, Status};
 use std::time::Duration;
 
 fn quiet() -> SqpOptions {
@@ -14,24 +14,45 @@ fn quiet() -> SqpOptions {
     }
 }
 
+/// The solve by each algorithm (SQP, interior point) with these options: every status must be
+/// reported by both.
+fn solve_all<P: Nlp>(p: &P, opts: &SqpOptions) -> Vec<(Algorithm, SolveResult)> {
+    [Algorithm::Sqp, Algorithm::InteriorPoint]
+        .into_iter()
+        .map(|algorithm| {
+            let o = SqpOptions {
+                algorithm,
+                ..opts.clone()
+            };
+            (algorithm, solve(p, &o))
+        })
+        .collect()
+}
+
 #[test]
 fn convex_infeasible_problem_is_reported_infeasible() {
     // Unit disc and the half-plane x + y ≥ 3 do not meet.
     let p = problem("disc", &[0.0, 0.0], f64::NAN, |x| x[0] + x[1])
         .cons(0, |x| vec![1.0 - x[0].sq() - x[1].sq(), x[0] + x[1] - 3.0]);
-    let r = solve(&p, &quiet());
-    assert_eq!(r.status, Status::Infeasible, "{}", r.message);
-    assert!(r.constraint_violation > 0.5, "{}", r.constraint_violation);
-    assert!(r.message.contains("infeasib"), "{}", r.message);
+    for (a, r) in solve_all(&p, &quiet()) {
+        assert_eq!(r.status, Status::Infeasible, "{a:?}: {}", r.message);
+        assert!(
+            r.constraint_violation > 0.5,
+            "{a:?}: {}",
+            r.constraint_violation
+        );
+        assert!(r.message.contains("infeasib"), "{a:?}: {}", r.message);
+    }
 }
 
 #[test]
 fn equality_without_real_solution_is_reported_infeasible() {
     // x² + 1 = 0: the violation is stationary at x = 0.
     let p = problem("x2p1", &[1.5], f64::NAN, |x| x[0]).cons(1, |x| vec![x[0].sq() + 1.0]);
-    let r = solve(&p, &quiet());
-    assert_eq!(r.status, Status::Infeasible, "{}", r.message);
-    assert!(r.x[0].abs() < 1e-3, "{:?}", r.x);
+    for (a, r) in solve_all(&p, &quiet()) {
+        assert_eq!(r.status, Status::Infeasible, "{a:?}: {}", r.message);
+        assert!(r.x[0].abs() < 1e-3, "{a:?}: {:?}", r.x);
+    }
 }
 
 #[test]
@@ -43,8 +64,15 @@ fn unbounded_problems_are_reported_unbounded() {
     })
     .cons(0, |x| vec![x[0] + x[1] - 1.0]);
     for p in [linear, concave] {
-        let r = solve(&p, &quiet());
-        assert_eq!(r.status, Status::Unbounded, "{}: {}", p.name, r.message);
+        for (a, r) in solve_all(&p, &quiet()) {
+            assert_eq!(
+                r.status,
+                Status::Unbounded,
+                "{a:?} {}: {}",
+                p.name,
+                r.message
+            );
+        }
     }
 }
 
@@ -109,25 +137,27 @@ impl Nlp for PartialDomain {
 #[test]
 fn failing_callbacks_cut_the_step_back() {
     for nan in [true, false] {
-        let r = solve(&PartialDomain { nan, x0: 0.1 }, &quiet());
-        assert_eq!(r.status, Status::Solved, "{}", r.message);
-        assert!(
-            (r.x[0] - 1.0).abs() < 1e-6 && (r.objective + 0.75).abs() < 1e-12,
-            "{:?}",
-            r.x
-        );
+        for (a, r) in solve_all(&PartialDomain { nan, x0: 0.1 }, &quiet()) {
+            assert_eq!(r.status, Status::Solved, "{a:?}: {}", r.message);
+            assert!(
+                (r.x[0] - 1.0).abs() < 1e-6 && (r.objective + 0.75).abs() < 1e-12,
+                "{a:?}: {:?}",
+                r.x
+            );
+        }
     }
 }
 
 #[test]
 fn failing_callback_at_the_start_is_an_evaluation_error() {
-    let r = solve(&PartialDomain { nan: true, x0: 2.0 }, &quiet());
-    assert_eq!(r.status, Status::EvaluationError);
-    assert!(
-        r.message.contains("starting point") && r.message.contains("NaN"),
-        "{}",
-        r.message
-    );
+    for (a, r) in solve_all(&PartialDomain { nan: true, x0: 2.0 }, &quiet()) {
+        assert_eq!(r.status, Status::EvaluationError, "{a:?}");
+        assert!(
+            r.message.contains("starting point") && r.message.contains("NaN"),
+            "{a:?}: {}",
+            r.message
+        );
+    }
 }
 
 fn hs071() -> Dense {
@@ -139,23 +169,21 @@ fn hs071() -> Dense {
 
 #[test]
 fn iteration_and_time_limits() {
-    let r = solve(
-        &hs071(),
-        &SqpOptions {
-            max_iter: 2,
-            ..quiet()
-        },
-    );
-    assert_eq!(r.status, Status::MaxIterations);
-    assert_eq!(r.iterations, 2);
-    let r = solve(
-        &hs071(),
-        &SqpOptions {
-            max_time: Duration::ZERO,
-            ..quiet()
-        },
-    );
-    assert_eq!(r.status, Status::Timeout);
+    let limited = SqpOptions {
+        max_iter: 2,
+        ..quiet()
+    };
+    for (a, r) in solve_all(&hs071(), &limited) {
+        assert_eq!(r.status, Status::MaxIterations, "{a:?}");
+        assert_eq!(r.iterations, 2, "{a:?}");
+    }
+    let timed = SqpOptions {
+        max_time: Duration::ZERO,
+        ..quiet()
+    };
+    for (a, r) in solve_all(&hs071(), &timed) {
+        assert_eq!(r.status, Status::Timeout, "{a:?}");
+    }
 }
 
 #[test]
@@ -163,23 +191,25 @@ fn hs071_multipliers_and_kkt() {
     // IPOPT's documented hs071 solution: x* = (1, 4.74299963, 3.82114998, 1.37940829),
     // constraint multipliers of magnitude 0.55229366 (product row) and 0.16146856 (sphere
     // row), bound multiplier z_L(x₁) = 1.08787122.
-    let r = solve(&hs071(), &quiet());
-    assert_eq!(r.status, Status::Solved);
-    let xs = [1.0, 4.74299963, 3.82114998, 1.37940829];
-    for (x, x_star) in r.x.iter().zip(xs) {
-        assert!((x - x_star).abs() < 1e-6, "{:?}", r.x);
+    for (a, r) in solve_all(&hs071(), &quiet()) {
+        assert_eq!(r.status, Status::Solved, "{a:?}");
+        let xs = [1.0, 4.74299963, 3.82114998, 1.37940829];
+        for (x, x_star) in r.x.iter().zip(xs) {
+            assert!((x - x_star).abs() < 1e-6, "{a:?}: {:?}", r.x);
+        }
+        // Our rows are [Σx² − 40 = 0, x₁x₂x₃x₄ − 25 ≥ 0]; an active lower side has y ≤ 0.
+        assert!((r.y[0] - 0.16146856).abs() < 1e-6, "{a:?}: {:?}", r.y);
+        assert!((r.y[1] + 0.55229366).abs() < 1e-6, "{a:?}: {:?}", r.y);
+        assert!((r.z[0] - 1.08787122).abs() < 1e-6, "{a:?}: {:?}", r.z);
+        assert!(r.timings.total >= r.timings.evaluation + r.timings.linear_algebra);
     }
-    // Our rows are [Σx² − 40 = 0, x₁x₂x₃x₄ − 25 ≥ 0]; an active lower side has y ≤ 0.
-    assert!((r.y[0] - 0.16146856).abs() < 1e-6, "{:?}", r.y);
-    assert!((r.y[1] + 0.55229366).abs() < 1e-6, "{:?}", r.y);
-    assert!((r.z[0] - 1.08787122).abs() < 1e-6, "{:?}", r.z);
-    assert!(r.timings.total >= r.timings.evaluation + r.timings.linear_algebra);
 }
 
 #[test]
 fn degenerate_start_outside_bounds_is_projected() {
     let p = problem("proj", &[5.0], 0.0, |x: &[Hd]| (x[0] - 0.5).sq()).bounds(&[0.0], &[1.0]);
-    let r = solve(&p, &quiet());
-    assert_eq!(r.status, Status::Solved);
-    assert!((r.x[0] - 0.5).abs() < 1e-8);
+    for (a, r) in solve_all(&p, &quiet()) {
+        assert_eq!(r.status, Status::Solved, "{a:?}");
+        assert!((r.x[0] - 0.5).abs() < 1e-8, "{a:?}");
+    }
 }
