@@ -25,8 +25,8 @@ use crate::qp_interior_point::inf_norm;
 use crate::restoration::{self, Target};
 use crate::scaling::Scaled;
 use crate::sqp::{
-    eval_point, kkt_errors, least_squares_multipliers, IterationInfo, Run, SolveResult, SqpOptions,
-    Status,
+    bfgs_update, eval_point, kkt_errors, least_squares_multipliers, print_header, termination,
+    IterationInfo, Run, SolveResult, SqpOptions, Status,
 };
 use std::time::Instant;
 
@@ -286,7 +286,16 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         it.p[..n].copy_from_slice(&p[..n]);
     }
     if opts.print_level >= 2 {
-        print_header(n, m, jac_structure.len(), hess_structure.len(), exact, &sp);
+        print_header(
+            "Interior point (filter line search, faer LDLᵀ)",
+            n,
+            m,
+            jac_structure.len(),
+            hess_structure.len(),
+            exact,
+            &sp,
+            "iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls",
+        );
     }
 
     let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
@@ -379,39 +388,21 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 )
             };
         }
-        if err.inf_pr <= opts.tol_primal
-            && err.inf_du <= opts.tol_dual
-            && err.compl <= opts.tol_dual
-        {
-            return done!(Status::Solved, String::new());
-        }
-        if err.inf_pr <= opts.acceptable_primal
-            && err.inf_du <= opts.acceptable_dual
-            && err.compl <= opts.acceptable_dual
-        {
-            acceptable_count += 1;
-            if acceptable_count >= opts.acceptable_iter {
-                return done!(Status::Acceptable, String::new());
-            }
-        } else {
-            acceptable_count = 0;
-        }
-        if inf_norm(x) > opts.unbounded_objective
-            || (err.inf_pr <= opts.acceptable_primal
-                && f / sp.obj_scale < -opts.unbounded_objective)
-        {
-            return done!(Status::Unbounded, format!("‖x‖∞ = {:.3e}", inf_norm(x)));
-        }
         if opts.print_level >= 5 {
             for (name, v) in crate::sqp::worst_violations(nlp, &it.p[..n], 4) {
                 println!("        violated: {name} by {v:.3e}");
             }
         }
-        if iter >= opts.max_iter {
-            return done!(Status::MaxIterations, String::new());
-        }
-        if start.elapsed() > opts.max_time {
-            return done!(Status::Timeout, String::new());
+        if let Some((status, msg)) = termination(
+            &err,
+            opts,
+            &mut acceptable_count,
+            f / sp.obj_scale,
+            x,
+            iter,
+            start,
+        ) {
+            return done!(status, msg);
         }
         // Fiacco–McCormick: a new barrier problem once this one is solved to κ_ε μ (eq. 7).
         let mut e_mu = e_mu;
@@ -671,14 +662,8 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         }
         let y_new: Vec<f64> = (0..m).map(|i| it.y[i] + dy_taken[i]).collect();
         if let Some(b) = bfgs.as_mut() {
-            let s: Vec<f64> = (0..n).map(|j| p_new[j] - it.p[j]).collect();
-            let (mut jty_new, mut jty_old) = (vec![0.0; n], vec![0.0; n]);
-            kkt.jac_t_mul(&jac_new, &y_new, &mut jty_new);
-            kkt.jac_t_mul(&jac, &y_new, &mut jty_old);
-            let yl: Vec<f64> = (0..n)
-                .map(|j| g_new[j] - g[j] + jty_new[j] - jty_old[j])
-                .collect();
-            b.update(&s, &yl);
+            let (x_old, x_new) = (&it.p[..n], &p_new[..n]);
+            bfgs_update(b, &kkt, x_old, x_new, &g, &g_new, &jac, &jac_new, &y_new);
         }
         let step = (0..n).fold(0.0f64, |a, j| a.max((p_new[j] - it.p[j]).abs()));
         it.p = p_new;
@@ -875,27 +860,6 @@ struct LogLine {
     ls: usize,
     flag: char,
     restoration: bool,
-}
-
-fn print_header<P: Nlp + ?Sized>(
-    n: usize,
-    m: usize,
-    nnz_jac: usize,
-    nnz_hess: usize,
-    exact: bool,
-    sp: &Scaled<P>,
-) {
-    println!(
-        "Interior point (filter line search, faer LDLᵀ): {n} variables, {m} constraints, \
-         {nnz_jac} Jacobian and {nnz_hess} Hessian non-zeros, {} Hessian",
-        if exact { "exact" } else { "damped-BFGS" }
-    );
-    let smin = sp.row_scale.iter().cloned().fold(1.0, f64::min);
-    println!(
-        "scaling: objective {:.2e}, smallest constraint row {smin:.2e}",
-        sp.obj_scale
-    );
-    println!("iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls");
 }
 
 fn print_iteration(iter: usize, f: f64, inf_pr: f64, inf_du: f64, mu: f64, l: LogLine) {

@@ -257,7 +257,16 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     }
     sp.scaled_row_bounds(&mut cl, &mut cu);
     if opts.print_level >= 2 {
-        print_header(n, m, jac_structure.len(), hess_structure.len(), exact, &sp);
+        print_header(
+            "SQP (elastic interior-point QP, faer LDLᵀ)",
+            n,
+            m,
+            jac_structure.len(),
+            hess_structure.len(),
+            exact,
+            &sp,
+            "iter    objective    inf_pr   inf_du   ||d||   lg(rg)  alpha    ls  qp",
+        );
     }
 
     let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
@@ -315,42 +324,16 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 $run.result(&sp, &kkt, $status, $msg, x.clone(), f, &y, &z, &err, iter)
             };
         }
-        if err.inf_pr <= opts.tol_primal
-            && err.inf_du <= opts.tol_dual
-            && err.compl <= opts.tol_dual
-        {
-            return done!(Status::Solved, String::new(), &run);
-        }
-        if err.inf_pr <= opts.acceptable_primal
-            && err.inf_du <= opts.acceptable_dual
-            && err.compl <= opts.acceptable_dual
-        {
-            acceptable_count += 1;
-            if acceptable_count >= opts.acceptable_iter {
-                return done!(Status::Acceptable, String::new(), &run);
-            }
-        } else {
-            acceptable_count = 0;
-        }
-        let fu = f / sp.obj_scale;
-        if err.inf_pr <= opts.acceptable_primal.max(opts.tol_primal)
-            && fu < -opts.unbounded_objective
-            || inf_norm(&x) > opts.unbounded_objective
-        {
-            return done!(
-                Status::Unbounded,
-                format!(
-                    "objective {fu:.3e} at a feasible point, ‖x‖∞ = {:.3e}",
-                    inf_norm(&x)
-                ),
-                &run,
-            );
-        }
-        if iter >= opts.max_iter {
-            return done!(Status::MaxIterations, String::new(), &run);
-        }
-        if start.elapsed() > opts.max_time {
-            return done!(Status::Timeout, String::new(), &run);
+        if let Some((status, msg)) = termination(
+            &err,
+            opts,
+            &mut acceptable_count,
+            f / sp.obj_scale,
+            &x,
+            iter,
+            start,
+        ) {
+            return done!(status, msg, &run);
         }
 
         // Hessian of the Lagrangian at (x, y).
@@ -742,14 +725,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         y.clone_from(&sol.y);
         z.clone_from(&sol.z);
         if let Some(b) = bfgs.as_mut() {
-            let s: Vec<f64> = (0..n).map(|j| x_new[j] - x[j]).collect();
-            let (mut jty_new, mut jty_old) = (vec![0.0; n], vec![0.0; n]);
-            kkt.jac_t_mul(&jac_new, &y, &mut jty_new);
-            kkt.jac_t_mul(&jac, &y, &mut jty_old);
-            let yl: Vec<f64> = (0..n)
-                .map(|j| g_new[j] - g[j] + jty_new[j] - jty_old[j])
-                .collect();
-            b.update(&s, &yl);
+            bfgs_update(b, &kkt, &x, &x_new, &g, &g_new, &jac, &jac_new, &y);
         }
         let step_norm = (0..n).fold(0.0f64, |a, j| a.max((x_new[j] - x[j]).abs()));
         // A step below round-off makes no progress: stop rather than loop.
@@ -913,6 +889,73 @@ pub(crate) fn eval_point<P: Nlp + ?Sized>(
     sp.constraints(x, c)?;
     sp.jacobian(x, jac)?;
     Ok(f)
+}
+
+/// The tests every iteration of either algorithm starts with: converged, acceptable for
+/// `acceptable_iter` iterations running, unbounded, or out of iterations or time.
+pub(crate) fn termination(
+    err: &KktErrors,
+    opts: &SqpOptions,
+    acceptable_count: &mut usize,
+    f: f64,
+    x: &[f64],
+    iter: usize,
+    start: Instant,
+) -> Option<(Status, String)> {
+    if err.inf_pr <= opts.tol_primal && err.inf_du <= opts.tol_dual && err.compl <= opts.tol_dual {
+        return Some((Status::Solved, String::new()));
+    }
+    if err.inf_pr <= opts.acceptable_primal
+        && err.inf_du <= opts.acceptable_dual
+        && err.compl <= opts.acceptable_dual
+    {
+        *acceptable_count += 1;
+        if *acceptable_count >= opts.acceptable_iter {
+            return Some((Status::Acceptable, String::new()));
+        }
+    } else {
+        *acceptable_count = 0;
+    }
+    if err.inf_pr <= opts.acceptable_primal.max(opts.tol_primal) && f < -opts.unbounded_objective
+        || inf_norm(x) > opts.unbounded_objective
+    {
+        let msg = format!(
+            "objective {f:.3e} at a feasible point, ‖x‖∞ = {:.3e}",
+            inf_norm(x)
+        );
+        return Some((Status::Unbounded, msg));
+    }
+    if iter >= opts.max_iter {
+        return Some((Status::MaxIterations, String::new()));
+    }
+    if start.elapsed() > opts.max_time {
+        return Some((Status::Timeout, String::new()));
+    }
+    None
+}
+
+/// Damped BFGS update with the step x_new − x and the change of ∇L = ∇f + Jᵀy at the new y.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn bfgs_update(
+    b: &mut BlockBfgs,
+    kkt: &KktSystem,
+    x: &[f64],
+    x_new: &[f64],
+    g: &[f64],
+    g_new: &[f64],
+    jac: &[f64],
+    jac_new: &[f64],
+    y: &[f64],
+) {
+    let n = x.len();
+    let s: Vec<f64> = (0..n).map(|j| x_new[j] - x[j]).collect();
+    let (mut jty_new, mut jty_old) = (vec![0.0; n], vec![0.0; n]);
+    kkt.jac_t_mul(jac_new, y, &mut jty_new);
+    kkt.jac_t_mul(jac, y, &mut jty_old);
+    let yl: Vec<f64> = (0..n)
+        .map(|j| g_new[j] - g[j] + jty_new[j] - jty_old[j])
+        .collect();
+    b.update(&s, &yl);
 }
 
 /// y = argmin ‖g + Aᵀy‖ from [I Aᵀ; A −εI] [w; y] = [−g; 0], with the multipliers of inequality
@@ -1086,16 +1129,21 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn print_header<P: Nlp + ?Sized>(
+/// The first lines of either algorithm's log: the problem's size, the Hessian, the scaling and
+/// the column titles.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn print_header<P: Nlp + ?Sized>(
+    algorithm: &str,
     n: usize,
     m: usize,
     nnz_jac: usize,
     nnz_hess: usize,
     exact: bool,
     sp: &Scaled<P>,
+    columns: &str,
 ) {
     println!(
-        "SQP (elastic interior-point QP, faer LDLᵀ): {n} variables, {m} constraints, \
+        "{algorithm}: {n} variables, {m} constraints, \
          {nnz_jac} Jacobian and {nnz_hess} Hessian non-zeros, {} Hessian",
         if exact { "exact" } else { "damped-BFGS" }
     );
@@ -1104,7 +1152,7 @@ fn print_header<P: Nlp + ?Sized>(
         "scaling: objective {:.2e}, smallest constraint row {smin:.2e}",
         sp.obj_scale
     );
-    println!("iter    objective    inf_pr   inf_du   ||d||   lg(rg)  alpha    ls  qp");
+    println!("{columns}");
 }
 
 fn print_iteration(
