@@ -17,16 +17,14 @@
 //! the filter (`filter.rs`) judges (θ, φ_μ) with second-order corrections (§2.4); a line
 //! search that fails hands over to the SQP's feasibility restoration (`restoration.rs`).
 
-use crate::bfgs::BlockBfgs;
 use crate::filter::{Acceptance, Filter};
 use crate::kkt::KktSystem;
 use crate::nlp::Nlp;
 use crate::qp_interior_point::inf_norm;
 use crate::restoration::{self, Target};
-use crate::scaling::Scaled;
 use crate::sqp::{
-    bfgs_update, eval_point, kkt_errors, least_squares_multipliers, print_header, termination,
-    IterationInfo, Run, SolveResult, SqpOptions, Status,
+    bfgs_update, eval_point, kkt_errors, least_squares_multipliers, set_up, termination,
+    IterationInfo, Setup, SolveResult, SqpOptions, Status,
 };
 use std::time::Instant;
 
@@ -205,31 +203,27 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     observer: &mut dyn FnMut(&IterationInfo),
 ) -> SolveResult {
     let start = Instant::now();
-    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
-    let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
-    nlp.variable_bounds(&mut xl, &mut xu);
-    let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
-    nlp.constraint_bounds(&mut cl, &mut cu);
-    let mut x = vec![0.0; n];
-    nlp.initial_point(&mut x);
-
-    let jac_structure = nlp.jacobian_structure();
-    let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
-    let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
-    let mut bfgs = (!exact).then(|| BlockBfgs::new(n, nlp.hessian_blocks()));
-    let hess_structure = match &bfgs {
-        Some(b) => b.structure(),
-        None => nlp.hessian_structure().unwrap(),
+    let header = (
+        "Interior point (filter line search, faer LDLᵀ)",
+        "iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls",
+    );
+    let (setup, mut run) = match set_up(nlp, opts, start, header) {
+        Ok(s) => s,
+        Err(failure) => return *failure,
     };
-    let mut sp = Scaled::new(nlp, jac_rows);
-    let mut run = Run::new(n, m, opts, start);
-    for j in 0..n {
-        x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
-    }
-    if let Err(e) = sp.choose_scales(&x, opts.scaling) {
-        return run.failure(&sp, x, Status::EvaluationError, e);
-    }
-    sp.scaled_row_bounds(&mut cl, &mut cu);
+    let Setup {
+        n,
+        m,
+        xl,
+        xu,
+        cl,
+        cu,
+        x,
+        jac_structure,
+        hess_structure,
+        mut bfgs,
+        mut sp,
+    } = setup;
     let rows: Vec<Row> = (0..m)
         .map(|i| {
             if cl[i] == cu[i] {
@@ -284,18 +278,6 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let mut p = it.p.clone();
         it.b.push_inside(&mut p);
         it.p[..n].copy_from_slice(&p[..n]);
-    }
-    if opts.print_level >= 2 {
-        print_header(
-            "Interior point (filter line search, faer LDLᵀ)",
-            n,
-            m,
-            jac_structure.len(),
-            hess_structure.len(),
-            exact,
-            &sp,
-            "iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls",
-        );
     }
 
     let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);

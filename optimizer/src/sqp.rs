@@ -217,57 +217,27 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         return crate::interior_point::solve_with_observer(nlp, opts, observer);
     }
     let start = Instant::now();
-    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
-    let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
-    nlp.variable_bounds(&mut xl, &mut xu);
-    let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
-    nlp.constraint_bounds(&mut cl, &mut cu);
-    let mut x = vec![0.0; n];
-    nlp.initial_point(&mut x);
-    for j in 0..n {
-        x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
-    }
-
-    if opts.derivative_test {
-        let check = DerivativeCheckOptions {
-            second_order: opts.exact_hessian,
-            ..Default::default()
-        };
-        match check_derivatives(nlp, &x, &check) {
-            Ok(report) => println!("{report}"),
-            Err(e) => println!("Derivative checker: {e}"),
-        }
-    }
-    let jac_structure = nlp.jacobian_structure();
-    let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
-    let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
-    let mut bfgs = if exact {
-        None
-    } else {
-        Some(BlockBfgs::new(n, nlp.hessian_blocks()))
+    let header = (
+        "SQP (elastic interior-point QP, faer LDLᵀ)",
+        "iter    objective    inf_pr   inf_du   ||d||   lg(rg)  alpha    ls  qp",
+    );
+    let (setup, mut run) = match set_up(nlp, opts, start, header) {
+        Ok(s) => s,
+        Err(failure) => return *failure,
     };
-    let hess_structure = match &bfgs {
-        Some(b) => b.structure(),
-        None => nlp.hessian_structure().unwrap(),
-    };
-    let mut sp = Scaled::new(nlp, jac_rows);
-    let mut run = Run::new(n, m, opts, start);
-    if let Err(e) = sp.choose_scales(&x, opts.scaling) {
-        return run.failure(&sp, x, Status::EvaluationError, e);
-    }
-    sp.scaled_row_bounds(&mut cl, &mut cu);
-    if opts.print_level >= 2 {
-        print_header(
-            "SQP (elastic interior-point QP, faer LDLᵀ)",
-            n,
-            m,
-            jac_structure.len(),
-            hess_structure.len(),
-            exact,
-            &sp,
-            "iter    objective    inf_pr   inf_du   ||d||   lg(rg)  alpha    ls  qp",
-        );
-    }
+    let Setup {
+        n,
+        m,
+        xl,
+        xu,
+        cl,
+        cu,
+        mut x,
+        jac_structure,
+        hess_structure,
+        mut bfgs,
+        mut sp,
+    } = setup;
 
     let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
     let nh = hess_structure.len();
@@ -889,6 +859,95 @@ pub(crate) fn eval_point<P: Nlp + ?Sized>(
     sp.constraints(x, c)?;
     sp.jacobian(x, jac)?;
     Ok(f)
+}
+
+/// What both algorithms start from: bounds (row bounds scaled), the starting point projected
+/// into the bounds, the derivative structures, the quasi-Newton approximation when there is no
+/// exact Hessian, and the scaled problem.
+pub(crate) struct Setup<'a, P: Nlp + ?Sized> {
+    pub n: usize,
+    pub m: usize,
+    pub xl: Vec<f64>,
+    pub xu: Vec<f64>,
+    pub cl: Vec<f64>,
+    pub cu: Vec<f64>,
+    pub x: Vec<f64>,
+    pub jac_structure: Vec<(usize, usize)>,
+    pub hess_structure: Vec<(usize, usize)>,
+    pub bfgs: Option<BlockBfgs>,
+    pub sp: Scaled<'a, P>,
+}
+
+/// Reads the problem, runs the derivative test if asked, chooses the scaling and prints the
+/// log's header (algorithm name, column titles); a failing callback at the start is the
+/// returned result.
+pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
+    nlp: &'a P,
+    opts: &'o SqpOptions,
+    start: Instant,
+    header: (&str, &str),
+) -> Result<(Setup<'a, P>, Run<'o>), Box<SolveResult>> {
+    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+    let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+    nlp.variable_bounds(&mut xl, &mut xu);
+    let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
+    nlp.constraint_bounds(&mut cl, &mut cu);
+    let mut x = vec![0.0; n];
+    nlp.initial_point(&mut x);
+    for j in 0..n {
+        x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
+    }
+    if opts.derivative_test {
+        let check = DerivativeCheckOptions {
+            second_order: opts.exact_hessian,
+            ..Default::default()
+        };
+        match check_derivatives(nlp, &x, &check) {
+            Ok(report) => println!("{report}"),
+            Err(e) => println!("Derivative checker: {e}"),
+        }
+    }
+    let jac_structure = nlp.jacobian_structure();
+    let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
+    let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
+    let bfgs = (!exact).then(|| BlockBfgs::new(n, nlp.hessian_blocks()));
+    let hess_structure = match &bfgs {
+        Some(b) => b.structure(),
+        None => nlp.hessian_structure().unwrap(),
+    };
+    let mut sp = Scaled::new(nlp, jac_rows);
+    let run = Run::new(n, m, opts, start);
+    if let Err(e) = sp.choose_scales(&x, opts.scaling) {
+        return Err(Box::new(run.failure(&sp, x, Status::EvaluationError, e)));
+    }
+    sp.scaled_row_bounds(&mut cl, &mut cu);
+    if opts.print_level >= 2 {
+        let (algorithm, columns) = header;
+        print_header(
+            algorithm,
+            n,
+            m,
+            jac_structure.len(),
+            hess_structure.len(),
+            exact,
+            &sp,
+            columns,
+        );
+    }
+    let setup = Setup {
+        n,
+        m,
+        xl,
+        xu,
+        cl,
+        cu,
+        x,
+        jac_structure,
+        hess_structure,
+        bfgs,
+        sp,
+    };
+    Ok((setup, run))
 }
 
 /// The tests every iteration of either algorithm starts with: converged, acceptable for
