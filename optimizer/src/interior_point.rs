@@ -235,31 +235,20 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             }
         })
         .collect();
+    // Slack bounds: the row's for a slack row; none for the others (their s is not used).
+    let slack = |i: usize, bound: f64, none: f64| if rows[i] == Row::Slack { bound } else { none };
     let mut it = Iterate {
-        p: vec![0.0; n + m],
+        p: x.iter()
+            .copied()
+            .chain(std::iter::repeat_n(0.0, m))
+            .collect(),
         y: vec![0.0; m],
         b: Bounded {
-            lo: xl
-                .iter()
-                .copied()
-                .chain((0..m).map(|i| {
-                    if rows[i] == Row::Slack {
-                        cl[i]
-                    } else {
-                        f64::NEG_INFINITY
-                    }
-                }))
+            lo: (xl.iter().copied())
+                .chain((0..m).map(|i| slack(i, cl[i], f64::NEG_INFINITY)))
                 .collect(),
-            hi: xu
-                .iter()
-                .copied()
-                .chain((0..m).map(|i| {
-                    if rows[i] == Row::Slack {
-                        cu[i]
-                    } else {
-                        f64::INFINITY
-                    }
-                }))
+            hi: (xu.iter().copied())
+                .chain((0..m).map(|i| slack(i, cu[i], f64::INFINITY)))
                 .collect(),
             zl: vec![0.0; n + m],
             zu: vec![0.0; n + m],
@@ -273,12 +262,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         it.b.lo[k] -= relax * it.b.lo[k].abs().max(1.0);
         it.b.hi[k] += relax * it.b.hi[k].abs().max(1.0);
     }
-    it.p[..n].copy_from_slice(&x);
-    {
-        let mut p = it.p.clone();
-        it.b.push_inside(&mut p);
-        it.p[..n].copy_from_slice(&p[..n]);
-    }
+    it.b.push_inside(&mut it.p);
 
     let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
     let nj = sp.jac_rows.len();
@@ -288,14 +272,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         Ok(f) => f,
         Err(e) => return run.failure(&sp, it.p[..n].to_vec(), Status::EvaluationError, e),
     };
+    // Slacks start at the rows' values, pushed inside their bounds.
     for i in 0..m {
-        it.p[n + i] = if rows[i] == Row::Slack { c[i] } else { 0.0 };
+        it.p[n + i] = slack(i, c[i], 0.0);
     }
-    {
-        let mut ps = it.p.clone();
-        it.b.push_inside(&mut ps);
-        it.p[n..].copy_from_slice(&ps[n..]);
-    }
+    it.b.push_inside(&mut it.p);
     for k in 0..n + m {
         if it.b.has_lo(k) {
             it.b.zl[k] = 1.0;
@@ -594,22 +575,17 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     return done!(Status::EvaluationError, e.to_string())
                 }
             }
-            let mut p = xr.clone();
-            p.extend_from_slice(&it.p[n..]);
-            it.b.push_inside(&mut p);
-            it.p[..n].copy_from_slice(&p[..n]);
+            // Back inside the bounds, slacks at the rows' values, multipliers afresh.
+            it.p[..n].copy_from_slice(&xr);
+            it.b.push_inside(&mut it.p);
             f = match eval_point(&mut sp, &it.p[..n], &mut g, &mut c, &mut jac) {
                 Ok(f) => f,
                 Err(e) => return done!(Status::EvaluationError, e.to_string()),
             };
             for i in 0..m {
-                if rows[i] == Row::Slack {
-                    it.p[n + i] = c[i];
-                }
+                it.p[n + i] = slack(i, c[i], 0.0);
             }
-            let mut p = it.p.clone();
-            it.b.push_inside(&mut p);
-            it.p = p;
+            it.b.push_inside(&mut it.p);
             it.b.reset_multipliers(&it.p, mu, 1e3);
             it.y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
             if inf_norm(&it.y) > opts.multiplier_init_max {
