@@ -306,7 +306,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     };
     let theta0 = theta(&c, &it.p);
     let mut filter = Filter::new(theta0);
-    let mut delta_w_last = 0.0;
+    let mut regularisation = Regularisation::default();
     let mut acceptable_count = 0;
     let mut iter = 0usize;
     let mut last = LogLine::default();
@@ -398,7 +398,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             &sigma_s,
             &rows,
             mu,
-            &mut delta_w_last,
+            &mut regularisation,
         ) else {
             return done!(
                 Status::EvaluationError,
@@ -655,9 +655,21 @@ struct Accepted {
     alpha: f64,
 }
 
+/// What the inertia correction remembers between iterations.
+#[derive(Clone, Copy, Default)]
+struct Regularisation {
+    /// The last δ_w > 0 that gave the right inertia.
+    delta_w_last: f64,
+    /// A zero pivot was met: the equality rows keep δ_c from then on. faer's LDLᵀ pivots
+    /// statically (AMD order), so with δ_c = 0 an equality row eliminated before its
+    /// variables is an exact zero pivot — every iteration would pay a failed factorisation.
+    delta_c_on: bool,
+}
+
 /// Assembles and factorises K with IPOPT's inertia correction: δ_w = 0 first, then from a third
 /// of the last δ_w that worked (1e-4 the first time) by factors of 8 (100 the first time);
-/// δ_c = 10⁻⁸ μ^¼ on the equality rows once a zero pivot shows a rank-deficient Jacobian.
+/// δ_c = 10⁻⁸ μ^¼ on the equality rows once a zero pivot shows a rank-deficient Jacobian
+/// (or a static pivot order that needs it).
 #[allow(clippy::too_many_arguments)]
 fn factorize_with_inertia_correction(
     kkt: &mut KktSystem,
@@ -667,10 +679,11 @@ fn factorize_with_inertia_correction(
     sigma_s: &[f64],
     rows: &[Row],
     mu: f64,
-    delta_w_last: &mut f64,
+    reg: &mut Regularisation,
 ) -> Option<(f64, f64)> {
     let mut delta_w = 0.0;
-    let mut delta_c = 0.0;
+    let delta_c_value = 1e-8 * mu.powf(0.25);
+    let mut delta_c = if reg.delta_c_on { delta_c_value } else { 0.0 };
     loop {
         let d_rows: Vec<f64> = rows
             .iter()
@@ -685,21 +698,23 @@ fn factorize_with_inertia_correction(
         let inertia = kkt.factorize();
         if kkt.has_correct_inertia(inertia) {
             if delta_w > 0.0 {
-                *delta_w_last = delta_w;
+                reg.delta_w_last = delta_w;
             }
             return Some((delta_w, delta_c));
         }
         if inertia.is_none() && delta_c == 0.0 {
-            delta_c = 1e-8 * mu.powf(0.25);
+            delta_c = delta_c_value;
+            reg.delta_c_on = true;
             continue;
         }
+        let last = reg.delta_w_last;
         delta_w = if delta_w == 0.0 {
-            if *delta_w_last == 0.0 {
+            if last == 0.0 {
                 1e-4
             } else {
-                (*delta_w_last / 3.0).max(1e-20)
+                (last / 3.0).max(1e-20)
             }
-        } else if *delta_w_last == 0.0 {
+        } else if last == 0.0 {
             100.0 * delta_w
         } else {
             8.0 * delta_w
