@@ -221,3 +221,41 @@ fn sqp_and_interior_point_find_the_same_gait() {
         b.result.timings.total.as_secs_f64()
     );
 }
+
+#[test]
+fn a_straggling_start_is_stopped_once_another_converged() {
+    // With μ = 0.5 the legs-97 %, upright start crawls (300 iterations, 5 s, before the race);
+    // the other three converge in 36–38 iterations.
+    let mut o = quiet(10, 5);
+    o.friction = 0.5;
+    let (sol, _) = solve("five_link_biped", &o);
+    let starts = &sol.stages[..starts().len()];
+    let fewest = starts
+        .iter()
+        .filter(|s| s.status.starts_with("Optimal") || s.status.starts_with("Solved"))
+        .map(|s| s.iterations)
+        .min()
+        .unwrap();
+    let stopped: Vec<_> = starts
+        .iter()
+        .filter(|s| s.status.starts_with("stopped"))
+        .collect();
+    assert!(
+        !stopped.is_empty(),
+        "{:?}",
+        starts.iter().map(|s| &s.status).collect::<Vec<_>>()
+    );
+    for s in stopped {
+        assert!(
+            s.iterations > 2 * fewest,
+            "{} stopped at {}",
+            s.name,
+            s.iterations
+        );
+        assert!(
+            s.iterations < biped_model::gait::START_ITERATIONS,
+            "{}",
+            s.iterations
+        );
+    }
+}

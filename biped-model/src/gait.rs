@@ -15,7 +15,8 @@ use optimizer::collocation::Phase;
 use optimizer::collocation::{
     Duration, Guess, Ocp, PhaseSpec, PhaseTrajectory, Trajectory, Transcription,
 };
-use optimizer::{solve, EvalResult, SolveResult, SqpOptions};
+use optimizer::{solve_with_observer, EvalResult, SolveResult, SqpOptions, Status};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum KneeConstraint {
@@ -303,11 +304,13 @@ struct Stage {
     trust_radius: f64,
 }
 
-/// Transcribes and solves one stage.
+/// Transcribes and solves one stage; the solve stops early once `keep_going(iteration)` is
+/// false.
 fn solve_stage(
     robot: &dyn Robot,
     o: &GaitOptions,
     st: Stage,
+    keep_going: &dyn Fn(usize) -> bool,
 ) -> Result<(SolveResult, Trajectory, StageReport), String> {
     let nq = robot.nq();
     let actuated = actuated_joints(robot, o);
@@ -424,7 +427,7 @@ fn solve_stage(
             println!("  guess violates {name} by {v:.3e}");
         }
     }
-    let result = solve(&tr, &sqp);
+    let result = solve_with_observer(&tr, &sqp, &mut |info| keep_going(info.iter));
     if !result.status.is_success() && sqp.print_level > 0 {
         for (name, v) in optimizer::sqp::worst_violations(&tr, &result.x, 5) {
             println!("  violated: {name} by {v:.3e}");
@@ -480,6 +483,9 @@ pub(crate) fn touchdown<'r>(
 /// Iteration limit of each start.
 pub const START_ITERATIONS: usize = 300;
 
+/// A start is stopped after 2k + this many iterations once another converged in k.
+pub const STRAGGLER_MARGIN: usize = 20;
+
 /// The starts `solve_gait` tries: naive gaits of different shapes (DESIGN §1: the problem has
 /// local minima far apart in cost, and one start often lands in a poor one).
 pub fn starts() -> Vec<NaiveShape> {
@@ -530,17 +536,25 @@ pub fn solve_gait_observed(
     // A start that has not converged in this many iterations is left behind: the others
     // decide, and the slowest start sets the wall time.
     quiet.sqp.max_iter = quiet.sqp.max_iter.min(START_ITERATIONS);
+    // The starts race: once one has converged in k iterations, a start still running after
+    // 2k + 20 is stopped (it is in a worse basin or crawling, and would set the wall time).
+    let fewest = AtomicUsize::new(usize::MAX);
+    let keep_going = |iter: usize| {
+        let k = fewest.load(Ordering::Relaxed);
+        k == usize::MAX || iter <= 2 * k + STRAGGLER_MARGIN
+    };
     let shapes = starts();
     let runs: Vec<Result<(SolveResult, Trajectory, StageReport), String>> =
         std::thread::scope(|scope| {
             let handles: Vec<_> = shapes
                 .iter()
                 .map(|&shape| {
-                    let (quiet, actuated) = (&quiet, &actuated);
+                    let (quiet, actuated, fewest, keep_going) =
+                        (&quiet, &actuated, &fewest, &keep_going);
                     scope.spawn(move || {
                         let naive = naive_gait_shaped(robot, quiet, shape, 200)?;
                         let (n1, n2) = (naive.single_support, naive.double_support);
-                        let run = solve_stage(
+                        let mut run = solve_stage(
                             robot,
                             quiet,
                             Stage {
@@ -552,8 +566,18 @@ pub fn solve_gait_observed(
                                 ],
                                 trust_radius: 0.3,
                             },
+                            keep_going,
                         );
-                        if let Ok((_, _, report)) = &run {
+                        if let Ok((result, _, report)) = &mut run {
+                            if result.status.is_success() {
+                                fewest.fetch_min(result.iterations, Ordering::Relaxed);
+                            }
+                            if result.status == Status::UserRequestedStop {
+                                report.status = format!(
+                                    "stopped: another start converged in {} iterations",
+                                    fewest.load(Ordering::Relaxed)
+                                );
+                            }
                             observer(report);
                         }
                         run
@@ -616,6 +640,7 @@ pub fn solve_gait_observed(
                 guesses: warm_start(&traj),
                 trust_radius: 0.01,
             },
+            &|_| true,
         )?;
         observer(&rep);
         stages.push(rep);

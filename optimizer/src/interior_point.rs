@@ -200,7 +200,7 @@ struct Iterate {
 pub fn solve_with_observer<P: Nlp + ?Sized>(
     nlp: &P,
     opts: &SqpOptions,
-    observer: &mut dyn FnMut(&IterationInfo),
+    observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
     let start = Instant::now();
     let header = (
@@ -326,7 +326,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 last,
             );
         }
-        observer(&IterationInfo {
+        let go_on = observer(&IterationInfo {
             iter,
             objective: f / sp.obj_scale,
             inf_pr: err.inf_pr,
@@ -364,6 +364,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             x,
             iter,
             start,
+            go_on,
         ) {
             return done!(status, msg);
         }
@@ -554,6 +555,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 factor: 0.1,
                 max_iter: opts.max_iter.saturating_sub(iter),
                 first_iter: iter,
+                observer: &mut *observer,
             };
             let mut xr = it.p[..n].to_vec();
             let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
@@ -570,6 +572,10 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 }
                 restoration::Outcome::IterationLimit => {
                     return done!(Status::MaxIterations, "in the restoration phase".into());
+                }
+                restoration::Outcome::Stopped => {
+                    it.p[..n].copy_from_slice(&xr);
+                    return done!(Status::UserRequestedStop, "in the restoration phase".into());
                 }
                 restoration::Outcome::Failed(e) => {
                     return done!(Status::EvaluationError, e.to_string())

@@ -17,7 +17,7 @@ use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
 use crate::qp_interior_point::{self, violation, Qp};
 use crate::scaling::Scaled;
-use crate::sqp::{step_box, SqpOptions};
+use crate::sqp::{step_box, IterationInfo, SqpOptions};
 use std::time::{Duration, Instant};
 
 pub(crate) enum Outcome {
@@ -26,6 +26,8 @@ pub(crate) enum Outcome {
     /// No first-order decrease of v is left: a local minimiser of the infeasibility.
     Infeasible(String),
     IterationLimit,
+    /// The observer asked to stop.
+    Stopped,
     Failed(EvalError),
 }
 
@@ -37,12 +39,15 @@ pub(crate) struct Restoration {
 }
 
 /// Bounds of one restoration run.
-pub(crate) struct Target {
+pub(crate) struct Target<'a> {
     /// Stop once v ≤ factor · v(entry).
     pub factor: f64,
     pub max_iter: usize,
     /// Number shown in the log for the first restoration iteration.
     pub first_iter: usize,
+    /// The solve's observer, called at every restoration iteration too (objective NaN); false
+    /// stops the restoration.
+    pub observer: &'a mut dyn FnMut(&IterationInfo) -> bool,
 }
 
 /// Runs restoration from `x`, updating `x`, `c` and `jac` (scaled) in place.
@@ -55,7 +60,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
     jac: &mut Vec<f64>,
     bounds: (&[f64], &[f64], &[f64], &[f64]),
     opts: &SqpOptions,
-    target: Target,
+    target: Target<'_>,
 ) -> Restoration {
     let (xl, xu, cl, cu) = bounds;
     let (n, m) = (x.len(), c.len());
@@ -158,8 +163,21 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
         let step = (0..n).fold(0.0f64, |a, j| a.max((xt[j] - x[j]).abs()));
         *x = xt;
         c.copy_from_slice(&c_trial);
+        let (_, vt_max) = violation(c, cl, cu);
+        let go_on = (target.observer)(&IterationInfo {
+            iter: target.first_iter + stats.iterations,
+            objective: f64::NAN,
+            inf_pr: vt_max,
+            inf_du: f64::NAN,
+            step_norm: step,
+            alpha,
+            delta_w: rho,
+        });
+        if !go_on {
+            stats.outcome = Outcome::Stopped;
+            return stats;
+        }
         if opts.print_level >= 2 {
-            let (_, vt_max) = violation(c, cl, cu);
             println!(
                 "{:4}r {:>14} {vt_max:8.2e} {:>8} {step:8.2e} {:6.1} {alpha:8.2e}  {ls:3} {:3}",
                 target.first_iter + stats.iterations,

@@ -125,6 +125,8 @@ pub enum Status {
     EvaluationError,
     /// The line search could not make progress from a point that is not optimal.
     LineSearchFailed,
+    /// The observer asked to stop (IPOPT's intermediate callback returning false).
+    UserRequestedStop,
 }
 
 impl Status {
@@ -144,6 +146,9 @@ impl fmt::Display for Status {
             Status::Timeout => "Maximum wall time exceeded",
             Status::EvaluationError => "Error in a user callback (invalid number or failure)",
             Status::LineSearchFailed => "Line search failed: no acceptable step",
+            Status::UserRequestedStop => {
+                "Stopping optimization at current point as requested by user"
+            }
         };
         f.write_str(s)
     }
@@ -205,13 +210,15 @@ pub struct IterationInfo {
 
 /// Solves the NLP. The iteration log goes to stdout at `print_level ≥ 2`.
 pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SqpOptions) -> SolveResult {
-    solve_with_observer(nlp, options, &mut |_| {})
+    solve_with_observer(nlp, options, &mut |_| true)
 }
 
+/// [`solve`], calling `observer` at every iteration (progress bars, custom logs); when it
+/// returns false the solve stops there with [`Status::UserRequestedStop`].
 pub fn solve_with_observer<P: Nlp + ?Sized>(
     nlp: &P,
     opts: &SqpOptions,
-    observer: &mut dyn FnMut(&IterationInfo),
+    observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
     if opts.algorithm == Algorithm::InteriorPoint {
         return crate::interior_point::solve_with_observer(nlp, opts, observer);
@@ -280,7 +287,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 last,
             );
         }
-        observer(&IterationInfo {
+        let go_on = observer(&IterationInfo {
             iter,
             objective: f / sp.obj_scale,
             inf_pr: err.inf_pr,
@@ -302,6 +309,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             &x,
             iter,
             start,
+            go_on,
         ) {
             return done!(status, msg, &run);
         }
@@ -449,6 +457,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     factor: 0.1,
                     max_iter: opts.max_iter.saturating_sub(iter),
                     first_iter: iter,
+                    observer: &mut *observer,
                 };
                 let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
                 let r = restoration::restore(
@@ -468,6 +477,13 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                     (restoration::Outcome::Infeasible(msg), Ok(fr)) => {
                         f = fr;
                         (Status::Infeasible, msg)
+                    }
+                    (restoration::Outcome::Stopped, Ok(fr)) => {
+                        f = fr;
+                        (
+                            Status::UserRequestedStop,
+                            "in the restoration phase".to_string(),
+                        )
                     }
                     (restoration::Outcome::IterationLimit, Ok(fr)) => {
                         f = fr;
@@ -951,7 +967,9 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
 }
 
 /// The tests every iteration of either algorithm starts with: converged, acceptable for
-/// `acceptable_iter` iterations running, unbounded, or out of iterations or time.
+/// `acceptable_iter` iterations running, unbounded, out of iterations or time, or stopped by
+/// the observer (`go_on` false).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn termination(
     err: &KktErrors,
     opts: &SqpOptions,
@@ -960,6 +978,7 @@ pub(crate) fn termination(
     x: &[f64],
     iter: usize,
     start: Instant,
+    go_on: bool,
 ) -> Option<(Status, String)> {
     if err.inf_pr <= opts.tol_primal && err.inf_du <= opts.tol_dual && err.compl <= opts.tol_dual {
         return Some((Status::Solved, String::new()));
@@ -989,6 +1008,9 @@ pub(crate) fn termination(
     }
     if start.elapsed() > opts.max_time {
         return Some((Status::Timeout, String::new()));
+    }
+    if !go_on {
+        return Some((Status::UserRequestedStop, String::new()));
     }
     None
 }

@@ -4,7 +4,10 @@ mod common;
 
 use common::hyperdual::Hd;
 use common::{problem, Dense};
-use optimizer::{solve, Algorithm, EvalError, EvalResult, Nlp, SolveResult, SqpOptions, Status};
+use optimizer::{
+    solve, solve_with_observer, Algorithm, EvalError, EvalResult, Nlp, SolveResult, SqpOptions,
+    Status,
+};
 use std::time::Duration;
 
 fn quiet() -> SqpOptions {
@@ -211,5 +214,24 @@ fn degenerate_start_outside_bounds_is_projected() {
     for (a, r) in solve_all(&p, &quiet()) {
         assert_eq!(r.status, Status::Solved, "{a:?}");
         assert!((r.x[0] - 0.5).abs() < 1e-8, "{a:?}");
+    }
+}
+
+#[test]
+fn an_observer_can_stop_the_solve() {
+    for algorithm in [Algorithm::Sqp, Algorithm::InteriorPoint] {
+        let opts = SqpOptions {
+            algorithm,
+            ..quiet()
+        };
+        let mut seen = Vec::new();
+        let r = solve_with_observer(&hs071(), &opts, &mut |info| {
+            seen.push(info.iter);
+            info.iter < 3
+        });
+        assert_eq!(r.status, Status::UserRequestedStop, "{algorithm:?}");
+        assert_eq!(r.iterations, 3, "{algorithm:?}");
+        assert_eq!(seen, vec![0, 1, 2, 3], "{algorithm:?}");
+        assert!(r.objective.is_finite());
     }
 }
