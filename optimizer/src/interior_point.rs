@@ -308,6 +308,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     let mut filter = Filter::new(theta0);
     let mut regularisation = Regularisation::default();
     let mut acceptable_count = 0;
+    let mut tiny_steps = 0;
     let mut iter = 0usize;
     let mut last = LogLine::default();
     loop {
@@ -371,7 +372,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         // Fiacco–McCormick: a new barrier problem once this one is solved to κ_ε μ (eq. 7).
         let mut e_mu = e_mu;
         let mut mu_changed = false;
-        while e_mu <= KAPPA_EPS * mu && mu > mu_min {
+        // A step below round-off cannot solve this barrier problem any better: next one
+        // (IPOPT does the same).
+        let mut force = tiny_steps > 0;
+        while (e_mu <= KAPPA_EPS * mu || force) && mu > mu_min {
+            force = false;
             mu = mu_min.max((KAPPA_MU * mu).min(mu.powf(THETA_MU)));
             e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
             mu_changed = true;
@@ -438,6 +443,23 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let alpha_min = filter.alpha_min(theta_cur, grad_d);
         let dnorm = inf_norm(&dp[..n]);
         let tiny = (0..n).all(|j| dp[j].abs() <= 1e-14 * (1.0 + it.p[j].abs()));
+        // Steps below round-off at the smallest μ: no progress is possible (IPOPT's "search
+        // direction becomes too small").
+        tiny_steps = if tiny { tiny_steps + 1 } else { 0 };
+        if tiny_steps >= 3 && mu <= mu_min {
+            let acceptable = err.inf_pr <= opts.acceptable_primal
+                && err.inf_du <= opts.acceptable_dual
+                && err.compl <= opts.acceptable_dual;
+            let status = if acceptable {
+                Status::Acceptable
+            } else {
+                Status::LineSearchFailed
+            };
+            return done!(
+                status,
+                format!("steps below round-off (‖dx‖∞ = {dnorm:.1e})")
+            );
+        }
         let mut alpha = alpha_max;
         let mut ls = 0;
         let mut flag = ' ';

@@ -1279,13 +1279,17 @@ fn print_summary(r: &SolveResult, evaluations: usize) {
         );
     }
     let t = &r.timings;
+    let qps = if r.qp_iterations > 0 {
+        format!(" (QPs {:.3} s)", t.qp.as_secs_f64())
+    } else {
+        String::new()
+    };
     println!(
-        "Time: total {:.3} s = callbacks {:.3} s + linear algebra {:.3} s + other {:.3} s (QPs {:.3} s)",
+        "Time: total {:.3} s = callbacks {:.3} s + linear algebra {:.3} s + other {:.3} s{qps}",
         t.total.as_secs_f64(),
         t.evaluation.as_secs_f64(),
         t.linear_algebra.as_secs_f64(),
         t.other().as_secs_f64(),
-        t.qp.as_secs_f64()
     );
     println!("EXIT: {}", r.message);
 }
