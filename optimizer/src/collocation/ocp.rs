@@ -4,8 +4,9 @@
 use crate::collocation::interpolation::PhaseTrajectory;
 use crate::nlp::{EvalError, EvalResult};
 
-/// One phase's physics. Matrices are row-major; t runs from 0 at the phase start.
-pub trait Phase {
+/// One phase's physics. Matrices are row-major; t runs from 0 at the phase start. `Sync`: the
+/// transcription evaluates the points of long phases in parallel.
+pub trait Phase: Sync {
     fn num_states(&self) -> usize;
     fn num_controls(&self) -> usize;
     /// ẋ = f(x, u, t).

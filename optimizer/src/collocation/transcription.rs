@@ -10,9 +10,10 @@
 //! plus the duration couplings, which follow exactly from h = T Δτ.
 
 use super::interpolation::{PhaseTrajectory, Trajectory};
-use super::ocp::{Endpoints, Ocp, PointEval, Scheme};
+use super::ocp::{Endpoints, Ocp, Phase, PointEval, Scheme};
 use super::SchemeTable;
 use crate::nlp::{EvalError, EvalResult, Nlp};
+use rayon::prelude::*;
 use std::cell::RefCell;
 use std::rc::Rc;
 
@@ -204,8 +205,9 @@ impl<'o, 'a> Transcription<'o, 'a> {
             let phase = self.ocp.phases[i].phase;
             let t_total = self.duration(i, x);
             let (nx, nu, ng) = (l.nx, l.nu, l.ng);
-            let mut e = PointEval::new(nx, nu, ng);
-            for p in 0..l.points {
+            // Points are independent: in parallel on long phases.
+            let point = |p: usize| -> Result<(PointEval, f64, [Vec<f64>; 3]), EvalError> {
+                let mut e = PointEval::new(nx, nu, ng);
                 let v = l.point_var(p);
                 let (xs, us) = (&x[v..v + nx], &x[v + nx..v + nx + nu]);
                 let t = t_total * l.tau[p];
@@ -214,15 +216,11 @@ impl<'o, 'a> Transcription<'o, 'a> {
                 check(&e.g, "path constraints", i, p)?;
                 let lv = phase.lagrange(xs, us);
                 check(&[lv], "running cost", i, p)?;
-                d.f[i].push(e.f.clone());
-                d.g[i].push(e.g.clone());
-                d.l[i].push(lv);
+                let (mut lx, mut lu, mut ft) = (vec![0.0; nx], vec![0.0; nu], vec![0.0; nx]);
                 if derivatives {
                     check(&e.fx, "dynamics Jacobian", i, p)?;
                     check(&e.fu, "dynamics Jacobian", i, p)?;
-                    let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
                     phase.lagrange_gradient(xs, us, &mut lx, &mut lu);
-                    let mut ft = vec![0.0; nx];
                     if l.t_var.is_some() {
                         // Explicit time dependence, by a central difference in t.
                         let h = 1e-6 * t.abs().max(1.0);
@@ -233,10 +231,24 @@ impl<'o, 'a> Transcription<'o, 'a> {
                             ft[r] = (fp[r] - fm[r]) / (2.0 * h);
                         }
                     }
-                    d.fx[i].push(e.fx.clone());
-                    d.fu[i].push(e.fu.clone());
-                    d.gx[i].push(e.gx.clone());
-                    d.gu[i].push(e.gu.clone());
+                }
+                Ok((e, lv, [lx, lu, ft]))
+            };
+            let evaluated: Vec<_> = if l.points >= PARALLEL_POINTS {
+                (0..l.points).into_par_iter().map(point).collect()
+            } else {
+                (0..l.points).map(point).collect()
+            };
+            for r in evaluated {
+                let (e, lv, [lx, lu, ft]) = r?;
+                d.f[i].push(e.f);
+                d.g[i].push(e.g);
+                d.l[i].push(lv);
+                if derivatives {
+                    d.fx[i].push(e.fx);
+                    d.fu[i].push(e.fu);
+                    d.gx[i].push(e.gx);
+                    d.gu[i].push(e.gu);
                     d.lx[i].push(lx);
                     d.lu[i].push(lu);
                     d.ft[i].push(ft);
@@ -684,91 +696,38 @@ impl Nlp for Transcription<'_, '_> {
                     lw[p0 + lp] += h * q;
                 }
             }
-            // ∇_(x,u) of μᵀf + νᵀg + σ w L at a point, from the exact first derivatives.
-            let mut e = PointEval::new(nx, nu, ng);
-            let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
-            let mut grad = |xs: &[f64],
-                            us: &[f64],
-                            t: f64,
-                            weights: (&[f64], &[f64], f64),
-                            out: &mut [f64]|
-             -> EvalResult {
-                phase.evaluate(t, xs, us, true, &mut e)?;
-                phase.lagrange_gradient(xs, us, &mut lx, &mut lu);
-                let jac = [&e.fx[..], &e.fu[..], &e.gx[..], &e.gu[..], &lx[..], &lu[..]];
-                weighted_gradient(jac, weights, out);
-                Ok(())
-            };
-            let (mut gp, mut gm) = (vec![0.0; w], vec![0.0; w]);
-            for p in 0..l.points {
-                let v = l.point_var(p);
-                let t = t_total * l.tau[p];
+            // One w × w block per point, independent of the others: in parallel on long phases.
+            let d: &PointData = &d;
+            let block = |p: usize| -> Result<Vec<f64>, EvalError> {
                 let nu_p = &y[l.path_row + p * ng..l.path_row + (p + 1) * ng];
-                let sw = sigma * lw[p];
-                let active =
-                    mu[p].iter().any(|m| *m != 0.0) || nu_p.iter().any(|m| *m != 0.0) || sw != 0.0;
-                let mut block = vec![0.0; w * w];
-                if active {
-                    // Exact Jacobians: forward differences from the point's own (already
-                    // evaluated), w evaluations instead of 2w, relative error ~1e-7 — far below
-                    // what the Newton steps need (the gait takes the same iterations either
-                    // way, in half the time). Finite-difference Jacobians: central differences.
-                    let forward = phase.exact_jacobians();
-                    if forward {
-                        let base = [
-                            &d.fx[i][p][..],
-                            &d.fu[i][p][..],
-                            &d.gx[i][p][..],
-                            &d.gu[i][p][..],
-                            &d.lx[i][p][..],
-                            &d.lu[i][p][..],
-                        ];
-                        weighted_gradient(base, (&mu[p], nu_p, sw), &mut gm);
-                    }
-                    let mut z = x[v..v + w].to_vec();
-                    // f and g affine in u: their u–u block is zero and the u rows of the x
-                    // columns hold the u–x block, so only L is differenced along u.
-                    let affine = phase.controls_affine();
-                    let columns = if affine { nx } else { w };
-                    for j in 0..columns {
-                        let h = if forward { 1e-7 } else { 1e-6 } * z[j].abs().max(1.0);
-                        let z0 = z[j];
-                        z[j] = z0 + h;
-                        grad(&z[..nx], &z[nx..], t, (&mu[p], nu_p, sw), &mut gp)?;
-                        if !forward {
-                            z[j] = z0 - h;
-                            grad(&z[..nx], &z[nx..], t, (&mu[p], nu_p, sw), &mut gm)?;
-                        }
-                        z[j] = z0;
-                        let span = if forward { h } else { 2.0 * h };
-                        for r in 0..w {
-                            block[r * w + j] = (gp[r] - gm[r]) / span;
-                        }
-                    }
-                    if affine {
-                        let (xs, us) = (&z[..nx], &z[nx..]);
-                        let (mut lx0, mut lu0) = (vec![0.0; nx], vec![0.0; nu]);
-                        phase.lagrange_gradient(xs, us, &mut lx0, &mut lu0);
-                        let mut up = us.to_vec();
-                        for k in 0..nu {
-                            let h = 1e-6 * up[k].abs().max(1.0);
-                            up[k] += h;
-                            let (mut lxp, mut lup) = (vec![0.0; nx], vec![0.0; nu]);
-                            phase.lagrange_gradient(xs, &up, &mut lxp, &mut lup);
-                            up[k] = us[k];
-                            let j = nx + k;
-                            for r in 0..nx {
-                                block[r * w + j] = block[j * w + r];
-                            }
-                            for c in 0..nu {
-                                block[(nx + c) * w + j] = sw * (lup[c] - lu0[c]) / h;
-                            }
-                        }
-                    }
-                }
+                let base = [
+                    &d.fx[i][p][..],
+                    &d.fu[i][p][..],
+                    &d.gx[i][p][..],
+                    &d.gu[i][p][..],
+                    &d.lx[i][p][..],
+                    &d.lu[i][p][..],
+                ];
+                let v = l.point_var(p);
+                let at = PointAt {
+                    t: t_total * l.tau[p],
+                    z: &x[v..v + w],
+                    nx,
+                    weights: (&mu[p], nu_p, sigma * lw[p]),
+                    jacobians: base,
+                };
+                lagrangian_hessian_block(phase, &at)
+            };
+            let blocks: Vec<Result<Vec<f64>, EvalError>> = if l.points >= PARALLEL_POINTS {
+                (0..l.points).into_par_iter().map(block).collect()
+            } else {
+                (0..l.points).map(block).collect()
+            };
+            for b in blocks {
+                let block = b?;
                 for a in 0..w {
-                    for b in 0..=a {
-                        push(0.5 * (block[a * w + b] + block[b * w + a]));
+                    for c in 0..=a {
+                        push(0.5 * (block[a * w + c] + block[c * w + a]));
                     }
                 }
             }
@@ -923,6 +882,91 @@ impl Transcription<'_, '_> {
         }
         Ok(hess)
     }
+}
+
+/// Phases with at least this many collocation points are evaluated in parallel (rayon); below
+/// it the threads cost more than they save (and the gait's parallel starts already fill the
+/// cores on their coarse grids).
+const PARALLEL_POINTS: usize = 32;
+
+/// One collocation point as the Hessian sees it: time, (x, u), the multiplier weights
+/// (μ of f, ν of g, σ·w of L) and the point's own exact Jacobians [f_x, f_u, g_x, g_u, L_x, L_u].
+struct PointAt<'a> {
+    t: f64,
+    z: &'a [f64],
+    nx: usize,
+    weights: (&'a [f64], &'a [f64], f64),
+    jacobians: [&'a [f64]; 6],
+}
+
+/// ∇²_(x,u) (μᵀf + νᵀg + σ w L) at one point (w × w, row-major, not yet symmetrised), by
+/// differences of the exact first derivatives. Exact Jacobians: forward differences from the
+/// point's own, w evaluations instead of 2w, relative error ~1e-7 — far below what the Newton
+/// steps need (the gait takes the same iterations either way, in half the time); otherwise
+/// central differences. f and g affine in u: their u–u block is zero and the u rows of the x
+/// columns hold the u–x block, so only L is differenced along u.
+fn lagrangian_hessian_block(phase: &dyn Phase, at: &PointAt) -> Result<Vec<f64>, EvalError> {
+    let (nx, w) = (at.nx, at.z.len());
+    let nu = w - nx;
+    let (mu, nu_w, sw) = at.weights;
+    let mut block = vec![0.0; w * w];
+    let active = mu.iter().any(|m| *m != 0.0) || nu_w.iter().any(|m| *m != 0.0) || sw != 0.0;
+    if !active {
+        return Ok(block);
+    }
+    let mut e = PointEval::for_phase(phase);
+    let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
+    let mut grad = |z: &[f64], out: &mut [f64]| -> EvalResult {
+        phase.evaluate(at.t, &z[..nx], &z[nx..], true, &mut e)?;
+        phase.lagrange_gradient(&z[..nx], &z[nx..], &mut lx, &mut lu);
+        let jac = [&e.fx[..], &e.fu[..], &e.gx[..], &e.gu[..], &lx[..], &lu[..]];
+        weighted_gradient(jac, at.weights, out);
+        Ok(())
+    };
+    let (mut gp, mut gm) = (vec![0.0; w], vec![0.0; w]);
+    let forward = phase.exact_jacobians();
+    if forward {
+        weighted_gradient(at.jacobians, at.weights, &mut gm);
+    }
+    let mut z = at.z.to_vec();
+    let affine = phase.controls_affine();
+    let columns = if affine { nx } else { w };
+    for j in 0..columns {
+        let h = if forward { 1e-7 } else { 1e-6 } * z[j].abs().max(1.0);
+        let z0 = z[j];
+        z[j] = z0 + h;
+        grad(&z, &mut gp)?;
+        if !forward {
+            z[j] = z0 - h;
+            grad(&z, &mut gm)?;
+        }
+        z[j] = z0;
+        let span = if forward { h } else { 2.0 * h };
+        for r in 0..w {
+            block[r * w + j] = (gp[r] - gm[r]) / span;
+        }
+    }
+    if affine {
+        let (xs, us) = (&z[..nx], &z[nx..]);
+        let (mut lx0, mut lu0) = (vec![0.0; nx], vec![0.0; nu]);
+        phase.lagrange_gradient(xs, us, &mut lx0, &mut lu0);
+        let mut up = us.to_vec();
+        for k in 0..nu {
+            let h = 1e-6 * up[k].abs().max(1.0);
+            up[k] += h;
+            let (mut lxp, mut lup) = (vec![0.0; nx], vec![0.0; nu]);
+            phase.lagrange_gradient(xs, &up, &mut lxp, &mut lup);
+            up[k] = us[k];
+            let j = nx + k;
+            for r in 0..nx {
+                block[r * w + j] = block[j * w + r];
+            }
+            for c in 0..nu {
+                block[(nx + c) * w + j] = sw * (lup[c] - lu0[c]) / h;
+            }
+        }
+    }
+    Ok(block)
 }
 
 /// ∇_(x,u) (μᵀf + νᵀg + σ L) from the Jacobians [f_x, f_u, g_x, g_u, L_x, L_u] of one point
