@@ -112,6 +112,8 @@ pub enum Knees {
 #[derive(Serialize)]
 struct Summary {
     status: String,
+    /// The NLP algorithm that produced the gait.
+    solver: String,
     cost: f64,
     cost_per_metre: f64,
     mean_mechanical_power: f64,
@@ -391,6 +393,10 @@ fn evaluate(
     Ok((
         Summary {
             status: format!("{:?}", r.status),
+            solver: match opts.sqp.algorithm {
+                optimizer::Algorithm::InteriorPoint => "interior point".into(),
+                optimizer::Algorithm::Sqp => "SQP".into(),
+            },
             cost: sol.cost,
             cost_per_metre: sol.cost / opts.step_length,
             mean_mechanical_power: energy / opts.duration,
@@ -412,7 +418,7 @@ fn evaluate(
 
 fn print_summary(s: &Summary) {
     println!();
-    println!("Optimal gait ({})", s.status);
+    println!("Optimal gait ({}, {})", s.status, s.solver);
     println!("  cost ∫‖u‖² dt ........ {:.6} N²m²s", s.cost);
     println!("  cost per metre ....... {:.6} N²m²s/m", s.cost_per_metre);
     println!("  mean |mech. power| ... {:.3} W", s.mean_mechanical_power);
