@@ -396,7 +396,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         }
         let sigma: Vec<f64> = (0..n).map(|j| it.b.sigma(&it.p, j)).collect();
         let sigma_s: Vec<f64> = (0..m).map(|i| it.b.sigma(&it.p, n + i)).collect();
-        let Some((delta_w, _delta_c)) = factorize_with_inertia_correction(
+        let Some(delta_w) = factorize_with_inertia_correction(
             &mut kkt,
             &hess,
             &jac,
@@ -423,7 +423,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 Row::Free => 0.0,
             })
             .collect();
-        let step = newton_step(
+        let (dp, dy) = newton_step(
             &mut kkt,
             &jac,
             &it,
@@ -433,7 +433,6 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             &sigma_s,
             n,
         );
-        let (dp, dy) = step;
 
         // Line search on the barrier function with the filter (§2.3).
         let theta_cur = theta(&c, &it.p);
@@ -694,7 +693,7 @@ struct Regularisation {
     delta_c_on: bool,
 }
 
-/// Assembles and factorises K with IPOPT's inertia correction: δ_w = 0 first, then from a third
+/// Assembles and factorises K with IPOPT's inertia correction (returns the δ_w used): δ_w = 0 first, then from a third
 /// of the last δ_w that worked (1e-4 the first time) by factors of 8 (100 the first time);
 /// δ_c = 10⁻⁸ μ^¼ on the equality rows once a zero pivot shows a rank-deficient Jacobian
 /// (or a static pivot order that needs it).
@@ -708,7 +707,7 @@ fn factorize_with_inertia_correction(
     rows: &[Row],
     mu: f64,
     reg: &mut Regularisation,
-) -> Option<(f64, f64)> {
+) -> Option<f64> {
     let mut delta_w = 0.0;
     let delta_c_value = 1e-8 * mu.powf(0.25);
     let mut delta_c = if reg.delta_c_on { delta_c_value } else { 0.0 };
@@ -728,7 +727,7 @@ fn factorize_with_inertia_correction(
             if delta_w > 0.0 {
                 reg.delta_w_last = delta_w;
             }
-            return Some((delta_w, delta_c));
+            return Some(delta_w);
         }
         if inertia.is_none() && delta_c == 0.0 {
             delta_c = delta_c_value;
