@@ -12,7 +12,7 @@
 use crate::collision::friction_cone;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::robot::Robot;
-use crate::single_support::{effort, effort_gradient, rate_jacobian, state_rates, torques};
+use crate::single_support::{rate_jacobian, state_rates, torques, walking_phase_methods};
 use crate::WithDerivatives;
 use optimizer::collocation::{Phase, PointEval};
 use optimizer::{EvalError, EvalResult};
@@ -218,17 +218,5 @@ impl Phase for DoubleSupport<'_> {
         self.cones(&f, &r, derivatives, &mut e.g, &mut e.gx, &mut e.gu);
         Ok(())
     }
-    fn exact_jacobians(&self) -> bool {
-        true
-    }
-    /// q̈ and the contact forces are linear in τ.
-    fn controls_affine(&self) -> bool {
-        true
-    }
-    fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
-        effort(u)
-    }
-    fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
-        effort_gradient(u, dx, du)
-    }
+    walking_phase_methods!();
 }

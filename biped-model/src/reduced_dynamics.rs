@@ -17,7 +17,7 @@
 
 use crate::double_support::DoubleSupport;
 use crate::robot::{Foot, Robot};
-use crate::single_support::{effort, effort_gradient};
+use crate::single_support::walking_phase_methods;
 use nalgebra::{Matrix2, Vector2};
 use optimizer::collocation::{Phase, PointEval};
 use optimizer::{EvalError, EvalResult};
@@ -311,17 +311,5 @@ impl Phase for ReducedDoubleSupport<'_> {
         }
         Ok(())
     }
-    fn exact_jacobians(&self) -> bool {
-        true
-    }
-    /// q̈ and the contact forces are linear in τ.
-    fn controls_affine(&self) -> bool {
-        true
-    }
-    fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
-        effort(u)
-    }
-    fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
-        effort_gradient(u, dx, du)
-    }
+    walking_phase_methods!();
 }

@@ -70,6 +70,27 @@ pub(crate) fn effort_gradient(u: &[f64], dx: &mut [f64], du: &mut [f64]) {
     }
 }
 
+/// The `Phase` methods every walking phase shares: the effort cost L = ‖u‖², exact (generated)
+/// Jacobians, and dynamics and contact forces linear in the torques.
+macro_rules! walking_phase_methods {
+    () => {
+        fn exact_jacobians(&self) -> bool {
+            true
+        }
+        /// q̈ and the contact forces are linear in τ.
+        fn controls_affine(&self) -> bool {
+            true
+        }
+        fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
+            $crate::single_support::effort(u)
+        }
+        fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
+            $crate::single_support::effort_gradient(u, dx, du)
+        }
+    };
+}
+pub(crate) use walking_phase_methods;
+
 impl SingleSupport<'_> {
     fn solve(&self, x: &[f64], u: &[f64]) -> Result<crate::WithDerivatives, EvalError> {
         let nq = self.robot.nq();
@@ -123,17 +144,5 @@ impl Phase for SingleSupport<'_> {
         gu.iter_mut().for_each(|v| *v = 0.0);
         Ok(())
     }
-    fn exact_jacobians(&self) -> bool {
-        true
-    }
-    /// q̈ and the contact forces are linear in τ.
-    fn controls_affine(&self) -> bool {
-        true
-    }
-    fn lagrange(&self, _x: &[f64], u: &[f64]) -> f64 {
-        effort(u)
-    }
-    fn lagrange_gradient(&self, _x: &[f64], u: &[f64], dx: &mut [f64], du: &mut [f64]) {
-        effort_gradient(u, dx, du)
-    }
+    walking_phase_methods!();
 }

@@ -23,8 +23,8 @@ use crate::nlp::Nlp;
 use crate::qp_interior_point::inf_norm;
 use crate::restoration::{self, Target};
 use crate::sqp::{
-    bfgs_update, eval_point, kkt_errors, least_squares_multipliers, set_up, termination,
-    IterationInfo, Setup, SolveResult, SqpOptions, Status,
+    bfgs_update, eval_point, initial_multipliers, kkt_errors, set_up, termination, IterationInfo,
+    Setup, SolveResult, SqpOptions, Status,
 };
 use std::time::Instant;
 
@@ -285,12 +285,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             it.b.zu[k] = 1.0;
         }
     }
-    if opts.multiplier_init_max > 0.0 && m > 0 {
-        let y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
-        if inf_norm(&y) <= opts.multiplier_init_max {
-            it.y = y;
-        }
-    }
+    it.y = initial_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac, opts);
 
     let mut mu = opts.mu_init;
     // Complementarity is measured against tol_dual; primal feasibility needs no smaller μ.
@@ -614,10 +609,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             }
             it.b.push_inside(&mut it.p);
             it.b.reset_multipliers(&it.p, mu, 1e3);
-            it.y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
-            if inf_norm(&it.y) > opts.multiplier_init_max {
-                it.y.iter_mut().for_each(|v| *v = 0.0);
-            }
+            it.y = initial_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac, opts);
             last = LogLine {
                 restoration: true,
                 ..LogLine::default()

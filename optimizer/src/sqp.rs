@@ -255,14 +255,8 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         Ok(f) => f,
         Err(e) => return run.failure(&sp, x, Status::EvaluationError, e),
     };
-    let mut y = vec![0.0; m];
+    let mut y = initial_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac, opts);
     let mut z = vec![0.0; n];
-    if opts.multiplier_init_max > 0.0 && m > 0 {
-        y = least_squares_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac);
-        if inf_norm(&y).is_nan() || inf_norm(&y) > opts.multiplier_init_max {
-            y.iter_mut().for_each(|v| *v = 0.0);
-        }
-    }
     let mut pi: f64 = 1.0; // merit penalty
     let mut nu = 1e2 * (1.0 + inf_norm(&g)); // elastic penalty of the QP
     let nu_max = 1e10 * (1.0 + inf_norm(&g));
@@ -463,8 +457,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 let r = restoration::restore(
                     &mut sp, &mut kkt, &mut x, &mut c, &mut jac, bounds, opts, target,
                 );
-                run.qp_iterations += r.qp_iterations;
-                run.qp_time += r.qp_time;
+                run.add_restoration(&r);
                 iter += r.iterations;
                 y.iter_mut().for_each(|v| *v = 0.0);
                 z.iter_mut().for_each(|v| *v = 0.0);
@@ -1039,9 +1032,30 @@ pub(crate) fn bfgs_update(
     b.update(&s, &yl);
 }
 
+/// The multipliers a solve starts (or, after restoration, resumes) from: least squares while
+/// `multiplier_init_max` allows them and they stay below it, zero otherwise.
+pub(crate) fn initial_multipliers(
+    kkt: &mut KktSystem,
+    g: &[f64],
+    c: &[f64],
+    cl: &[f64],
+    cu: &[f64],
+    jac: &[f64],
+    opts: &SqpOptions,
+) -> Vec<f64> {
+    let m = c.len();
+    if opts.multiplier_init_max > 0.0 && m > 0 {
+        let y = least_squares_multipliers(kkt, g, c, cl, cu, jac);
+        if inf_norm(&y) <= opts.multiplier_init_max {
+            return y;
+        }
+    }
+    vec![0.0; m]
+}
+
 /// y = argmin ‖g + Aᵀy‖ from [I Aᵀ; A −εI] [w; y] = [−g; 0], with the multipliers of inequality
 /// rows that are not active on the side their sign belongs to set to zero.
-pub(crate) fn least_squares_multipliers(
+fn least_squares_multipliers(
     kkt: &mut KktSystem,
     g: &[f64],
     c: &[f64],

@@ -234,11 +234,7 @@ impl<'o, 'a> Transcription<'o, 'a> {
                 }
                 Ok((e, lv, [lx, lu, ft]))
             };
-            let evaluated: Vec<_> = if l.points >= PARALLEL_POINTS {
-                (0..l.points).into_par_iter().map(point).collect()
-            } else {
-                (0..l.points).map(point).collect()
-            };
+            let evaluated = map_points(l.points, point);
             for r in evaluated {
                 let (e, lv, [lx, lu, ft]) = r?;
                 d.f[i].push(e.f);
@@ -718,11 +714,7 @@ impl Nlp for Transcription<'_, '_> {
                 };
                 lagrangian_hessian_block(phase, &at)
             };
-            let blocks: Vec<Result<Vec<f64>, EvalError>> = if l.points >= PARALLEL_POINTS {
-                (0..l.points).into_par_iter().map(block).collect()
-            } else {
-                (0..l.points).map(block).collect()
-            };
+            let blocks = map_points(l.points, block);
             for b in blocks {
                 let block = b?;
                 for a in 0..w {
@@ -889,6 +881,15 @@ impl Transcription<'_, '_> {
 /// cores on their coarse grids).
 const PARALLEL_POINTS: usize = 32;
 
+/// f(0), …, f(points − 1) in order, in parallel once a phase has [`PARALLEL_POINTS`].
+fn map_points<T: Send>(points: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    if points >= PARALLEL_POINTS {
+        (0..points).into_par_iter().map(f).collect()
+    } else {
+        (0..points).map(f).collect()
+    }
+}
+
 /// One collocation point as the Hessian sees it: time, (x, u), the multiplier weights
 /// (μ of f, ν of g, σ·w of L) and the point's own exact Jacobians [f_x, f_u, g_x, g_u, L_x, L_u].
 struct PointAt<'a> {
@@ -948,8 +949,7 @@ fn lagrangian_hessian_block(phase: &dyn Phase, at: &PointAt) -> Result<Vec<f64>,
     }
     if affine {
         let (xs, us) = (&z[..nx], &z[nx..]);
-        let (mut lx0, mut lu0) = (vec![0.0; nx], vec![0.0; nu]);
-        phase.lagrange_gradient(xs, us, &mut lx0, &mut lu0);
+        let lu0 = at.jacobians[5];
         let mut up = us.to_vec();
         for k in 0..nu {
             let h = 1e-6 * up[k].abs().max(1.0);
