@@ -27,13 +27,17 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=tests/conformance");
     println!("cargo:rerun-if-env-changed=BIPED_CONFORMANCE_DIR");
-    let mut builder = match dynamics_codegen::Builder::new()
+    // Each robot also as its floating-base variant (`<module>_floating`): the walking model
+    // needs the free robot for impacts and the stance foot's reaction.
+    let mut compiled = match dynamics_codegen::Builder::new()
         .out_dir(&out_dir)
+        .floating_variants(true)
         .models_in("models")
     {
-        Ok(b) => b,
+        Ok(b) => b.compile().unwrap_or_else(|e| fail(&e)),
         Err(e) => fail(&e),
     };
+    let mut builder = dynamics_codegen::Builder::new().out_dir(&out_dir);
     let mut cases = case_models(Path::new("tests/conformance"), "conformance_");
     if let Some(dir) = std::env::var_os("BIPED_CONFORMANCE_DIR") {
         let dir = PathBuf::from(dir);
@@ -50,7 +54,7 @@ fn main() {
     for (path, module) in &cases {
         builder = builder.model_as(path, module);
     }
-    let mut compiled = builder.compile().unwrap_or_else(|e| fail(&e));
+    compiled.extend(builder.compile().unwrap_or_else(|e| fail(&e)));
     // `--features bench-models`: serial chains for the scaling benchmarks (derivatives up to
     // 20 links; beyond that the derivative code is large and not benchmarked)
     if std::env::var_os("CARGO_FEATURE_BENCH_MODELS").is_some() {

@@ -42,7 +42,8 @@ enum Command {
     Models,
 }
 
-fn run(cli: Cli) -> Result<(), String> {
+/// Ok(exit code) or an error message (exit 1).
+fn run(cli: Cli) -> Result<u8, String> {
     match cli.command {
         Command::Walk(args) => biped::walk_cmd::run(args),
         Command::Models => {
@@ -55,7 +56,7 @@ fn run(cli: Cli) -> Result<(), String> {
                     m.source()
                 );
             }
-            Ok(())
+            Ok(0)
         }
         Command::Dynamics {
             model,
@@ -114,14 +115,14 @@ fn run(cli: Cli) -> Result<(), String> {
                 "{}",
                 serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
             );
-            Ok(())
+            Ok(0)
         }
     }
 }
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

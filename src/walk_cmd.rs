@@ -1,17 +1,20 @@
 //! `biped walk`: the paper's experiment — the periodic minimum-energy gait — with a summary on
 //! the terminal and `gait.json` / `gait.csv` in the output directory.
+//!
+//! Exit codes: 0 a verified gait; 1 bad input or an internal error (nothing written);
+//! 2 no solve converged (nothing written); 3 a gait optimal on its grid that fails
+//! verification after the refinements (written, with the failed checks in gait.json).
 
 use crate::plots::{animated_svg, write_charts, write_filmstrip, Chart, Frame, Series};
 use crate::robot_adapter::GeneratedBiped;
-use biped_model::double_support::{ground_force, DoubleSupport};
-use biped_model::gait::{
-    actuated_joints, solve_gait_observed, validate, GaitOptions, GaitSolution,
-};
+use biped_model::double_support::DoubleSupport;
+use biped_model::gait::StageReport;
 use biped_model::naive::naive_gait;
+use biped_model::options::{actuated_joints, validate, GaitOptions};
 use biped_model::single_support::SingleSupport;
-use biped_model::verification::{verify, Verification};
+use biped_model::solve::{solve_gait_observed, starts, GaitSolution};
+use biped_model::verification::Verification;
 use biped_model::{KneeConstraint, Robot};
-use optimizer::collocation::Phase;
 use plotters::style::RGBColor;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -28,7 +31,8 @@ pub struct WalkArgs {
     /// Half-step duration [s].
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub duration: f64,
-    /// Fraction of the half step in double support, in (0, 1).
+    /// Fraction of the half step in double support, in [0, 1); 0: instantaneous (the free
+    /// robot's impact with the front foot, the rear foot leaving at once).
     #[arg(
         long = "double-support",
         default_value_t = 0.15,
@@ -47,9 +51,19 @@ pub struct WalkArgs {
     /// Bound on every joint torque [N m] (none by default).
     #[arg(long)]
     pub torque_limit: Option<f64>,
-    /// Collocation segments: single support[,double support].
+    /// Starting grid, collocation segments: single support[,double support]; refined where
+    /// the verification fails.
     #[arg(long, value_delimiter = ',', default_value = "20,5")]
     pub grid: Vec<usize>,
+    /// Rounds of mesh refinement when the verification fails.
+    #[arg(long, default_value_t = 4)]
+    pub refinements: usize,
+    /// Bound on every joint speed [rad/s].
+    #[arg(long, default_value_t = 30.0)]
+    pub max_joint_speed: f64,
+    /// Bound on the landing foot's speed just before touch-down [m/s] (none by default).
+    #[arg(long)]
+    pub max_touchdown_speed: Option<f64>,
     /// Drop the paper's pointwise control periodicity (u at the end, swapped, = u at the start).
     #[arg(long)]
     pub relaxed_controls: bool,
@@ -111,7 +125,11 @@ pub enum Knees {
 
 #[derive(Serialize)]
 struct Summary {
+    /// "optimal and verified", or what fails.
     status: String,
+    verified: bool,
+    /// The final solve's NLP status.
+    solver_status: String,
     /// The NLP algorithm that produced the gait.
     solver: String,
     cost: f64,
@@ -160,8 +178,8 @@ struct GaitFile<'a> {
     joints: Vec<String>,
     actuated: Vec<String>,
     summary: &'a Summary,
-    /// Every solve (the starts on the coarse grid, then the refinement) and the winner.
-    solves: &'a [biped_model::gait::StageReport],
+    /// Every solve (the starts on the coarse grid, then the refinements) and the winner.
+    solves: &'a [StageReport],
     winner: usize,
     naive: &'a NaiveComparison,
     verification: &'a Verification,
@@ -193,7 +211,14 @@ fn print_naive(n: &NaiveComparison) {
     }
 }
 
-pub fn run(args: WalkArgs) -> Result<(), String> {
+/// Exit code of a gait that fails verification.
+pub const EXIT_UNVERIFIED: u8 = 3;
+/// Exit code when no solve converged.
+pub const EXIT_NO_SOLUTION: u8 = 2;
+
+/// Runs `biped walk`; Ok(exit code) once the problem is valid (0 verified, 2 no solution,
+/// 3 fails verification), Err for bad input.
+pub fn run(args: WalkArgs) -> Result<u8, String> {
     let model = crate::find_model(&args.model)
         .ok_or_else(|| format!("unknown model `{}` (see `biped models`)", args.model))?;
     let robot = GeneratedBiped::new(model)?;
@@ -210,6 +235,9 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         },
         control_periodicity: !args.relaxed_controls,
         clearance: args.clearance,
+        max_joint_speed: args.max_joint_speed,
+        max_touchdown_speed: args.max_touchdown_speed.unwrap_or(f64::INFINITY),
+        refinements: args.refinements,
         reduced_double_support: matches!(args.double_support_model, DoubleSupportModel::Reduced),
         ..Default::default()
     };
@@ -226,11 +254,6 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             ))
         }
     }
-    if let Some(t) = opts.torque_limit {
-        if t.is_nan() || t <= 0.0 {
-            return Err(format!("--torque-limit must be positive (got {t})"));
-        }
-    }
     opts.sqp.print_level = if args.quiet { 0 } else { args.print_level };
     opts.sqp.derivative_test = args.derivative_test;
     opts.sqp.max_iter = args.max_iter;
@@ -242,7 +265,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     let mut naive = naive_comparison(&robot, &opts)?;
     if args.naive {
         print_naive(&naive);
-        return Ok(());
+        return Ok(0);
     }
     println!(
         "biped walk: {} ({}), step {} m in {} s, {:.0} % double support, {} ankle, {} knees",
@@ -265,14 +288,14 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     if !args.quiet {
         println!(
             "solving from {} naive starts in parallel on the coarse grid, then refining the best",
-            biped_model::gait::starts().len()
+            starts().len()
         );
     }
     // A bar over the silent parallel starts (stderr, drawn only on a terminal).
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
     } else {
-        indicatif::ProgressBar::new(biped_model::gait::starts().len() as u64)
+        indicatif::ProgressBar::new(starts().len() as u64)
     };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{spinner} starts {pos}/{len} [{elapsed}] {msg}")
@@ -291,42 +314,49 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         }
     });
     bar.finish_and_clear();
-    let sol = sol?;
+    let sol = match sol {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: the gait solve failed: {e}");
+            return Ok(EXIT_NO_SOLUTION);
+        }
+    };
     println!("\nsolves (* = the start that won):");
     println!(
-        "  {:<56} {:>9} {:>12} {:>6} {:>8}  status",
+        "  {:<64} {:>9} {:>12} {:>6} {:>8}  status",
         "start", "segments", "cost", "iter", "time"
     );
     for (k, s) in sol.stages.iter().enumerate() {
+        let segs: Vec<String> = s.segments.iter().map(|n| n.to_string()).collect();
         println!(
-            "{} {:<56} {:>4} + {:<2} {:>12.4} {:>6} {:>7.2}s  {}",
+            "{} {:<64} {:>9} {:>12.4} {:>6} {:>7.2}s  {}",
             if k == sol.winner { "*" } else { " " },
             s.name,
-            s.segments[0],
-            s.segments[1],
+            segs.join(" + "),
             s.cost,
             s.iterations,
             s.seconds,
             s.status
         );
     }
-    if !sol.result.status.is_success() {
-        return Err(format!("the gait solve failed: {}", sol.result.message));
-    }
     let (summary, samples) = evaluate(&robot, &opts, &sol)?;
     print_summary(&summary);
     naive.ratio = Some((naive.cost + naive.unactuated_cost) / sol.cost);
     print_naive(&naive);
-    let verification = verify(&robot, &opts, &sol, 2000)?;
-    verification.print(opts.friction);
+    sol.verification.print(&opts, &robot.joint_names());
     let report = Report {
         summary: &summary,
         naive: &naive,
-        verification: &verification,
+        verification: &sol.verification,
     };
     let files = write_outputs(&args.out, &robot, &opts, &sol, &report, &samples)?;
     println!("wrote into {}: {}", args.out.display(), files.join(", "));
-    Ok(())
+    if sol.verified() {
+        Ok(0)
+    } else {
+        eprintln!("error: {}", sol.status());
+        Ok(EXIT_UNVERIFIED)
+    }
 }
 
 fn evaluate(
@@ -337,7 +367,7 @@ fn evaluate(
     let nq = robot.nq();
     let names = robot.joint_names();
     let ds = DoubleSupport::new(robot, sol.actuated.clone(), opts.friction);
-    let ss = SingleSupport::new(robot, sol.actuated.clone());
+    let ss = SingleSupport::new(robot, sol.actuated.clone(), opts.friction);
     let mut samples = Vec::new();
     let mut peak = vec![0.0f64; sol.actuated.len()];
     let mut energy = 0.0;
@@ -350,13 +380,9 @@ fn evaluate(
             let x = phase.state(t);
             let u = phase.control(t);
             let (stance_force, swing_force) = if k == 0 {
-                // Single support: the stance foot carries the whole body, F = M (a_com + g ŷ).
-                let mut xd = vec![0.0; 2 * nq];
-                ss.dynamics(t, &x, &u, &mut xd).map_err(|e| e.to_string())?;
-                (
-                    ground_force(robot, &x[..nq], &x[nq..], &xd[nq..]),
-                    [0.0, 0.0],
-                )
+                // Single support: the stance foot carries the whole body.
+                let f = ss.stance_reaction(&x, &u).map_err(|e| e.to_string())?;
+                (f, [0.0, 0.0])
             } else {
                 let (front, rear) = ds.reactions(&x, &u).map_err(|e| e.to_string())?;
                 (rear, front)
@@ -392,7 +418,9 @@ fn evaluate(
     let r = &sol.result;
     Ok((
         Summary {
-            status: format!("{:?}", r.status),
+            status: sol.status(),
+            verified: sol.verified(),
+            solver_status: format!("{:?}", r.status),
             solver: match opts.sqp.algorithm {
                 optimizer::Algorithm::InteriorPoint => "interior point".into(),
                 optimizer::Algorithm::Sqp => "SQP".into(),
@@ -418,7 +446,7 @@ fn evaluate(
 
 fn print_summary(s: &Summary) {
     println!();
-    println!("Optimal gait ({}, {})", s.status, s.solver);
+    println!("Gait: {} ({}, {})", s.status, s.solver_status, s.solver);
     println!("  cost ∫‖u‖² dt ........ {:.6} N²m²s", s.cost);
     println!("  cost per metre ....... {:.6} N²m²s/m", s.cost_per_metre);
     println!("  mean |mech. power| ... {:.3} W", s.mean_mechanical_power);
@@ -430,7 +458,7 @@ fn print_summary(s: &Summary) {
         s.iterations, s.solve_seconds, s.total_iterations
     );
     println!(
-        "  solve time ........... {:.3} s wall (starts in parallel, then refinement)",
+        "  solve time ........... {:.3} s wall (starts in parallel, refinements, verifications)",
         s.total_solve_seconds
     );
 }

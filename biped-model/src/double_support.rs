@@ -12,7 +12,9 @@
 use crate::collision::friction_cone;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::robot::Robot;
-use crate::single_support::{rate_jacobian, state_rates, torques, walking_phase_methods};
+use crate::single_support::{
+    cone_rows, rate_jacobian, state_rates, torques, walking_phase_methods,
+};
 use crate::WithDerivatives;
 use optimizer::collocation::{Phase, PointEval};
 use optimizer::{EvalError, EvalResult};
@@ -62,6 +64,12 @@ impl<'r> DoubleSupport<'r> {
             .ok_or_else(|| {
                 EvalError("double-support contact algorithm (rear foot) is degenerate".into())
             })
+    }
+
+    /// The contact algorithm with the front foot held: q̈ and the front foot's force on the robot.
+    pub fn front_contact(&self, x: &[f64], u: &[f64]) -> Result<(Vec<f64>, [f64; 2]), EvalError> {
+        let f = self.solve(x, u)?;
+        Ok((f.value, [f.extra[0], f.extra[1]]))
     }
 
     /// Ground reactions (front foot, rear foot), each (F_x, F_y), acting on the robot.
@@ -120,16 +128,16 @@ impl<'r> DoubleSupport<'r> {
     }
 }
 
-/// Rows of the friction-cone constraints [F_y, μF_y − F_x, μF_y + F_x] of both feet from the
-/// rows (F_x, F_y) of both feet's force Jacobians (`width` columns each): the cone is linear.
+/// Rows of the friction-cone constraints of both feet from the rows (F_x, F_y) of both feet's
+/// force Jacobians (`width` columns each): the cone is linear.
 fn cone_jacobian(d: &[f64], width: usize, mu: f64, out: &mut [f64]) {
     for foot in 0..2 {
-        let (dfx, dfy) = (&d[2 * foot * width..], &d[(2 * foot + 1) * width..]);
-        for c in 0..width {
-            out[3 * foot * width + c] = dfy[c];
-            out[(3 * foot + 1) * width + c] = mu * dfy[c] - dfx[c];
-            out[(3 * foot + 2) * width + c] = mu * dfy[c] + dfx[c];
-        }
+        cone_rows(
+            &d[2 * foot * width..],
+            width,
+            mu,
+            &mut out[3 * foot * width..],
+        );
     }
 }
 

@@ -8,7 +8,7 @@
 //! the same contact model. In double support the robot is over-actuated: the torques are the
 //! least-norm ones that, with some front-foot force, produce the motion.
 
-use crate::gait::{actuated_joints, GaitOptions, KneeConstraint};
+use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::robot::{Foot, Robot};
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
@@ -220,7 +220,15 @@ pub fn naive_gait_shaped(
     };
     let bent = vec![0.1, 0.3, -0.4, 0.3, -0.4];
     let (q1, qd1) = phase(t1, &ss_target, bent.clone())?;
-    let (q2, qd2) = phase(t2, &ds_target, q1[samples].clone())?;
+    // An instantaneous double support has no phase: its samples are the touch-down pose.
+    let (q2, qd2) = if t2 > 0.0 {
+        phase(t2, &ds_target, q1[samples].clone())?
+    } else {
+        (
+            vec![q1[samples].clone(); samples + 1],
+            vec![vec![0.0; nq]; samples + 1],
+        )
+    };
     if o.knees == KneeConstraint::Human && q1.iter().chain(&q2).any(|q| q[1] < -1e-9 || q[4] > 1e-9)
     {
         return Err("naive gait: the knees would bend backwards".into());
@@ -241,8 +249,18 @@ pub fn naive_gait_shaped(
                     k if k == samples => (k - 1, k, h),
                     k => (k - 1, k + 1, 2.0 * h),
                 };
-                let qdd: Vec<f64> = (0..nq).map(|r| (qds[j][r] - qds[i][r]) / w).collect();
-                let tau = if double {
+                let qdd: Vec<f64> = (0..nq)
+                    .map(|r| {
+                        if w > 0.0 {
+                            (qds[j][r] - qds[i][r]) / w
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let tau = if double && duration == 0.0 {
+                    vec![0.0; nq]
+                } else if double {
                     double_support_torques(robot, &qs[k], &qds[k], &qdd, &actuated)
                 } else {
                     robot.inverse_dynamics(&qs[k], &qds[k], &qdd)

@@ -138,7 +138,7 @@ impl<'r> ReducedDoubleSupport<'r> {
             p[j] = g[i];
         }
         // ∂θ̇₂/∂θ₁ at fixed θ̇₁ = −J₂⁻¹ ∂(J q̇)/∂q P, with ∂(J q̇)/∂q = ½ ∂(J̇q̇)/∂q̇.
-        let dd = r.foot_drift_velocity_jacobian(&q, &qd, Foot::Swing);
+        let dd = &r.foot_drift(&q, &qd, Foot::Swing).d_value[1];
         let mut jqp = [[0.0; 3]; 2];
         for row in 0..2 {
             for k in 0..3 {

@@ -99,11 +99,16 @@ pub struct Options {
     /// Exact first derivatives of forward dynamics, the contact algorithm, the impulse map and
     /// the contact drifts (code grows with NQ × the dynamics; off for very large models).
     pub derivatives: bool,
+    /// Generate the floating-base variant of the model ([`Model::with_floating_base`]).
+    pub floating_base: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { derivatives: true }
+        Options {
+            derivatives: true,
+            floating_base: false,
+        }
     }
 }
 

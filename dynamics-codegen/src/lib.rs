@@ -25,6 +25,7 @@ pub mod dual;
 mod emit;
 pub mod error;
 pub mod expr;
+pub mod floating_base;
 mod format;
 pub mod generate;
 mod generate_derivatives;
@@ -75,7 +76,10 @@ pub fn compile_file_with(
         path: path.display().to_string(),
         source: e,
     })?;
-    let model = Model::from_yaml(&text, &path.display().to_string())?;
+    let mut model = Model::from_yaml(&text, &path.display().to_string())?;
+    if options.floating_base {
+        model = model.with_floating_base()?;
+    }
     let module = module
         .map(str::to_string)
         .unwrap_or_else(|| model.name.clone());
@@ -105,6 +109,7 @@ pub struct Builder {
     models: Vec<(PathBuf, Option<String>)>,
     out_dir: Option<PathBuf>,
     cargo_directives: bool,
+    floating_variants: bool,
     options: Options,
 }
 
@@ -160,6 +165,13 @@ impl Builder {
         self
     }
 
+    /// Whether to compile, beside each model, its floating-base variant
+    /// ([`Model::with_floating_base`]) as the module `<module>_floating` (default off).
+    pub fn floating_variants(mut self, on: bool) -> Self {
+        self.floating_variants = on;
+        self
+    }
+
     /// Whether to print `cargo:` directives (on by default; off outside build scripts).
     pub fn cargo_directives(mut self, on: bool) -> Self {
         self.cargo_directives = on;
@@ -182,34 +194,48 @@ impl Builder {
             if self.cargo_directives {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
-            let (model, code) = compile_file_with(path, module.as_deref(), self.options)?;
-            let module = module.clone().unwrap_or_else(|| model.name.clone());
-            if done.iter().any(|c: &Compiled| c.module == module) {
-                return Err(Error::Generate {
-                    model: model.name.clone(),
-                    message: format!(
-                        "two models compile to the module `{module}` ({})",
-                        path.display()
-                    ),
+            let variants: &[bool] = if self.floating_variants {
+                &[false, true]
+            } else {
+                &[false]
+            };
+            for &floating_base in variants {
+                let options = Options {
+                    floating_base,
+                    ..self.options
+                };
+                let (model, code) = compile_file_with(path, module.as_deref(), options)?;
+                let mut module = module.clone().unwrap_or_else(|| model.name.clone());
+                if floating_base && !module.ends_with("_floating") {
+                    module.push_str("_floating");
+                }
+                if done.iter().any(|c: &Compiled| c.module == module) {
+                    return Err(Error::Generate {
+                        model: model.name.clone(),
+                        message: format!(
+                            "two models compile to the module `{module}` ({})",
+                            path.display()
+                        ),
+                    });
+                }
+                let statements = code.matches("let ").count();
+                if self.cargo_directives && statements > LARGE_MODULE {
+                    println!(
+                        "cargo:warning={}: the generated module has {statements} statements and will take long to compile{}",
+                        path.display(),
+                        if options.derivatives { "; Builder::derivatives(false) leaves out the derivative functions" } else { "" }
+                    );
+                }
+                let output = out_dir.join(format!("{module}.rs"));
+                write_if_changed(&output, &code)?;
+                done.push(Compiled {
+                    module,
+                    source: path.clone(),
+                    output,
+                    model,
+                    derivatives: options.derivatives,
                 });
             }
-            let statements = code.matches("let ").count();
-            if self.cargo_directives && statements > LARGE_MODULE {
-                println!(
-                    "cargo:warning={}: the generated module has {statements} statements and will take long to compile{}",
-                    path.display(),
-                    if self.options.derivatives { "; Builder::derivatives(false) leaves out the derivative functions" } else { "" }
-                );
-            }
-            let output = out_dir.join(format!("{module}.rs"));
-            write_if_changed(&output, &code)?;
-            done.push(Compiled {
-                module,
-                source: path.clone(),
-                output,
-                model,
-                derivatives: self.options.derivatives,
-            });
         }
         Ok(done)
     }

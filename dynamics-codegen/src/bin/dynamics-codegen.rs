@@ -21,6 +21,9 @@ struct Cli {
     /// Only check the model; write nothing.
     #[arg(long)]
     check: bool,
+    /// Compile the floating-base variant: the planar root set free by x and y joints.
+    #[arg(long)]
+    floating: bool,
 }
 
 fn main() -> ExitCode {
@@ -35,25 +38,39 @@ fn main() -> ExitCode {
         }
     }
     let result = if cli.check {
-        dynamics_codegen::Model::from_file(&cli.model).map(|m| {
-            eprintln!(
-                "{}: ok: model `{}`, {} dofs, {} links, {} contacts",
-                cli.model.display(),
-                m.name,
-                m.nq,
-                m.links.len(),
-                m.contacts.len()
-            );
-        })
+        dynamics_codegen::Model::from_file(&cli.model)
+            .and_then(|m| {
+                if cli.floating {
+                    Ok(m.with_floating_base()?)
+                } else {
+                    Ok(m)
+                }
+            })
+            .map(|m| {
+                eprintln!(
+                    "{}: ok: model `{}`, {} dofs, {} links, {} contacts",
+                    cli.model.display(),
+                    m.name,
+                    m.nq,
+                    m.links.len(),
+                    m.contacts.len()
+                );
+            })
     } else {
-        dynamics_codegen::compile_file(&cli.model, cli.module.as_deref()).and_then(|(_, code)| {
-            if cli.output.as_os_str() == "-" {
-                print!("{code}");
-                Ok(())
-            } else {
-                dynamics_codegen::write_if_changed(&cli.output, &code)
-            }
-        })
+        let options = dynamics_codegen::Options {
+            floating_base: cli.floating,
+            ..Default::default()
+        };
+        dynamics_codegen::compile_file_with(&cli.model, cli.module.as_deref(), options).and_then(
+            |(_, code)| {
+                if cli.output.as_os_str() == "-" {
+                    print!("{code}");
+                    Ok(())
+                } else {
+                    dynamics_codegen::write_if_changed(&cli.output, &code)
+                }
+            },
+        )
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,7 +3,7 @@
 //! re-solve warm-started from the interpolated previous solution, until all segments pass.
 
 use super::interpolation::{PhaseTrajectory, Trajectory};
-use super::ocp::{Guess, Ocp, Scheme};
+use super::ocp::{Guess, Ocp};
 use super::transcription::Transcription;
 use crate::sqp::{solve, SolveResult, SqpOptions, Status};
 
@@ -83,11 +83,12 @@ pub fn refine_and_solve(
         }
         drop(tr);
         for ((spec, traj), errs) in ocp.phases.iter_mut().zip(trajectory.phases).zip(&errors) {
-            let order = match spec.scheme {
-                Scheme::HermiteSimpson => 4.0,
-                Scheme::Trapezoidal => 2.0,
-            };
-            spec.mesh = split(&spec.mesh, errs, opts.tolerance, order);
+            let order = spec.scheme.order();
+            let parts: Vec<usize> = errs
+                .iter()
+                .map(|&e| parts_for_error(e, opts.tolerance, order))
+                .collect();
+            spec.mesh = split(&spec.mesh, &parts);
             if spec.duration.is_free() {
                 if let super::Duration::Free { lower, upper, .. } = spec.duration {
                     spec.duration = super::Duration::Free {
@@ -102,17 +103,23 @@ pub fn refine_and_solve(
     }
 }
 
-/// New mesh: each segment with error e > tol is cut into ⌈(e/tol)^(1/(order+1))⌉ ≤ 4 equal parts.
-fn split(mesh: &[f64], errors: &[f64], tol: f64, order: f64) -> Vec<f64> {
+/// Into how many equal parts a segment with error `error` is cut so that each meets `tol` at
+/// the scheme's `order` (local error ∝ h^(order+1)): 1 if it already does, else 2 to 4.
+pub fn parts_for_error(error: f64, tol: f64, order: f64) -> usize {
+    if error > tol {
+        ((error / tol).powf(1.0 / (order + 1.0)).ceil() as usize).clamp(2, 4)
+    } else {
+        1
+    }
+}
+
+/// The mesh with segment k cut into `parts[k]` equal parts.
+pub fn split(mesh: &[f64], parts: &[usize]) -> Vec<f64> {
     let mut out = vec![mesh[0]];
     for k in 0..mesh.len() - 1 {
-        let parts = if errors[k] > tol {
-            ((errors[k] / tol).powf(1.0 / (order + 1.0)).ceil() as usize).clamp(2, 4)
-        } else {
-            1
-        };
-        for j in 1..=parts {
-            out.push(mesh[k] + (mesh[k + 1] - mesh[k]) * j as f64 / parts as f64);
+        let n = parts[k].max(1);
+        for j in 1..=n {
+            out.push(mesh[k] + (mesh[k + 1] - mesh[k]) * j as f64 / n as f64);
         }
     }
     *out.last_mut().unwrap() = 1.0;

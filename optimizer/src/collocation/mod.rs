@@ -49,4 +49,11 @@ impl Scheme {
             Scheme::Trapezoidal => trapezoidal::table(),
         }
     }
+    /// Order of accuracy (local error ∝ h^(order+1)).
+    pub fn order(self) -> f64 {
+        match self {
+            Scheme::HermiteSimpson => 4.0,
+            Scheme::Trapezoidal => 2.0,
+        }
+    }
 }

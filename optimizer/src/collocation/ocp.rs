@@ -235,10 +235,10 @@ pub struct PhaseSpec<'a> {
     pub state_bounds: (Vec<f64>, Vec<f64>),
     pub control_bounds: (Vec<f64>, Vec<f64>),
     pub guess: Guess,
-    /// Whether the path constraints hold at the phase's first and last points too (default);
-    /// off when the boundary conditions fix them there (e.g. a foot height that a touch-down
-    /// condition sets to zero).
-    pub path_at_endpoints: bool,
+    /// Path rows not imposed at the phase's first and last points (default none): those the
+    /// boundary conditions fix there (e.g. a foot height that a touch-down condition sets to
+    /// zero).
+    pub interior_only_rows: Vec<usize>,
     /// Raises the path constraints' lower bounds at chosen points: called with each point's
     /// normalised time τ ∈ [0, 1] and its lower bounds (e.g. a swing foot's clearance at
     /// mid-swing).
@@ -265,7 +265,7 @@ impl<'a> PhaseSpec<'a> {
                 xf: vec![0.0; nx],
                 u: vec![0.0; nu],
             },
-            path_at_endpoints: true,
+            interior_only_rows: Vec::new(),
             path_lower_bound: None,
         }
     }
@@ -293,8 +293,9 @@ impl<'a> PhaseSpec<'a> {
         self.linear_midpoint_controls = on;
         self
     }
-    pub fn path_at_endpoints(mut self, on: bool) -> Self {
-        self.path_at_endpoints = on;
+    /// Leaves the path rows `rows` out at the phase's first and last points.
+    pub fn interior_only(mut self, rows: impl IntoIterator<Item = usize>) -> Self {
+        self.interior_only_rows = rows.into_iter().collect();
         self
     }
     pub fn path_lower_bound(mut self, f: impl Fn(f64, &mut [f64]) + 'a) -> Self {

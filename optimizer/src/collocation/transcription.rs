@@ -502,19 +502,19 @@ impl Nlp for Transcription<'_, '_> {
         for (i, l) in self.layouts.iter().enumerate() {
             let (mut lo, mut hi) = (vec![0.0; l.ng], vec![0.0; l.ng]);
             self.ocp.phases[i].phase.path_bounds(&mut lo, &mut hi);
-            let interior_only = !self.ocp.phases[i].path_at_endpoints;
+            let spec = &self.ocp.phases[i];
             for p in 0..l.points {
                 let r = l.path_row + p * l.ng;
-                if interior_only && (p == 0 || p + 1 == l.points) {
+                lower[r..r + l.ng].copy_from_slice(&lo);
+                upper[r..r + l.ng].copy_from_slice(&hi);
+                if let Some(f) = &spec.path_lower_bound {
+                    f(l.tau[p], &mut lower[r..r + l.ng]);
+                }
+                if p == 0 || p + 1 == l.points {
                     // Left to the boundary conditions: a row that repeats one of them would
                     // make the constraint gradients dependent and the multipliers unbounded.
-                    lower[r..r + l.ng].fill(f64::NEG_INFINITY);
-                    upper[r..r + l.ng].fill(f64::INFINITY);
-                } else {
-                    lower[r..r + l.ng].copy_from_slice(&lo);
-                    upper[r..r + l.ng].copy_from_slice(&hi);
-                    if let Some(f) = &self.ocp.phases[i].path_lower_bound {
-                        f(l.tau[p], &mut lower[r..r + l.ng]);
+                    for &k in &spec.interior_only_rows {
+                        (lower[r + k], upper[r + k]) = (f64::NEG_INFINITY, f64::INFINITY);
                     }
                 }
             }

@@ -1,0 +1,340 @@
+//! Finding the gait from no user guess, and deciding whether it is one (DESIGN §1, facts 2–3):
+//!
+//! 1. the starts ([`starts`]: naive gaits of several shapes) solved in parallel on a coarse
+//!    grid, racing — a start still running long after another converged is stopped;
+//! 2. the cheapest converged start refined by doubling the grid up to the requested one;
+//! 3. the verification (`verification.rs`); while a check fails, the mesh is refined where the
+//!    error or the violation is (segments split by the error's size, or in two), and the
+//!    problem solved again warm-started, up to `GaitOptions::refinements` rounds.
+//!
+//! The outcome says which: a verified gait, a gait optimal on its grid that fails verification
+//! (and which checks), or no converged solve.
+
+use crate::gait::{guess_from, solve_stage, warm_start, Stage, StageOutcome, StageReport};
+use crate::naive::{naive_gait_shaped, NaiveShape};
+use crate::options::{actuated_joints, validate, GaitOptions};
+use crate::robot::Robot;
+use crate::verification::{verify, Verification};
+use optimizer::collocation::mesh_refinement::{parts_for_error, split};
+use optimizer::collocation::ocp::uniform_mesh;
+use optimizer::collocation::{Scheme, Trajectory};
+use optimizer::{SolveResult, Status};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Iteration limit of each start.
+pub const START_ITERATIONS: usize = 300;
+
+/// A start is stopped after 2k + this many iterations once another converged in k.
+pub const STRAGGLER_MARGIN: usize = 20;
+
+/// Intervals of the verification's fine grid, per phase.
+pub const FINE_GRID: usize = 2000;
+
+/// Most segments a phase may reach by refinement.
+pub const MAX_SEGMENTS: usize = 320;
+
+/// How a gait solve ended.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub enum Verdict {
+    /// Optimal on its grid and passes every check.
+    Verified,
+    /// Optimal on its grid, but a check still fails after the refinements.
+    FailsVerification,
+    /// A refinement's solve did not converge; the last converged gait is kept (and fails
+    /// verification).
+    RefinementFailed,
+}
+
+pub struct GaitSolution {
+    pub result: SolveResult,
+    /// Full coordinates in every phase.
+    pub trajectory: Trajectory,
+    pub cost: f64,
+    pub actuated: Vec<usize>,
+    pub phase_durations: [f64; 2],
+    /// Every solve: the starts on the coarse grid, then the refinements.
+    pub stages: Vec<StageReport>,
+    /// Index in `stages` of the start that won.
+    pub winner: usize,
+    /// Wall time of the whole solve (starts, refinements, verifications) [s].
+    pub seconds: f64,
+    /// The checks of the final gait.
+    pub verification: Verification,
+    pub verdict: Verdict,
+}
+
+impl GaitSolution {
+    pub fn verified(&self) -> bool {
+        self.verdict == Verdict::Verified
+    }
+
+    /// The status line: "verified", or what fails.
+    pub fn status(&self) -> String {
+        match self.verdict {
+            Verdict::Verified => "optimal and verified".into(),
+            Verdict::FailsVerification => format!(
+                "optimal on the grid, fails verification: {}",
+                self.verification.summary()
+            ),
+            Verdict::RefinementFailed => format!(
+                "a refined solve did not converge ({}); the last converged gait fails verification: {}",
+                self.stages.last().map_or("", |s| s.status.as_str()),
+                self.verification.summary()
+            ),
+        }
+    }
+}
+
+/// The starts `solve_gait` tries: naive gaits of different shapes (DESIGN §1: the problem has
+/// local minima far apart in cost, and one start often lands in a poor one).
+pub fn starts() -> Vec<NaiveShape> {
+    let base = NaiveShape::default();
+    vec![
+        base,
+        NaiveShape {
+            extension: 0.90,
+            ..base
+        },
+        NaiveShape {
+            lean: -0.15,
+            ..base
+        },
+        NaiveShape {
+            extension: 0.93,
+            lift: 0.10,
+            ..base
+        },
+    ]
+}
+
+/// Solves for the periodic gait from no user guess (see the module documentation).
+pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
+    solve_gait_observed(robot, o, &|_| {})
+}
+
+/// Segments per phase of the starting grid.
+fn requested(o: &GaitOptions) -> Vec<usize> {
+    let mut g = vec![o.single_support_segments];
+    if !o.instantaneous_double_support() {
+        g.push(o.double_support_segments);
+    }
+    g
+}
+
+/// The meshes of the next round: each segment split by its one-segment error, and in two
+/// where a check fails.
+fn refined_meshes(traj: &Trajectory, v: &Verification, tol: f64) -> Vec<Vec<f64>> {
+    traj.phases
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let order = Scheme::HermiteSimpson.order();
+            let mut parts: Vec<usize> = v.segment_errors[k]
+                .iter()
+                .map(|&e| parts_for_error(e, tol, order))
+                .collect();
+            let mesh: Vec<f64> = p.mesh.iter().map(|t| t / p.duration).collect();
+            for f in &v.failures {
+                for &(phase, t) in &f.at {
+                    if phase == k {
+                        let s = (t / p.duration).clamp(0.0, 1.0);
+                        let seg = mesh.partition_point(|&m| m <= s).clamp(1, mesh.len() - 1) - 1;
+                        parts[seg] = parts[seg].max(2);
+                    }
+                }
+            }
+            split(&mesh, &parts)
+        })
+        .collect()
+}
+
+/// [`solve_gait`], calling `observer` as each solve ends (the starts from their threads).
+pub fn solve_gait_observed(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    observer: &(dyn Fn(&StageReport) + Sync),
+) -> Result<GaitSolution, String> {
+    let started = std::time::Instant::now();
+    validate(robot, o)?;
+    let actuated = actuated_joints(robot, o);
+    let fine = requested(o);
+    let coarse: Vec<usize> = fine.iter().zip([10, 5]).map(|(&f, c)| f.min(c)).collect();
+    let mut quiet = o.clone();
+    quiet.sqp.print_level = 0;
+    // A start that has not converged in this many iterations is left behind: the others
+    // decide, and the slowest start sets the wall time.
+    quiet.sqp.max_iter = quiet.sqp.max_iter.min(START_ITERATIONS);
+    // The starts race: once one has converged in k iterations, a start still running after
+    // 2k + 20 is stopped (it is in a worse basin or crawling, and would set the wall time).
+    let fewest = AtomicUsize::new(usize::MAX);
+    let keep_going = |iter: usize| {
+        let k = fewest.load(Ordering::Relaxed);
+        k == usize::MAX || iter <= 2 * k + STRAGGLER_MARGIN
+    };
+    let shapes = starts();
+    let runs: Vec<Result<StageOutcome, String>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = shapes
+            .iter()
+            .map(|&shape| {
+                let (quiet, actuated, fewest, keep_going, coarse) =
+                    (&quiet, &actuated, &fewest, &keep_going, &coarse);
+                scope.spawn(move || {
+                    let naive = naive_gait_shaped(robot, quiet, shape, 200)?;
+                    let (n1, n2) = (naive.single_support, naive.double_support);
+                    let mut run = solve_stage(
+                        robot,
+                        quiet,
+                        Stage {
+                            name: format!("naive gait: {shape}"),
+                            meshes: coarse.iter().map(|&n| uniform_mesh(n)).collect(),
+                            guesses: vec![
+                                guess_from(move |s| n1.at(s), actuated),
+                                guess_from(move |s| n2.at(s), actuated),
+                            ],
+                            trust_radius: 0.3,
+                        },
+                        keep_going,
+                    );
+                    if let Ok(StageOutcome { result, report, .. }) = &mut run {
+                        if result.status.is_success() {
+                            fewest.fetch_min(result.iterations, Ordering::Relaxed);
+                        }
+                        if result.status == Status::UserRequestedStop {
+                            report.status = format!(
+                                "stopped: another start converged in {} iterations",
+                                fewest.load(Ordering::Relaxed)
+                            );
+                        }
+                        observer(report);
+                    }
+                    run
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err("a start panicked".into())))
+            .collect()
+    });
+    let mut stages = Vec::new();
+    let mut best: Option<(StageOutcome, usize)> = None;
+    for (k, run) in runs.into_iter().enumerate() {
+        let out = match run {
+            Ok(r) => r,
+            Err(e) => {
+                stages.push(StageReport {
+                    name: format!("naive gait: {}", shapes[k]),
+                    segments: coarse.clone(),
+                    status: format!("no start: {e}"),
+                    cost: f64::NAN,
+                    iterations: 0,
+                    seconds: 0.0,
+                });
+                continue;
+            }
+        };
+        stages.push(out.report.clone());
+        if out.result.status.is_success()
+            && best
+                .as_ref()
+                .is_none_or(|(b, _)| out.result.objective < b.result.objective)
+        {
+            best = Some((out, k));
+        }
+    }
+    let Some((mut current, winner)) = best else {
+        return Err(format!(
+            "no start converged on the {coarse:?} grid:\n{}",
+            stages
+                .iter()
+                .map(|s| format!("  {}: {} (cost {:.4})", s.name, s.status, s.cost))
+                .collect::<Vec<_>>()
+                .join("\n")
+        ));
+    };
+    let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
+        let out = solve_stage(
+            robot,
+            o,
+            Stage {
+                name,
+                meshes,
+                guesses: warm_start(from),
+                trust_radius: 0.01,
+            },
+            &|_| true,
+        )?;
+        observer(&out.report);
+        stages.push(out.report.clone());
+        Ok::<_, String>(out)
+    };
+    // Doubling, warm-started, up to the requested grid.
+    let mut grid = coarse;
+    while grid != fine {
+        grid = grid
+            .iter()
+            .zip(&fine)
+            .map(|(&g, &f)| (2 * g).min(f).max(g))
+            .collect();
+        let out = run(
+            format!("refined: {grid:?} segments"),
+            grid.iter().map(|&n| uniform_mesh(n)).collect(),
+            &current.trajectory,
+        )?;
+        if !out.result.status.is_success() {
+            return Err(format!(
+                "the refinement to {grid:?} segments did not converge: {}",
+                out.result.message
+            ));
+        }
+        current = out;
+    }
+    // Verification decides; refine where it fails.
+    let mut verification = verify(robot, o, &current.trajectory, &actuated, FINE_GRID)?;
+    let mut verdict = Verdict::Verified;
+    let mut round = 0;
+    while !verification.passed {
+        let meshes = refined_meshes(
+            &current.trajectory,
+            &verification,
+            o.tolerances.segment_error,
+        );
+        if round == o.refinements || meshes.iter().any(|m| m.len() - 1 > MAX_SEGMENTS) {
+            verdict = Verdict::FailsVerification;
+            break;
+        }
+        round += 1;
+        let segments: Vec<usize> = meshes.iter().map(|m| m.len() - 1).collect();
+        let out = run(
+            format!(
+                "verification round {round}: {segments:?} segments ({})",
+                verification
+                    .failures
+                    .iter()
+                    .map(|f| f.check.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            meshes,
+            &current.trajectory,
+        )?;
+        if !out.result.status.is_success() {
+            verdict = Verdict::RefinementFailed;
+            break;
+        }
+        current = out;
+        verification = verify(robot, o, &current.trajectory, &actuated, FINE_GRID)?;
+    }
+    Ok(GaitSolution {
+        cost: current.result.objective,
+        result: current.result,
+        trajectory: current.trajectory,
+        actuated,
+        phase_durations: o.phase_durations(),
+        stages,
+        winner,
+        seconds: started.elapsed().as_secs_f64(),
+        verification,
+        verdict,
+    })
+}
