@@ -5,7 +5,8 @@
 //! `cargo bench --bench walk`; figures in docs/benchmarks.md.
 
 use biped::robot_adapter::GeneratedBiped;
-use biped_model::gait::{solve_gait, GaitOptions};
+use biped_model::solve::solve_gait;
+use biped_model::GaitOptions;
 use criterion::{criterion_group, criterion_main, Criterion};
 use optimizer::{Algorithm, SqpOptions};
 use std::time::Duration;

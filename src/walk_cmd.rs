@@ -10,9 +10,9 @@ use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::DoubleSupport;
 use biped_model::gait::StageReport;
 use biped_model::naive::naive_gait;
-use biped_model::options::{actuated_joints, validate, GaitOptions};
+use biped_model::options::{actuated_joints, validate, GaitOptions, StartStrategy};
 use biped_model::single_support::SingleSupport;
-use biped_model::solve::{solve_gait_observed, starts, GaitSolution};
+use biped_model::solve::{solve_gait_observed, start_solves, starts, GaitSolution};
 use biped_model::verification::Verification;
 use biped_model::{KneeConstraint, Robot};
 use plotters::style::RGBColor;
@@ -59,10 +59,10 @@ pub struct WalkArgs {
     #[arg(long, default_value_t = 4)]
     pub refinements: usize,
     /// Bound on every joint speed [rad/s].
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
     pub max_joint_speed: f64,
     /// Bound on the landing foot's speed just before touch-down [m/s] (none by default).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub max_touchdown_speed: Option<f64>,
     /// Drop the paper's pointwise control periodicity (u at the end, swapped, = u at the start).
     #[arg(long)]
@@ -92,6 +92,10 @@ pub struct WalkArgs {
     /// Only evaluate the naive walking trajectory (the paper's comparison) and exit.
     #[arg(long)]
     pub naive: bool,
+    /// How the naive starts reach the problem: directly, by a continuation from the relaxed
+    /// contact conditions, or both.
+    #[arg(long, value_enum, default_value_t = Starts::Continuation)]
+    pub starts: Starts,
     /// NLP algorithm: the primal–dual interior-point method (default) or SQP.
     #[arg(long, value_enum, default_value_t = Solver::Ip)]
     pub solver: Solver,
@@ -103,6 +107,13 @@ pub enum Solver {
     Sqp,
     /// Primal–dual barrier method with a filter line search (IPOPT's algorithm).
     Ip,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum Starts {
+    Direct,
+    Continuation,
+    Both,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -238,6 +249,11 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
         max_joint_speed: args.max_joint_speed,
         max_touchdown_speed: args.max_touchdown_speed.unwrap_or(f64::INFINITY),
         refinements: args.refinements,
+        strategy: match args.starts {
+            Starts::Direct => StartStrategy::Direct,
+            Starts::Continuation => StartStrategy::Continuation,
+            Starts::Both => StartStrategy::Both,
+        },
         reduced_double_support: matches!(args.double_support_model, DoubleSupportModel::Reduced),
         ..Default::default()
     };
@@ -295,7 +311,7 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
     } else {
-        indicatif::ProgressBar::new(starts().len() as u64)
+        indicatif::ProgressBar::new(start_solves(&opts) as u64)
     };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{spinner} starts {pos}/{len} [{elapsed}] {msg}")

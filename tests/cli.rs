@@ -94,7 +94,16 @@ fn walk_rejects_impossible_parameters_before_solving() {
         (vec!["--duration", "-1"], "duration must be positive"),
         (
             vec!["--double-support", "1.2"],
-            "double-support fraction must lie in (0, 1)",
+            "double-support fraction must lie in [0, 1)",
+        ),
+        (vec!["--double-support", "1e-6"], "too short to resolve"),
+        (
+            vec!["--max-joint-speed", "0"],
+            "joint-speed limit must be positive",
+        ),
+        (
+            vec!["--max-touchdown-speed", "-1"],
+            "touch-down speed limit must be positive",
         ),
         (vec!["--mu", "0"], "friction coefficient must be positive"),
         (

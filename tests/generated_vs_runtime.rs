@@ -208,7 +208,11 @@ fn compiled_models_agree_with_runtime() {
         } else {
             manifest().join(src)
         };
-        let m = Model::from_file(&path).unwrap();
+        let mut m = Model::from_file(&path).unwrap();
+        if gm.name() == format!("{}_floating", m.name) {
+            // The floating-base variant build.rs compiles beside each model.
+            m = m.with_floating_base().unwrap();
+        }
         let dim = m.contact_dim();
         for _ in 0..100 {
             let (q, qd, tau, active) = random_state(&mut r, m.nq, m.contacts.len());

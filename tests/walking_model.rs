@@ -2,6 +2,9 @@
 //! the same posture, double support keeps the front foot still, the touch-down impact stops
 //! the foot without adding energy, and the ground reactions balance Newton's law.
 
+// Index loops over parallel arrays read better than zipped iterators in numeric tests.
+#![allow(clippy::needless_range_loop)]
+
 use biped::robot_adapter::GeneratedBiped;
 use biped_model::leg_swap::apply;
 use biped_model::{Foot, Robot};
@@ -163,24 +166,117 @@ fn both_feet_reactions_add_up_to_newtons_law_and_have_exact_derivatives() {
     }
 }
 
+/// The centre-of-mass velocity by central differences along q̇ (Richardson-extrapolated).
+fn com_velocity(r: &GeneratedBiped, q: &[f64], qd: &[f64]) -> [f64; 2] {
+    let d = |h: f64| {
+        let at = |s: f64| {
+            let p: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + s * h * b).collect();
+            r.center_of_mass(&p)
+        };
+        let (p, m) = (at(1.0), at(-1.0));
+        [0, 1].map(|k| (p[k] - m[k]) / (2.0 * h))
+    };
+    let (c, f) = (d(1e-3), d(5e-4));
+    [0, 1].map(|k| (4.0 * f[k] - c[k]) / 3.0)
+}
+
 #[test]
-fn impact_stops_the_foot_and_never_adds_energy() {
+fn impact_stops_the_feet_balances_momentum_and_never_adds_energy() {
+    // Both variants of the free robot's impact: with the rear foot held (double support
+    // follows) and with the rear foot free to leave (instantaneous double support).
     let r = robot();
     let model = biped::find_model("five_link_biped").unwrap();
+    let m = r.total_mass();
     for seed in 0..20 {
         let q = samples(400 + seed, 5);
         let qd: Vec<f64> = samples(500 + seed, 5).iter().map(|v| 3.0 * v).collect();
-        let out = r.impact(&q, &qd).unwrap();
-        let j = r.foot_jacobian(&q, Foot::Swing);
-        for row in 0..2 {
-            let v: f64 = (0..5).map(|k| j[row * 5 + k] * out.value[k]).sum();
-            assert!(v.abs() < 1e-10, "foot velocity after impact {v:e}");
+        let held = r.impact(&q, &qd, true).unwrap();
+        let free = r.impact(&q, &qd, false).unwrap();
+        // Held: the pinned model's impact, and both feet at rest after it.
+        let (pinned_qd, pinned_imp) = model.impulse(&q, &qd, &[false, true]).unwrap();
+        for k in 0..5 {
+            assert!((held.value[k] - pinned_qd[k]).abs() < 1e-9 * (1.0 + pinned_qd[k].abs()));
         }
-        let (e0, e1) = (
-            model.kinetic_energy(&q, &qd),
-            model.kinetic_energy(&q, &out.value),
+        for k in 0..2 {
+            assert!(
+                (held.extra[k] - pinned_imp[1][k]).abs() < 1e-9 * (1.0 + pinned_imp[1][k].abs())
+            );
+            assert!(held.value[5 + k].abs() < 1e-12, "held rear foot moves");
+            assert!(
+                free.extra[2 + k] == 0.0,
+                "a free rear foot takes an impulse"
+            );
+        }
+        let j = r.foot_jacobian(&q, Foot::Swing);
+        let v_com = com_velocity(&r, &q, &qd);
+        for (out, name) in [(&held, "held"), (&free, "free")] {
+            for row in 0..2 {
+                let v: f64 =
+                    (0..5).map(|k| j[row * 5 + k] * out.value[k]).sum::<f64>() + out.value[5 + row];
+                assert!(
+                    v.abs() < 1e-10,
+                    "{name}: front foot velocity after impact {v:e}"
+                );
+            }
+            // Momentum balance: m Δv_com = Λ_front + Λ_rear (gravity gives no impulse). The
+            // free robot's COM velocity includes its base (rear foot) velocity.
+            let after = com_velocity(&r, &q, &out.value[..5]);
+            for k in 0..2 {
+                let dp = m * (after[k] + out.value[5 + k] - v_com[k]);
+                let sum = out.extra[k] + out.extra[2 + k];
+                assert!(
+                    (dp - sum).abs() < 1e-6 * (1.0 + dp.abs()),
+                    "{name}, seed {seed}, axis {k}: m Δv_com = {dp}, impulses {sum}"
+                );
+            }
+        }
+        let e0 = model.kinetic_energy(&q, &qd);
+        let e_held = model.kinetic_energy(&q, &held.value[..5]);
+        let floating = r.floating;
+        let qf: Vec<f64> = [0.0, 0.0].iter().chain(&q).copied().collect();
+        let qdf: Vec<f64> = free.value[5..]
+            .iter()
+            .chain(&free.value[..5])
+            .copied()
+            .collect();
+        let e_free = floating.kinetic_energy(&qf, &qdf);
+        assert!(
+            e_held <= e0 * (1.0 + 1e-12),
+            "impact added energy: {e0} → {e_held}"
         );
-        assert!(e1 <= e0 * (1.0 + 1e-12), "impact added energy: {e0} → {e1}");
+        assert!(
+            e_free <= e0 * (1.0 + 1e-12),
+            "free impact added energy: {e0} → {e_free}"
+        );
+        // Holding the rear foot too can only take more energy out.
+        assert!(e_held <= e_free * (1.0 + 1e-12));
+    }
+}
+
+#[test]
+fn the_stance_reaction_is_newtons_law_for_the_whole_body() {
+    // The free robot's contact force at the held stance foot against M (a_com + g ŷ), with
+    // a_com by differences; and its q̈ against the pinned model's ABA.
+    use biped_model::double_support::ground_force;
+    let r = robot();
+    for seed in 0..20 {
+        let q: Vec<f64> = samples(700 + seed, 5).iter().map(|v| 0.7 * v).collect();
+        let qd: Vec<f64> = samples(800 + seed, 5).iter().map(|v| 2.0 * v).collect();
+        let tau: Vec<f64> = samples(900 + seed, 5).iter().map(|v| 30.0 * v).collect();
+        let s = r.stance_dynamics(&q, &qd, &tau).unwrap();
+        let aba = r.forward_dynamics(&q, &qd, &tau).unwrap();
+        for k in 0..5 {
+            assert!((s.value[k] - aba.value[k]).abs() < 1e-9 * (1.0 + aba.value[k].abs()));
+        }
+        let f = ground_force(&r, &q, &qd, &s.value);
+        for k in 0..2 {
+            assert!(
+                (s.extra[k] - f[k]).abs() < 1e-5 * (1.0 + f[k].abs()),
+                "seed {seed}, axis {k}: contact force {} vs Newton {}",
+                s.extra[k],
+                f[k]
+            );
+        }
     }
 }
 

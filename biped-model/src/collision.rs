@@ -35,6 +35,8 @@ pub struct Touchdown<'r> {
     pub relabel: Option<Vec<f64>>,
     /// Largest speed of the landing foot just before impact [m/s] (∞: no limit).
     pub max_foot_speed: f64,
+    /// The approach and rear-foot rows left free (a continuation's relaxed first stage).
+    pub relaxed: bool,
 }
 
 /// A force (or impulse) (F_x, F_y) inside the friction cone: all three entries ≥ 0 —
@@ -70,6 +72,7 @@ impl<'r> Touchdown<'r> {
             rear_held: !instant,
             relabel: instant.then(|| robot.leg_swap()),
             max_foot_speed: o.max_touchdown_speed,
+            relaxed: o.relaxed_contacts,
         }
     }
 }
@@ -136,6 +139,13 @@ impl Boundary for Touchdown<'_> {
         (lower[k + 3], upper[k + 3]) = (f64::NEG_INFINITY, 0.0);
         if self.limits_speed() {
             (lower[k + 4], upper[k + 4]) = (f64::NEG_INFINITY, self.max_foot_speed.powi(2));
+        }
+        if self.relaxed {
+            let rear = k + 4 + usize::from(self.limits_speed());
+            upper[k + 3] = f64::INFINITY;
+            lower[rear..]
+                .iter_mut()
+                .for_each(|v| *v = f64::NEG_INFINITY);
         }
     }
     fn eval(&self, e: &Endpoints, out: &mut [f64]) -> EvalResult {

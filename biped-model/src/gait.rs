@@ -161,7 +161,7 @@ pub(crate) fn guess_from(
 }
 
 /// Every phase of a previous solve (same actuation, full coordinates) as guesses.
-pub(crate) fn warm_start(traj: &Trajectory) -> Vec<Guess> {
+pub fn warm_start(traj: &Trajectory) -> Vec<Guess> {
     traj.phases
         .iter()
         .map(|p| {
@@ -225,14 +225,15 @@ fn mid_swing(mesh: &[f64]) -> (f64, f64) {
     (0.5 - half, 0.5 + half)
 }
 
-/// Transcribes and solves one stage; the solve stops early once `keep_going(iteration)` is
-/// false.
-pub fn solve_stage(
+/// Builds the stage's collocation problem and hands its transcription to `f` (the problem
+/// borrows its phases and boundaries, so it lives in this call). Also returns whether double
+/// support is in reduced coordinates, and the phase that completes them.
+pub fn with_transcription<R>(
     robot: &dyn Robot,
     o: &GaitOptions,
     st: Stage,
-    keep_going: &dyn Fn(usize) -> bool,
-) -> Result<StageOutcome, String> {
+    f: impl FnOnce(&Transcription, Option<&ReducedDoubleSupport>) -> R,
+) -> Result<R, String> {
     let nq = robot.nq();
     let actuated = actuated_joints(robot, o);
     let nu = actuated.len();
@@ -251,7 +252,7 @@ pub fn solve_stage(
     let reduced = o.reduced_double_support && !instant;
     let [t1, t2] = o.phase_durations();
     let (lo, hi) = state_bounds(nq, o);
-    let clearance = o.clearance;
+    let (clearance, relaxed) = (o.clearance, o.relaxed_contacts);
     let mid = mid_swing(&st.meshes[0]);
     let mut guesses = st.guesses.into_iter();
     let mut phases = vec![PhaseSpec::new(&ss, 1, Duration::Fixed(t1))
@@ -265,6 +266,9 @@ pub fn solve_stage(
         .path_lower_bound(move |tau, lower| {
             if tau >= mid.0 - 1e-12 && tau <= mid.1 + 1e-12 {
                 lower[SWING_HEIGHT_ROW] = lower[SWING_HEIGHT_ROW].max(clearance);
+            }
+            if relaxed {
+                lower[SWING_HEIGHT_ROW + 1..].fill(f64::NEG_INFINITY);
             }
         })
         .linear_midpoint_controls(true)];
@@ -330,59 +334,68 @@ pub fn solve_stage(
     if periodic.num_constraints() > 0 {
         ocp = ocp.boundary(&periodic);
     }
-    if !instant {
+    if !instant && !relaxed {
         // The instantaneous form releases the rear foot with v_y⁺ ≥ 0 in the impact instead.
         ocp = ocp.boundary(&liftoff);
     }
     let tr = Transcription::new(&ocp).map_err(|e| e.to_string())?;
-    let mut sqp = o.sqp.clone();
-    if !sqp.trust_radius.is_finite() {
-        // From a guess the Lagrangian has no curvature in the states: keep the first steps
-        // in the region the linearisation describes.
-        sqp.trust_radius = st.trust_radius;
-    }
-    let segments: Vec<usize> = st
-        .meshes
-        .iter()
-        .take(ocp.phases.len())
-        .map(|m| m.len() - 1)
-        .collect();
-    if sqp.print_level > 0 {
-        println!("— stage: {} ({segments:?} segments)", st.name);
-    }
-    if sqp.print_level >= 3 {
-        use optimizer::Nlp;
-        let mut x0 = vec![0.0; tr.num_variables()];
-        tr.initial_point(&mut x0);
-        for (name, v) in optimizer::sqp::worst_violations(&tr, &x0, 5) {
-            println!("  guess violates {name} by {v:.3e}");
+    Ok(f(&tr, reduced.then_some(&rds)))
+}
+
+/// Transcribes and solves one stage; the solve stops early once `keep_going(iteration)` is
+/// false.
+pub fn solve_stage(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    st: Stage,
+    keep_going: &dyn Fn(usize) -> bool,
+) -> Result<StageOutcome, String> {
+    let (name, trust_radius) = (st.name.clone(), st.trust_radius);
+    with_transcription(robot, o, st, |tr, completion| {
+        let mut sqp = o.sqp.clone();
+        if !sqp.trust_radius.is_finite() {
+            // From a guess the Lagrangian has no curvature in the states: keep the first steps
+            // in the region the linearisation describes.
+            sqp.trust_radius = trust_radius;
         }
-    }
-    let result = solve_with_observer(&tr, &sqp, &mut |info| keep_going(info.iter));
-    if !result.status.is_success() && sqp.print_level > 0 {
-        for (name, v) in optimizer::sqp::worst_violations(&tr, &result.x, 5) {
-            println!("  violated: {name} by {v:.3e}");
+        let segments: Vec<usize> = tr.ocp.phases.iter().map(|p| p.mesh.len() - 1).collect();
+        if sqp.print_level > 0 {
+            println!("— stage: {name} ({segments:?} segments)");
         }
-    }
-    let mut trajectory = tr.trajectory(&result.x).map_err(|e| e.to_string())?;
-    if reduced {
-        // Outputs, checks and warm starts see the full state: complete ξ at every point.
-        trajectory.phases[1] =
-            full_coordinates(&rds, &trajectory.phases[1]).map_err(|e| e.to_string())?;
-    }
-    let report = StageReport {
-        name: st.name,
-        segments,
-        status: result.status.to_string(),
-        cost: result.objective,
-        iterations: result.iterations,
-        seconds: result.timings.total.as_secs_f64(),
-    };
-    Ok(StageOutcome {
-        result,
-        trajectory,
-        report,
-    })
+        if sqp.print_level >= 3 {
+            use optimizer::Nlp;
+            let mut x0 = vec![0.0; tr.num_variables()];
+            tr.initial_point(&mut x0);
+            for (name, v) in optimizer::sqp::worst_violations(tr, &x0, 5) {
+                println!("  guess violates {name} by {v:.3e}");
+            }
+        }
+        let result = solve_with_observer(tr, &sqp, &mut |info| keep_going(info.iter));
+        if !result.status.is_success() && sqp.print_level > 0 {
+            for (name, v) in optimizer::sqp::worst_violations(tr, &result.x, 5) {
+                println!("  violated: {name} by {v:.3e}");
+            }
+        }
+        let mut trajectory = tr.trajectory(&result.x).map_err(|e| e.to_string())?;
+        if let Some(rds) = completion {
+            // Outputs, checks and warm starts see the full state: complete ξ at every point.
+            trajectory.phases[1] =
+                full_coordinates(rds, &trajectory.phases[1]).map_err(|e| e.to_string())?;
+        }
+        let report = StageReport {
+            name,
+            segments,
+            status: result.status.to_string(),
+            cost: result.objective,
+            iterations: result.iterations,
+            seconds: result.timings.total.as_secs_f64(),
+        };
+        Ok(StageOutcome {
+            result,
+            trajectory,
+            report,
+        })
+    })?
 }
 
 /// A reduced double-support trajectory in full coordinates: every point's ξ completed to

@@ -51,6 +51,17 @@ impl Default for Tolerances {
     }
 }
 
+/// How each naive start reaches the problem (`solve.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum StartStrategy {
+    /// Solve the full problem from the naive gait.
+    Direct,
+    /// Solve with the contact conditions relaxed first, then the full problem from there.
+    Continuation,
+    /// Both, for every start: the cheapest verified outcome wins.
+    Both,
+}
+
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct GaitOptions {
     /// Distance the body advances in one half step = feet separation at the collision [m].
@@ -80,6 +91,13 @@ pub struct GaitOptions {
     /// Rounds of mesh refinement when the verification fails.
     pub refinements: usize,
     pub tolerances: Tolerances,
+    /// How the starts reach the problem.
+    pub strategy: StartStrategy,
+    /// Leave out the conditions a pinned stance foot hides (its reaction's cone in single
+    /// support, the rear impulse, the approach and lift-off signs): the problem as it was posed
+    /// before they were found missing. Not a gait a robot can walk; a continuation's first
+    /// stage (`solve.rs`).
+    pub relaxed_contacts: bool,
     /// Double support by the Reduced Dynamics Algorithm (paper §3, 3 coordinates integrated)
     /// instead of the full DAE (5 coordinates, the constraint held at the acceleration level).
     pub reduced_double_support: bool,
@@ -127,6 +145,8 @@ impl Default for GaitOptions {
             double_support_segments: 5,
             refinements: 4,
             tolerances: Tolerances::default(),
+            strategy: StartStrategy::Continuation,
+            relaxed_contacts: false,
             reduced_double_support: true,
             // One factorisation per iteration instead of the SQP's ~15: 5–20× faster here
             // (docs/benchmarks.md); the SQP stays available and is cross-checked in the tests.
@@ -181,7 +201,7 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
         ));
     }
     positive("joint-speed limit", o.max_joint_speed)?;
-    if !(o.max_touchdown_speed > 0.0) {
+    if o.max_touchdown_speed.is_nan() || o.max_touchdown_speed <= 0.0 {
         return Err(format!(
             "touch-down speed limit must be positive (got {})",
             o.max_touchdown_speed

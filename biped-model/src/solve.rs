@@ -12,20 +12,23 @@
 
 use crate::gait::{guess_from, solve_stage, warm_start, Stage, StageOutcome, StageReport};
 use crate::naive::{naive_gait_shaped, NaiveShape};
-use crate::options::{actuated_joints, validate, GaitOptions};
+use crate::options::{actuated_joints, validate, GaitOptions, StartStrategy};
 use crate::robot::Robot;
 use crate::verification::{verify, Verification};
 use optimizer::collocation::mesh_refinement::{parts_for_error, split};
 use optimizer::collocation::ocp::uniform_mesh;
 use optimizer::collocation::{Scheme, Trajectory};
 use optimizer::{SolveResult, Status};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// Iteration limit of each start.
 pub const START_ITERATIONS: usize = 300;
 
 /// A start is stopped after 2k + this many iterations once another converged in k.
 pub const STRAGGLER_MARGIN: usize = 20;
+
+/// ... or after twice the time that start's solve took plus this many microseconds.
+pub const STRAGGLER_MICROS: u64 = 100_000;
 
 /// Intervals of the verification's fine grid, per phase.
 pub const FINE_GRID: usize = 2000;
@@ -107,6 +110,16 @@ pub fn starts() -> Vec<NaiveShape> {
     ]
 }
 
+/// How many solves the starts report (a continuation reports its relaxed stage too).
+pub fn start_solves(o: &GaitOptions) -> usize {
+    starts().len()
+        * match o.strategy {
+            StartStrategy::Direct => 1,
+            StartStrategy::Continuation => 2,
+            StartStrategy::Both => 3,
+        }
+}
+
 /// Solves for the periodic gait from no user guess (see the module documentation).
 pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
     solve_gait_observed(robot, o, &|_| {})
@@ -164,82 +177,139 @@ pub fn solve_gait_observed(
     // A start that has not converged in this many iterations is left behind: the others
     // decide, and the slowest start sets the wall time.
     quiet.sqp.max_iter = quiet.sqp.max_iter.min(START_ITERATIONS);
-    // The starts race: once one has converged in k iterations, a start still running after
-    // 2k + 20 is stopped (it is in a worse basin or crawling, and would set the wall time).
+    // The starts race: once one has converged in k iterations and s seconds, a start still
+    // running after 2k + 20 iterations, or 2s + 0.1 s of its own solve, is stopped (it is in a
+    // worse basin or crawling through restoration, and would set the wall time).
     let fewest = AtomicUsize::new(usize::MAX);
-    let keep_going = |iter: usize| {
+    let quickest = AtomicU64::new(u64::MAX);
+    let keep_going = |iter: usize, since: std::time::Instant| {
         let k = fewest.load(Ordering::Relaxed);
-        k == usize::MAX || iter <= 2 * k + STRAGGLER_MARGIN
+        let s = quickest.load(Ordering::Relaxed);
+        k == usize::MAX
+            || (iter <= 2 * k + STRAGGLER_MARGIN
+                && since.elapsed().as_micros() as u64 <= 2 * s + STRAGGLER_MICROS)
     };
     let shapes = starts();
-    let runs: Vec<Result<StageOutcome, String>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = shapes
+    let paths: &[bool] = match o.strategy {
+        StartStrategy::Direct => &[false],
+        StartStrategy::Continuation => &[true],
+        StartStrategy::Both => &[false, true],
+    };
+    let jobs: Vec<(NaiveShape, bool)> = shapes
+        .iter()
+        .flat_map(|&s| paths.iter().map(move |&c| (s, c)))
+        .collect();
+    // Each job: its reports, and its final (full-problem) outcome.
+    type Job = (Vec<StageReport>, Option<StageOutcome>);
+    let runs: Vec<Job> = std::thread::scope(|scope| {
+        let handles: Vec<_> = jobs
             .iter()
-            .map(|&shape| {
-                let (quiet, actuated, fewest, keep_going, coarse) =
-                    (&quiet, &actuated, &fewest, &keep_going, &coarse);
-                scope.spawn(move || {
-                    let naive = naive_gait_shaped(robot, quiet, shape, 200)?;
-                    let (n1, n2) = (naive.single_support, naive.double_support);
-                    let mut run = solve_stage(
-                        robot,
-                        quiet,
-                        Stage {
-                            name: format!("naive gait: {shape}"),
-                            meshes: coarse.iter().map(|&n| uniform_mesh(n)).collect(),
-                            guesses: vec![
-                                guess_from(move |s| n1.at(s), actuated),
-                                guess_from(move |s| n2.at(s), actuated),
-                            ],
-                            trust_radius: 0.3,
-                        },
-                        keep_going,
+            .map(|&(shape, continuation)| {
+                let (quiet, actuated, fewest, quickest, keep_going, coarse) =
+                    (&quiet, &actuated, &fewest, &quickest, &keep_going, &coarse);
+                scope.spawn(move || -> Job {
+                    let name = format!(
+                        "naive gait: {shape}{}",
+                        if continuation {
+                            ", via relaxed contacts"
+                        } else {
+                            ""
+                        }
                     );
-                    if let Ok(StageOutcome { result, report, .. }) = &mut run {
-                        if result.status.is_success() {
-                            fewest.fetch_min(result.iterations, Ordering::Relaxed);
+                    let failed = |status: String| StageReport {
+                        name: name.clone(),
+                        segments: coarse.clone(),
+                        status,
+                        cost: f64::NAN,
+                        iterations: 0,
+                        seconds: 0.0,
+                    };
+                    let naive = match naive_gait_shaped(robot, quiet, shape, 200) {
+                        Ok(n) => n,
+                        Err(e) => return (vec![failed(format!("no start: {e}"))], None),
+                    };
+                    let (n1, n2) = (naive.single_support, naive.double_support);
+                    let meshes: Vec<Vec<f64>> = coarse.iter().map(|&n| uniform_mesh(n)).collect();
+                    let mut guesses = vec![
+                        guess_from(move |s| n1.at(s), actuated),
+                        guess_from(move |s| n2.at(s), actuated),
+                    ];
+                    let mut reports = vec![];
+                    if continuation {
+                        let relaxed = GaitOptions {
+                            relaxed_contacts: true,
+                            ..quiet.clone()
+                        };
+                        let stage = Stage {
+                            name: format!("naive gait: {shape}, relaxed contacts"),
+                            meshes: meshes.clone(),
+                            guesses,
+                            trust_radius: 0.3,
+                        };
+                        match solve_stage(robot, &relaxed, stage, &|_| true) {
+                            Ok(out) if out.result.status.is_success() => {
+                                observer(&out.report);
+                                reports.push(out.report);
+                                guesses = warm_start(&out.trajectory);
+                            }
+                            Ok(out) => {
+                                observer(&out.report);
+                                reports.push(out.report);
+                                return (reports, None);
+                            }
+                            Err(e) => return (vec![failed(e)], None),
                         }
-                        if result.status == Status::UserRequestedStop {
-                            report.status = format!(
-                                "stopped: another start converged in {} iterations",
-                                fewest.load(Ordering::Relaxed)
-                            );
-                        }
-                        observer(report);
                     }
-                    run
+                    let stage = Stage {
+                        name: name.clone(),
+                        meshes,
+                        guesses,
+                        trust_radius: if continuation { 0.01 } else { 0.3 },
+                    };
+                    let since = std::time::Instant::now();
+                    match solve_stage(robot, quiet, stage, &|iter| keep_going(iter, since)) {
+                        Ok(mut out) => {
+                            if out.result.status.is_success() {
+                                fewest.fetch_min(out.result.iterations, Ordering::Relaxed);
+                                let took = since.elapsed().as_micros() as u64;
+                                quickest.fetch_min(took, Ordering::Relaxed);
+                            }
+                            if out.result.status == Status::UserRequestedStop {
+                                out.report.status = format!(
+                                    "stopped: another start converged in {} iterations, {:.2} s",
+                                    fewest.load(Ordering::Relaxed),
+                                    quickest.load(Ordering::Relaxed) as f64 * 1e-6
+                                );
+                            }
+                            observer(&out.report);
+                            reports.push(out.report.clone());
+                            (reports, Some(out))
+                        }
+                        Err(e) => {
+                            reports.push(failed(e));
+                            (reports, None)
+                        }
+                    }
                 })
             })
             .collect();
         handles
             .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err("a start panicked".into())))
+            .map(|h| h.join().unwrap_or_else(|_| (vec![], None)))
             .collect()
     });
     let mut stages = Vec::new();
     let mut best: Option<(StageOutcome, usize)> = None;
-    for (k, run) in runs.into_iter().enumerate() {
-        let out = match run {
-            Ok(r) => r,
-            Err(e) => {
-                stages.push(StageReport {
-                    name: format!("naive gait: {}", shapes[k]),
-                    segments: coarse.clone(),
-                    status: format!("no start: {e}"),
-                    cost: f64::NAN,
-                    iterations: 0,
-                    seconds: 0.0,
-                });
-                continue;
+    for (reports, out) in runs {
+        stages.extend(reports);
+        if let Some(out) = out {
+            if out.result.status.is_success()
+                && best
+                    .as_ref()
+                    .is_none_or(|(b, _)| out.result.objective < b.result.objective)
+            {
+                best = Some((out, stages.len() - 1));
             }
-        };
-        stages.push(out.report.clone());
-        if out.result.status.is_success()
-            && best
-                .as_ref()
-                .is_none_or(|(b, _)| out.result.objective < b.result.objective)
-        {
-            best = Some((out, k));
         }
     }
     let Some((mut current, winner)) = best else {

@@ -75,12 +75,14 @@ pub struct Verification {
     /// ground), and the height at mid-swing.
     pub min_swing_height: f64,
     pub mid_swing_height: f64,
-    /// Lowest normal force of the stance foot in single support [N], largest |F_x| / F_y.
+    /// Lowest normal force of the stance foot in single support [N], largest |F_x| / F_y
+    /// (where F_y is above the force floor).
     pub min_stance_normal_force: f64,
     pub max_stance_friction_ratio: f64,
     /// Lowest normal force of each foot (front, rear) on the fine grid of double support [N].
     pub min_normal_force: [f64; 2],
-    /// Largest |F_x| / F_y of either foot in double support (must stay ≤ μ).
+    /// Largest |F_x| / F_y of either foot in double support (must stay ≤ μ), where F_y is
+    /// above the force floor (a vanishing force's ratio means nothing).
     pub max_friction_ratio: f64,
     /// Largest distance of the held front foot from (L, 0) in double support [m].
     pub front_foot_drift: f64,
@@ -379,7 +381,7 @@ pub fn verify(
         e(ss.dynamics(t, &x, &u, &mut xd))?;
         let f = ground_force(robot, &x[..nq], &x[nq..], &xd[nq..]);
         min_stance = min_stance.min(f[1]);
-        if f[1] > 0.0 {
+        if f[1] > force_floor {
             stance_ratio = stance_ratio.max(f[0].abs() / f[1]);
         }
         if !v.in_cone(f, mu, force_floor) {
@@ -435,7 +437,7 @@ pub fn verify(
             let rear = [total[0] - front[0], total[1] - front[1]];
             for (k, f) in [front, rear].into_iter().enumerate() {
                 min_normal_force[k] = min_normal_force[k].min(f[1]);
-                if f[1] > 0.0 {
+                if f[1] > force_floor {
                     max_friction_ratio = max_friction_ratio.max(f[0].abs() / f[1]);
                 }
                 if !v.in_cone(f, mu, force_floor) {

@@ -43,7 +43,10 @@ fn main() {
         let y = chain_model_yaml(n);
         let t = Instant::now();
         let model = dynamics_codegen::Model::from_yaml(&y, "chain.yaml").unwrap();
-        let options = dynamics_codegen::Options { derivatives };
+        let options = dynamics_codegen::Options {
+            derivatives,
+            ..Default::default()
+        };
         let code = dynamics_codegen::generate_module_with(&model, "chain", &y, options).unwrap();
         let gen = t.elapsed().as_secs_f64();
         std::fs::write(dir.join("src/lib.rs"), &code).unwrap();

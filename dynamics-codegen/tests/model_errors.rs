@@ -307,6 +307,7 @@ fn mutated_yaml_never_panics() {
         // the derivative generator too, on every tenth accepted mutant (it is the slow part)
         let options = dynamics_codegen::Options {
             derivatives: round % 10 == 0,
+            ..Default::default()
         };
         let result = std::panic::catch_unwind(|| match Model::from_yaml(&y, "fuzz.yaml") {
             Ok(m) => dynamics_codegen::generate_module_with(&m, "fuzz", &y, options)
