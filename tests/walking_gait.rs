@@ -318,3 +318,163 @@ fn a_straggling_start_is_stopped_once_another_converged() {
         assert!(s.iterations < START_ITERATIONS, "{}", s.iterations);
     }
 }
+
+#[test]
+fn every_contact_condition_has_exact_derivatives() {
+    // The whole transcription — stance cone, both impulses, approach and touch-down speed,
+    // lift-off acceleration, the free robot's impact of an instantaneous double support — at a
+    // perturbed naive point, against central differences (IPOPT's derivative test).
+    use biped_model::gait::{with_transcription, Stage};
+    use biped_model::naive::naive_gait;
+    use optimizer::collocation::ocp::uniform_mesh;
+    use optimizer::derivative_check::{check_derivatives, DerivativeCheckOptions};
+    use optimizer::Nlp;
+    let r = robot("five_link_biped");
+    for (ds, reduced) in [(0.15, true), (0.15, false), (0.0, false)] {
+        let o = GaitOptions {
+            double_support: ds,
+            reduced_double_support: reduced,
+            max_touchdown_speed: 2.0,
+            ..quiet(6, 3)
+        };
+        let naive = naive_gait(&r, &o, 100).unwrap();
+        let actuated = biped_model::options::actuated_joints(&r, &o);
+        let guess = |p: std::sync::Arc<biped_model::naive::PhaseSamples>| {
+            let act = actuated.clone();
+            optimizer::collocation::Guess::Function(Box::new(move |s| {
+                let (x, tau) = p.at(s);
+                (x, act.iter().map(|&j| tau[j]).collect())
+            }))
+        };
+        let stage = Stage {
+            name: "derivative test".into(),
+            meshes: vec![uniform_mesh(6), uniform_mesh(3)],
+            guesses: vec![guess(naive.single_support), guess(naive.double_support)],
+            trust_radius: 0.3,
+        };
+        let report = with_transcription(&r, &o, stage, |tr, _| {
+            let mut x = vec![0.0; tr.num_variables()];
+            tr.initial_point(&mut x);
+            // Off the naive gait (where the landing foot is at rest): every row non-trivial.
+            for (i, v) in x.iter_mut().enumerate() {
+                *v += 0.02 * (((i * 7919) % 13) as f64 / 6.0 - 1.0);
+            }
+            let opts = DerivativeCheckOptions {
+                second_order: false,
+                ..Default::default()
+            };
+            check_derivatives(tr, &x, &opts).unwrap()
+        })
+        .unwrap();
+        assert!(
+            report.passed(),
+            "double support {ds}, reduced {reduced}: {} wrong entries of {}, first {:?}",
+            report.wrong.len(),
+            report.entries_checked,
+            report
+                .wrong
+                .first()
+                .map(|w| (&w.name, w.user, w.finite_difference))
+        );
+    }
+}
+
+#[test]
+fn a_vanishing_double_support_approaches_the_instantaneous_one() {
+    // The two-phase problem as its double-support fraction shrinks, against the single-phase
+    // problem with the free robot's impact: the costs must approach each other.
+    let cost = |ds: f64| {
+        let (sol, v) = solve(
+            "five_link_biped",
+            &GaitOptions {
+                double_support: ds,
+                ..quiet(20, 3)
+            },
+        );
+        assert!(v.passed, "double support {ds}: {}", v.summary());
+        sol.cost
+    };
+    let instant = cost(0.0);
+    let (a, b) = (cost(0.08), cost(0.02));
+    println!("double support 0.08: {a:.4}, 0.02: {b:.4}, instantaneous: {instant:.4}");
+    assert!(
+        (b - instant).abs() < (a - instant).abs() || (b - instant).abs() < 0.05 * instant,
+        "0.08 → {a}, 0.02 → {b}, instantaneous {instant}"
+    );
+}
+
+/// Random problems as a new user would pose them (stride 0.36–0.76 m, half step 0.65–1.40 s,
+/// double support 0.08–0.39, μ 0.46–0.93, either ankle, either knee rule): every reported
+/// success passes every check — re-verified here from the trajectory on a finer grid — and
+/// every failure names the checks that failed.
+fn sweep(problems: std::ops::Range<u64>) {
+    use biped_model::options::KneeConstraint;
+    use biped_model::verification::verify;
+    let r = robot("five_link_biped");
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = |a: f64, b: f64| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        a + (b - a) * ((s >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut all = vec![];
+    for _ in 0..problems.end {
+        all.push(GaitOptions {
+            step_length: uniform(0.36, 0.76),
+            duration: uniform(0.65, 1.40),
+            double_support: uniform(0.08, 0.39),
+            friction: uniform(0.46, 0.93),
+            ankle_actuated: uniform(0.0, 1.0) < 0.5,
+            knees: if uniform(0.0, 1.0) < 0.5 {
+                KneeConstraint::Human
+            } else {
+                KneeConstraint::Free
+            },
+            ..quiet(20, 5)
+        });
+    }
+    for (k, o) in all.iter_mut().enumerate().skip(problems.start as usize) {
+        // A refinement that crawls is a failure to report, not to wait for.
+        o.sqp.max_iter = 300;
+        let o = &*o;
+        let what = format!(
+            "problem {k}: stride {:.3}, duration {:.3}, double support {:.3}, μ {:.3}",
+            o.step_length, o.duration, o.double_support, o.friction
+        );
+        match solve_gait(&r, o) {
+            Ok(sol) if sol.verified() => {
+                let v = verify(&r, o, &sol.trajectory, &sol.actuated, 3000).unwrap();
+                assert!(v.passed, "{what}: reported verified, but {}", v.summary());
+                println!("{what}: verified, cost {:.4}", sol.cost);
+            }
+            Ok(sol) => {
+                let status = sol.status();
+                assert!(!sol.verification.failures.is_empty(), "{what}: {status}");
+                for f in &sol.verification.failures {
+                    assert!(
+                        status.contains(&f.check),
+                        "{what}: `{}` unnamed in {status}",
+                        f.check
+                    );
+                }
+                println!("{what}: {status}");
+            }
+            Err(e) => {
+                assert!(e.contains("converged"), "{what}: {e}");
+                println!("{what}: {e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn random_problems_report_success_only_when_verified() {
+    sweep(0..3);
+}
+
+#[test]
+#[ignore = "the full 20-problem sweep, about a minute: cargo test --release --test walking_gait -- --ignored"]
+fn random_problems_report_success_only_when_verified_all_20() {
+    sweep(0..20);
+}
