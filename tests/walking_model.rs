@@ -166,24 +166,11 @@ fn both_feet_reactions_add_up_to_newtons_law_and_have_exact_derivatives() {
     }
 }
 
-/// The centre-of-mass velocity by central differences along q̇ (Richardson-extrapolated).
-fn com_velocity(r: &GeneratedBiped, q: &[f64], qd: &[f64]) -> [f64; 2] {
-    let d = |h: f64| {
-        let at = |s: f64| {
-            let p: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + s * h * b).collect();
-            r.center_of_mass(&p)
-        };
-        let (p, m) = (at(1.0), at(-1.0));
-        [0, 1].map(|k| (p[k] - m[k]) / (2.0 * h))
-    };
-    let (c, f) = (d(1e-3), d(5e-4));
-    [0, 1].map(|k| (4.0 * f[k] - c[k]) / 3.0)
-}
-
 #[test]
 fn impact_stops_the_feet_balances_momentum_and_never_adds_energy() {
     // Both variants of the free robot's impact: with the rear foot held (double support
     // follows) and with the rear foot free to leave (instantaneous double support).
+    use biped_model::double_support::com_velocity;
     let r = robot();
     let model = biped::find_model("five_link_biped").unwrap();
     let m = r.total_mass();

@@ -106,13 +106,14 @@ impl Touchdown<'_> {
         3 + 1 + usize::from(self.limits_speed()) + if self.rear_held { 3 } else { 1 }
     }
 
-    /// (A q)ᵢ, or qᵢ without relabelling, and its row of coefficients.
-    fn relabelled(&self, v: &[f64], i: usize) -> f64 {
+    /// A v, or v without relabelling.
+    fn relabelled(&self, v: &[f64]) -> Vec<f64> {
         match &self.relabel {
-            Some(a) => mat_vec(a, v)[i],
-            None => v[i],
+            Some(a) => mat_vec(a, v),
+            None => v.to_vec(),
         }
     }
+    /// Entry (i, j) of A, or of the identity without relabelling.
     fn coefficient(&self, i: usize, j: usize, n: usize) -> f64 {
         match &self.relabel {
             Some(a) => a[i * n + j],
@@ -158,9 +159,10 @@ impl Boundary for Touchdown<'_> {
         out[1] = foot[1];
         let imp = self.apply(q, qd)?;
         let n = self.after_joints.len();
+        let (q_after, qd_after) = (self.relabelled(q), self.relabelled(&imp.qd_plus));
         for (i, &a) in self.after_joints.iter().enumerate() {
-            out[2 + i] = xp[i] - self.relabelled(q, a);
-            out[2 + n + i] = xp[n + i] - self.relabelled(&imp.qd_plus, a);
+            out[2 + i] = xp[i] - q_after[a];
+            out[2 + n + i] = xp[n + i] - qd_after[a];
         }
         let mut k = 2 + 2 * n;
         out[k..k + 3].copy_from_slice(&friction_cone(imp.front, self.friction));

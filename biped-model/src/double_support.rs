@@ -141,14 +141,20 @@ fn cone_jacobian(d: &[f64], width: usize, mu: f64, out: &mut [f64]) {
     }
 }
 
+/// A derivative by central differences at steps h and h/2, Richardson-extrapolated (the O(h²)
+/// error, large at high speeds, cancels): `d(h)` is the difference quotient at step h.
+fn richardson(d: impl Fn(f64) -> [f64; 2]) -> [f64; 2] {
+    let (coarse, fine) = (d(COM_STEP), d(0.5 * COM_STEP));
+    [0, 1].map(|k| (4.0 * fine[k] - coarse[k]) / 3.0)
+}
+
 /// The total force the ground exerts on the robot, M (a_com + g ŷ) by Newton's law for the
 /// whole body, with a_com the second derivative of the centre of mass along
-/// q + s q̇ + s²/2 q̈: central differences at steps h and h/2, Richardson-extrapolated (the
-/// O(h²) error, large at high speeds, cancels). Used for reporting single support and as an
-/// independent check of [`DoubleSupport::reactions`].
+/// q + s q̇ + s²/2 q̈ (Richardson-extrapolated differences). Used for reporting, as an
+/// independent check of [`DoubleSupport::reactions`], and by the verification.
 pub fn ground_force(robot: &dyn Robot, q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; 2] {
     let c0 = robot.center_of_mass(q);
-    let second = |h: f64| -> [f64; 2] {
+    let a = richardson(|h| {
         let shifted = |s: f64| -> Vec<f64> {
             (0..q.len())
                 .map(|i| q[i] + s * h * qd[i] + 0.5 * h * h * qdd[i])
@@ -159,11 +165,22 @@ pub fn ground_force(robot: &dyn Robot, q: &[f64], qd: &[f64], qdd: &[f64]) -> [f
             robot.center_of_mass(&shifted(-1.0)),
         );
         [0, 1].map(|k| (cp[k] - 2.0 * c0[k] + cm[k]) / (h * h))
-    };
-    let (coarse, fine) = (second(COM_STEP), second(0.5 * COM_STEP));
+    });
     let m = robot.total_mass();
-    let a = [0, 1].map(|k| (4.0 * fine[k] - coarse[k]) / 3.0);
     [m * a[0], m * (a[1] + robot.gravity())]
+}
+
+/// The centre of mass's velocity J_com q̇ of the pinned robot, by differences along q̇
+/// (Richardson-extrapolated): with [`ground_force`], momentum balance without the NLP.
+pub fn com_velocity(robot: &dyn Robot, q: &[f64], qd: &[f64]) -> [f64; 2] {
+    richardson(|h| {
+        let at = |s: f64| -> [f64; 2] {
+            let p: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + s * h * b).collect();
+            robot.center_of_mass(&p)
+        };
+        let (p, m) = (at(1.0), at(-1.0));
+        [0, 1].map(|k| (p[k] - m[k]) / (2.0 * h))
+    })
 }
 
 impl Phase for DoubleSupport<'_> {

@@ -16,7 +16,7 @@
 //! refined there (`solve.rs`).
 
 use crate::collision::{Impact, Touchdown};
-use crate::double_support::{ground_force, DoubleSupport};
+use crate::double_support::{com_velocity, ground_force, DoubleSupport};
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::options::{GaitOptions, KneeConstraint, Tolerances};
@@ -94,28 +94,13 @@ pub struct Verification {
     pub fine_points: usize,
 }
 
-/// The centre of mass's velocity J_com q̇, by central differences along q̇ at steps h and h/2,
-/// Richardson-extrapolated.
-fn com_velocity(robot: &dyn Robot, q: &[f64], qd: &[f64]) -> [f64; 2] {
-    let d = |h: f64| -> [f64; 2] {
-        let at = |s: f64| -> [f64; 2] {
-            let p: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + s * h * b).collect();
-            robot.center_of_mass(&p)
-        };
-        let (p, m) = (at(1.0), at(-1.0));
-        [0, 1].map(|k| (p[k] - m[k]) / (2.0 * h))
-    };
-    let (c, f) = (d(1e-3), d(5e-4));
-    [0, 1].map(|k| (4.0 * f[k] - c[k]) / 3.0)
-}
-
 /// Collects failures as the checks run.
-struct Verdict<'a> {
+struct Checks<'a> {
     tol: &'a Tolerances,
     failures: Vec<Failure>,
 }
 
-impl Verdict<'_> {
+impl Checks<'_> {
     fn fail(&mut self, check: &str, message: String, at: Vec<(usize, f64)>) {
         self.failures.push(Failure {
             check: check.to_string(),
@@ -151,7 +136,7 @@ pub fn verify(
 ) -> Result<Verification, String> {
     let nq = robot.nq();
     let tol = &o.tolerances;
-    let mut v = Verdict {
+    let mut v = Checks {
         tol,
         failures: Vec::new(),
     };
