@@ -5,9 +5,17 @@ use crate::DynamicsModel;
 use serde::Deserialize;
 use serde_json::{json, Map, Value};
 
-/// One state to evaluate (the conformance `cases.json` entries are accepted as they are).
+/// One state to evaluate (the conformance `cases.json` entries and this command's own output are
+/// accepted as they are; any other key is an error, so a misspelt `tua` is not silently τ = 0).
 #[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct State {
+    /// The model the state is for (this command's output names it); must be the one evaluated.
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Expected values (conformance cases); not read here.
+    #[serde(default)]
+    pub expect: Option<Value>,
     pub q: Vec<f64>,
     #[serde(default)]
     pub qd: Option<Vec<f64>>,
@@ -34,6 +42,14 @@ pub type Checked = (Vec<f64>, Vec<f64>, Vec<bool>);
 /// Checks lengths and names; the message says which field is wrong.
 pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Checked, String> {
     let n = model.nq();
+    if let Some(m) = &s.model {
+        if m != model.name() {
+            return Err(format!(
+                "{what}: the state is for model `{m}`, not `{}` (choose it with --model)",
+                model.name()
+            ));
+        }
+    }
     let check = |name: &str, v: &[f64]| -> Result<(), String> {
         if v.len() != n {
             return Err(format!(
@@ -138,5 +154,29 @@ pub fn evaluate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Valu
             },
         );
     }
-    Ok(json!({ "model": model.name(), "q": q, "qd": qd, "tau": tau, "expect": Value::Object(out) }))
+    let expect = Value::Object(out);
+    // serde_json writes a non-finite number as `null`: name the first one instead
+    if let Some(at) = first_null(&expect, "expect") {
+        return Err(format!(
+            "{what}: `{at}` is not finite at this state (the dynamics overflow for |q̇| up to {:e}, |τ| up to {:e})",
+            qd.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+            tau.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+        ));
+    }
+    Ok(json!({ "model": model.name(), "q": q, "qd": qd, "tau": tau, "expect": expect }))
+}
+
+/// The path of the first `null` in `v`: where a computed number was not finite.
+fn first_null(v: &Value, path: &str) -> Option<String> {
+    match v {
+        Value::Null => Some(path.to_string()),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o
+            .iter()
+            .find_map(|(k, x)| first_null(x, &format!("{path}.{k}"))),
+        _ => None,
+    }
 }

@@ -1,6 +1,7 @@
 //! `biped`: the generated models (compiled from `models/*.yaml` by `build.rs`), a uniform
 //! dynamic-size view of them ([`DynamicsModel`]), and the `biped` command line.
 
+pub mod cli_values;
 pub mod dynamics_cmd;
 pub mod plots;
 pub mod robot_adapter;

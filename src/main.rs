@@ -26,11 +26,11 @@ enum Command {
         #[arg(long, conflicts_with_all = ["q", "qd", "tau"])]
         states: Option<PathBuf>,
         /// Joint positions, comma-separated (default: a sample walking pose).
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = biped::cli_values::finite)]
         q: Option<Vec<f64>>,
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = biped::cli_values::finite)]
         qd: Option<Vec<f64>>,
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = biped::cli_values::finite)]
         tau: Option<Vec<f64>>,
         /// Contacts held by the contact algorithm and the impact (default: all that can move).
         #[arg(long, value_delimiter = ',')]
@@ -95,6 +95,8 @@ fn run(cli: Cli) -> Result<u8, String> {
                         vec![0.0; n]
                     };
                     vec![State {
+                        model: None,
+                        expect: None,
                         q: q.unwrap_or(sample),
                         qd: Some(qd.unwrap_or(sample_qd)),
                         tau,
@@ -121,7 +123,19 @@ fn run(cli: Cli) -> Result<u8, String> {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    // bad arguments exit 1 like every other bad input (clap's own 2 is `walk`'s "no solution")
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match run(cli) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e}");

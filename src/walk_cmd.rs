@@ -5,6 +5,7 @@
 //! 2 no solve converged (nothing written); 3 a gait optimal on its grid that fails
 //! verification after the refinements (written, with the failed checks in gait.json).
 
+use crate::cli_values::{finite, iterations, print_level, refinements, segments};
 use crate::plots::{animated_svg, write_charts, write_filmstrip, Chart, Frame, Series};
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::DoubleSupport;
@@ -26,17 +27,18 @@ pub struct WalkArgs {
     #[arg(long, default_value = "five_link_biped")]
     pub model: String,
     /// Step length: distance the body advances per half step [m].
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true, value_parser = finite)]
     pub stride: f64,
     /// Half-step duration [s].
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = finite)]
     pub duration: f64,
     /// Fraction of the half step in double support, in [0, 1); 0: instantaneous (the free
     /// robot's impact with the front foot, the rear foot leaving at once).
     #[arg(
         long = "double-support",
         default_value_t = 0.15,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = finite
     )]
     pub double_support: f64,
     /// Stance ankle: passive (point foot, the default) or actuated.
@@ -46,23 +48,23 @@ pub struct WalkArgs {
     #[arg(long, value_enum, default_value_t = Knees::Human)]
     pub knees: Knees,
     /// Friction coefficient of the ground.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = 0.8, allow_hyphen_values = true, value_parser = finite)]
     pub mu: f64,
     /// Bound on every joint torque [N m] (none by default).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = finite)]
     pub torque_limit: Option<f64>,
     /// Starting grid, collocation segments: single support[,double support]; refined where
     /// the verification fails.
-    #[arg(long, value_delimiter = ',', default_value = "20,5")]
+    #[arg(long, value_delimiter = ',', default_value = "20,5", allow_hyphen_values = true, value_parser = segments)]
     pub grid: Vec<usize>,
     /// Rounds of mesh refinement when the verification fails.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = refinements)]
     pub refinements: usize,
     /// Bound on every joint speed [rad/s].
-    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true, value_parser = finite)]
     pub max_joint_speed: f64,
     /// Bound on the landing foot's speed just before touch-down [m/s] (none by default).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = finite)]
     pub max_touchdown_speed: Option<f64>,
     /// Drop the paper's pointwise control periodicity (u at the end, swapped, = u at the start).
     #[arg(long)]
@@ -75,16 +77,16 @@ pub struct WalkArgs {
     pub quiet: bool,
     /// SQP log detail: 0 silent, 2 one line per iteration (default), 4 QP details, 5 rows the
     /// linearisation leaves violated.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, allow_hyphen_values = true, value_parser = print_level)]
     pub print_level: u8,
     /// Check the NLP's derivatives by finite differences at each stage's start.
     #[arg(long)]
     pub derivative_test: bool,
     /// SQP iteration limit per solve.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = iterations)]
     pub max_iter: usize,
     /// Minimum swing-foot height at mid-swing [m].
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite)]
     pub clearance: f64,
     /// Double support by the Reduced Dynamics Algorithm (paper §3) or as the full DAE.
     #[arg(long, value_enum, default_value_t = DoubleSupportModel::Reduced)]

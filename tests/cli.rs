@@ -76,9 +76,23 @@ fn bad_input_gives_a_clear_error_and_a_nonzero_exit() {
             "/nonexistent.json",
         ),
         (vec!["dynamics", "--q", "1,2,x,4,5"], "invalid value"),
+        // the defects of the hostile-input review: nulls in the JSON and exit 0
+        (
+            vec!["dynamics", "--qd", "1e155,0,0,0,0"],
+            "is not finite at this state",
+        ),
+        (
+            vec!["dynamics", "--tau", "1e308,0,0,0,0"],
+            "is not finite at this state",
+        ),
+        (
+            vec!["dynamics", "--q", "inf,0,0,0,0"],
+            "must be a finite number, got `inf`",
+        ),
     ] {
         let (ok, out, err) = biped(&args);
         assert!(!ok, "{args:?} succeeded");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert!(out.is_empty(), "{args:?} printed output");
         assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
     }
@@ -112,13 +126,72 @@ fn walk_rejects_impossible_parameters_before_solving() {
         ),
         (vec!["--grid", "1,1"], "segments"),
         (vec!["--model", "no_such_model"], "unknown model"),
+        // each numeric flag has its own range message (not clap's "unexpected argument")
+        (vec!["--mu", "-1"], "friction coefficient must be positive"),
+        (vec!["--mu", "inf"], "'--mu <MU>': must be a finite number"),
+        (vec!["--torque-limit", "-5"], "torque limit must be positive"),
+        (vec!["--grid", "100000"], "segment count must lie in 1..=320"),
+        (vec!["--grid", "-3"], "segment count must lie in 1..=320"),
+        (vec!["--stride", "1e309"], "must be a finite number"),
+        (vec!["--refinements", "99"], "refinement rounds must lie in 0..=10"),
+        (vec!["--max-iter", "0"], "iteration limit must lie in"),
+        (vec!["--print-level", "9"], "print level must lie in 0..=5"),
+        (vec!["--duration", "nan"], "must be a finite number"),
     ] {
         let mut all = vec!["walk", "--quiet", "--out", out];
         all.extend(&args);
-        let (ok, _, err) = biped(&all);
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_biped"))
+            .args(&all)
+            .output()
+            .unwrap();
+        let (ok, err) = (status.status.success(), String::from_utf8_lossy(&status.stderr));
+        // bad input is exit 1 (2 is "no solution", 3 "fails verification")
+        assert_eq!(status.status.code(), Some(1), "{args:?}: {err}");
         assert!(!ok, "{args:?} was accepted");
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert!(!dir.exists(), "{args:?} left partial output in {out}");
     }
+}
+
+#[test]
+fn states_file_keys_are_checked() {
+    let dir = std::env::temp_dir().join(format!("biped-states-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (json, needle) in [
+        // a misspelt key was ignored and the run used τ = 0
+        (r#"[{"q": [0,0,0,0,0], "tua": [1,1,1,1,1]}]"#, "unknown field `tua`"),
+        (r#"[{"q": [0,0,0,0,0], "qd": [1e155,0,0,0,0]}]"#, "is not finite"),
+        (r#"[{"model": "cart_pole", "q": [0,0,0,0,0]}]"#, "not `five_link_biped`"),
+    ] {
+        let path = dir.join("states.json");
+        std::fs::write(&path, json).unwrap();
+        let (ok, out, err) = biped(&["dynamics", "--states", path.to_str().unwrap()]);
+        assert!(!ok, "{json} accepted");
+        assert!(out.is_empty(), "{json}: {out}");
+        assert!(err.contains(needle), "{json}: `{needle}` not in {err}");
+    }
+    // this command's own output is a valid states file
+    let (ok, out, _) = biped(&["dynamics"]);
+    assert!(ok);
+    let path = dir.join("own.json");
+    std::fs::write(&path, format!("[{out}]")).unwrap();
+    let (ok, _, err) = biped(&["dynamics", "--states", path.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_degenerate_walk_is_a_status_not_a_panic() {
+    // `--stride 1e-9` panicked in ldlt.rs ("solve before a successful factorisation")
+    let dir = std::env::temp_dir().join(format!("biped-walk-tiny-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_biped"))
+        .args(["walk", "--quiet", "--stride", "1e-9", "--grid", "6,2", "--refinements", "0"])
+        .args(["--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(matches!(out.status.code(), Some(0 | 2 | 3)), "{:?}: {err}", out.status);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -118,12 +118,38 @@ pub fn generate_module(model: &Model, module: &str, source_text: &str) -> Result
 }
 
 /// [`generate_module`] with [`Options`].
+/// What generation would refuse, checked before any work (and by `--check`): the module name
+/// and the size limit of the derivative functions.
+pub fn preflight(model: &Model, module: &str, options: Options) -> Result<(), Error> {
+    let refuse = |message: String| Error::Generate {
+        model: format!("{} ({})", model.name, model.source),
+        message,
+    };
+    if let Some(why) = crate::identifier::problem(module) {
+        return Err(refuse(format!("module name: {why}")));
+    }
+    if options.derivatives && model.nq > MAX_DOFS_WITH_DERIVATIVES {
+        return Err(refuse(format!(
+            "{} degrees of freedom; the derivative functions are generated for at most {MAX_DOFS_WITH_DERIVATIVES} \
+             (their code grows as n^2.5: 40 joints give 320 000 lines and 1 GB to generate, beyond what rustc compiles \
+             in reasonable time); leave them out with Builder::derivatives(false) or --no-derivatives",
+            model.nq
+        )));
+    }
+    Ok(())
+}
+
+/// The most degrees of freedom for which the derivative functions are generated (measured: a
+/// 40-joint chain gives 320 000 lines in 5 s and 1 GB; 100 joints took 400 s and 6 GB).
+pub const MAX_DOFS_WITH_DERIVATIVES: usize = 40;
+
 pub fn generate_module_with(
     model: &Model,
     module: &str,
     source_text: &str,
     options: Options,
 ) -> Result<String, Error> {
+    preflight(model, module, options)?;
     let nq = model.nq;
     let nc = model.contacts.len();
     let dim = model.contact_dim();

@@ -29,6 +29,7 @@ pub mod floating_base;
 mod format;
 pub mod generate;
 mod generate_derivatives;
+pub mod identifier;
 mod locate;
 pub mod model;
 mod reroot;

@@ -6,6 +6,7 @@
 
 use crate::error::ModelError;
 use crate::format::{RawJointType, RawLink, RawModel, RawShape};
+use crate::identifier;
 use crate::locate::Locations;
 use crate::reroot;
 use crate::spatial::{mat_mul, mat_t_vec, rotation_about, transpose};
@@ -204,8 +205,15 @@ impl Model {
 
     /// Parses and checks a model; `file` names the source in error messages.
     pub fn from_yaml(text: &str, file: &str) -> Result<Model, ModelError> {
-        let raw: RawModel = serde_yaml::from_str(text).map_err(|e| serde_error(e, file))?;
-        let loc = Locations::index(text);
+        // limits first: serde_yaml's time grows with the square of the nesting depth
+        let loc = Locations::index(text).map_err(|o| ModelError {
+            file: file.to_string(),
+            line: o.line,
+            column: o.column,
+            field: o.field,
+            message: o.message,
+        })?;
+        let raw: RawModel = serde_yaml::from_str(text).map_err(|e| serde_error(e, file, &loc))?;
         let ctx = Ctx { file, loc: &loc };
         let tree = check(&raw, &ctx)?;
         let tree = match &raw.base {
@@ -237,7 +245,7 @@ impl Ctx<'_> {
     }
 }
 
-fn serde_error(e: serde_yaml::Error, file: &str) -> ModelError {
+fn serde_error(e: serde_yaml::Error, file: &str, loc: &Locations) -> ModelError {
     let (line, column) = e
         .location()
         .map(|l| (l.line(), l.column()))
@@ -246,11 +254,51 @@ fn serde_error(e: serde_yaml::Error, file: &str) -> ModelError {
     if let Some(i) = msg.rfind(" at line ") {
         msg.truncate(i);
     }
-    // serde_yaml prefixes the path of the offending field: `links[1].joint: unknown field ...`
-    let (field, message) = match msg.split_once(": ") {
+    // serde_yaml prefixes the path of the offending field (`links[1].joint: unknown field ..`)
+    // when the error is below the top level; otherwise the index knows what is at the position
+    // anything but a data error of serde's is libyaml refusing the syntax
+    let data_errors = [
+        "invalid type",
+        "invalid value",
+        "invalid length",
+        "unknown variant",
+        "unknown field",
+        "missing field",
+        "duplicate field",
+        "recursion limit",
+        "repetition limit",
+    ];
+    let syntax = !msg.contains(": ") || msg.contains("while scanning") || msg.contains("while parsing");
+    if syntax && !data_errors.iter().any(|d| msg.contains(d)) {
+        msg = format!("not valid YAML: {msg}");
+    }
+    let named = ["unknown field `", "missing field `", "duplicate field `"];
+    let (mut field, message) = match msg.split_once(": ") {
         Some((p, m)) if !p.contains(' ') => (p.to_string(), m.to_string()),
-        _ => (String::new(), msg),
+        _ => {
+            let of_mapping = named.iter().any(|n| msg.starts_with(n));
+            (
+                loc.path_at(line, column, of_mapping).unwrap_or_default(),
+                msg,
+            )
+        }
     };
+    // errors about a named field of a mapping name that field
+    for what in named {
+        if let Some(rest) = message.strip_prefix(what) {
+            let name = match rest.split('`').next().unwrap_or("") {
+                "" => "<empty key>",
+                n => n,
+            };
+            if !field.ends_with(name) {
+                field = if field.is_empty() {
+                    name.to_string()
+                } else {
+                    format!("{field}.{name}")
+                };
+            }
+        }
+    }
     ModelError {
         file: file.to_string(),
         line,
@@ -269,9 +317,30 @@ pub(crate) struct Tree {
     pub paths: Vec<String>,
 }
 
+/// Links a model may have (the generated code grows with the square of the tree's depth and
+/// more with derivatives; see [`crate::generate::MAX_LINKS_WITH_DERIVATIVES`]).
+pub const MAX_LINKS: usize = 512;
+
+/// The largest magnitude of any number in a model (SI units). Products of a few dozen such
+/// numbers stay finite, so the folded constants of the generated code do.
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// Why `x` is not a usable model number.
+fn out_of_range(x: f64) -> Option<String> {
+    if !x.is_finite() {
+        Some(format!("must be finite, got {x}"))
+    } else if x.abs() > MAX_MAGNITUDE {
+        Some(format!(
+            "{x:e} is beyond the largest magnitude a model may hold ({MAX_MAGNITUDE:e}, SI units)"
+        ))
+    } else {
+        None
+    }
+}
+
 fn finite(ctx: &Ctx, field: &str, v: &[f64]) -> Result<(), ModelError> {
-    match v.iter().find(|x| !x.is_finite()) {
-        Some(x) => Err(ctx.err(field, format!("must be finite, got {x}"))),
+    match v.iter().find_map(|x| out_of_range(*x)) {
+        Some(why) => Err(ctx.err(field, why)),
         None => Ok(()),
     }
 }
@@ -291,8 +360,10 @@ fn vector(ctx: &Ctx, field: &str, v: &[f64], planar: bool) -> Result<[f64; 3], M
 
 fn number(ctx: &Ctx, field: &str, v: &serde_yaml::Value) -> Result<f64, ModelError> {
     match v.as_f64() {
-        Some(x) if x.is_finite() => Ok(x),
-        Some(x) => Err(ctx.err(field, format!("must be finite, got {x}"))),
+        Some(x) => match out_of_range(x) {
+            None => Ok(x),
+            Some(why) => Err(ctx.err(field, why)),
+        },
         None => Err(ctx.err(field, "expected a number")),
     }
 }
@@ -420,11 +491,11 @@ fn shape_inertia(
         None => return Err(ctx.err(&field, "missing field `along`")),
     };
     let positive = |f: &str, v: f64| -> Result<f64, ModelError> {
-        if !v.is_finite() || v <= 0.0 {
-            Err(ctx.err(
-                &format!("{field}.{f}"),
-                format!("must be positive, got {v}"),
-            ))
+        let at = format!("{field}.{f}");
+        if let Some(why) = out_of_range(v) {
+            Err(ctx.err(&at, why))
+        } else if v <= 0.0 {
+            Err(ctx.err(&at, format!("must be positive, got {v}")))
         } else {
             Ok(v)
         }
@@ -544,18 +615,15 @@ fn explicit_inertia(
 
 /// Field-by-field validation into a tree in file order.
 fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
-    if raw.name.trim().is_empty()
-        || !raw
-            .name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_')
-        || raw.name.starts_with(|c: char| c.is_ascii_digit())
-    {
+    if let Some(why) = identifier::problem(&raw.name) {
+        return Err(ctx.err("name", why));
+    }
+    if raw.links.len() > MAX_LINKS {
         return Err(ctx.err(
-            "name",
+            "links",
             format!(
-                "`{}` is not a valid identifier (letters, digits, _)",
-                raw.name
+                "{} links; a model may have at most {MAX_LINKS}",
+                raw.links.len()
             ),
         ));
     }
@@ -587,13 +655,22 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
             ));
         }
         for (what, name) in [("name", &l.name), ("joint.name", &l.joint.name)] {
-            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                return Err(ctx.err(
-                    &format!("{path}.{what}"),
-                    format!("`{name}` is not a valid identifier (letters, digits, _)"),
-                ));
+            if let Some(why) = identifier::problem(name) {
+                return Err(ctx.err(&format!("{path}.{what}"), why));
             }
         }
+    }
+    let joints: Vec<&str> = raw.links.iter().map(|l| l.joint.name.as_str()).collect();
+    if let Some((i, j)) = identifier::upper_case_clash(&joints) {
+        return Err(ctx.err(
+            &format!("links[{j}].joint.name"),
+            format!(
+                "`{}` and `{}` (links[{i}]) are the same constant `joint::{}` once upper-cased",
+                joints[j],
+                joints[i],
+                joints[j].to_uppercase()
+            ),
+        ));
     }
     let mut links = Vec::with_capacity(raw.links.len());
     let mut paths = Vec::new();
@@ -612,12 +689,7 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
                 }
             }
         };
-        if !l.mass.is_finite() {
-            return Err(ctx.err(
-                &format!("{path}.mass"),
-                format!("must be finite, got {}", l.mass),
-            ));
-        }
+        finite(ctx, &format!("{path}.mass"), &[l.mass])?;
         if l.mass < 0.0 {
             return Err(ctx.err(
                 &format!("{path}.mass"),
@@ -684,17 +756,20 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
                 format!("duplicate contact name `{}` (also contacts[{j}])", c.name),
             ));
         }
-        if c.name.is_empty()
-            || !c
-                .name
-                .chars()
-                .all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+        if let Some(why) = identifier::problem(&c.name) {
+            return Err(ctx.err(&format!("{path}.name"), why));
+        }
+        if let Some(j) = raw.contacts[..i]
+            .iter()
+            .position(|d| d.name.to_uppercase() == c.name.to_uppercase())
         {
             return Err(ctx.err(
                 &format!("{path}.name"),
                 format!(
-                    "`{}` is not a valid identifier (letters, digits, _)",
-                    c.name
+                    "`{}` and `{}` (contacts[{j}]) are the same constant `contact::{}` once upper-cased",
+                    c.name,
+                    raw.contacts[j].name,
+                    c.name.to_uppercase()
                 ),
             ));
         }
@@ -867,7 +942,23 @@ fn check_regular(model: &Model, ctx: &Ctx) -> Result<(), ModelError> {
                 (rng >> 11) as f64 / (1u64 << 53) as f64 * 6.0 - 3.0
             })
             .collect();
+        let qd: Vec<f64> = q.iter().map(|x| -x).collect();
         let m = crate::runtime::mass_matrix(model, &q);
+        let h = crate::runtime::bias(model, &q, &qd);
+        // huge (but finite) numbers can still overflow in the products of the algorithms
+        let bad = (0..model.nq).find(|&i| {
+            !h[i].is_finite() || (0..model.nq).any(|j| !m[(i, j)].is_finite())
+        });
+        if let Some(k) = bad {
+            let link = model.link_of_dof(k);
+            return Err(ctx.err(
+                &field_of(&model.links[link].name),
+                format!(
+                    "the dynamics overflow: the mass matrix or bias forces of joint `{}` are not finite (at q = {q:?}); check the magnitudes of masses, lengths and inertias",
+                    model.joint_names[k]
+                ),
+            ));
+        }
         let scale = (0..model.nq)
             .map(|i| m[(i, i)])
             .fold(0.0, f64::max)

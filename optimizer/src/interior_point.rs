@@ -772,7 +772,11 @@ fn newton_step(
             Row::Free => 0.0,
         };
     }
-    kkt.solve_in_place(&mut rhs);
+    // K was factorised with the right inertia just before; should it not be, a zero step ends
+    // the solve as "no progress" instead of a panic
+    if !kkt.solve_in_place(&mut rhs) {
+        rhs.iter_mut().for_each(|v| *v = 0.0);
+    }
     let dy = rhs.split_off(n);
     let mut dp = rhs;
     dp.extend((0..m).map(|i| match rows[i] {

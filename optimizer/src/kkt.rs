@@ -148,15 +148,20 @@ impl KktSystem {
 
     /// Solves K x = b in place, with up to three steps of iterative refinement against the
     /// assembled K: the barrier terms make K badly conditioned near a QP's solution.
-    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
+    /// `false` (and `rhs` untouched) when the last factorisation failed.
+    #[must_use]
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> bool {
         let t = Instant::now();
-        self.refined_solve(rhs);
+        let solved = self.refined_solve(rhs);
         self.time += t.elapsed();
+        solved
     }
 
-    fn refined_solve(&mut self, rhs: &mut [f64]) {
+    fn refined_solve(&mut self, rhs: &mut [f64]) -> bool {
         let b = rhs.to_vec();
-        self.ldlt.solve_in_place(rhs);
+        if !self.ldlt.solve_in_place(rhs) {
+            return false;
+        }
         let norm_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut kx = vec![0.0; b.len()];
         let mut last = f64::INFINITY;
@@ -168,9 +173,12 @@ impl KktSystem {
                 break;
             }
             last = err;
-            self.ldlt.solve_in_place(&mut r);
+            if !self.ldlt.solve_in_place(&mut r) {
+                break;
+            }
             rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
         }
+        true
     }
 
     /// out = H x (H symmetric from its lower triangle).

@@ -205,9 +205,13 @@ impl Ldlt {
         Some(inertia)
     }
 
-    /// Solves A x = b in place with the last successful factorisation.
-    pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
-        assert!(self.factored, "solve before a successful factorisation");
+    /// Solves A x = b in place with the last successful factorisation; `false` (and `rhs`
+    /// untouched) when the last factorisation failed.
+    #[must_use]
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> bool {
+        if !self.factored {
+            return false;
+        }
         let n = self.pattern.dim;
         let ldlt = LdltRef::new(&self.symbolic, &self.l_values);
         ldlt.solve_in_place_with_conj(
@@ -216,6 +220,7 @@ impl Ldlt {
             Par::Seq,
             MemStack::new(&mut self.buffer),
         );
+        true
     }
 }
 
@@ -268,7 +273,7 @@ mod tests {
         ));
         let b = [1.0, 2.0, -1.0, 0.5];
         let mut x = b;
-        ldlt.solve_in_place(&mut x);
+        assert!(ldlt.solve_in_place(&mut x));
         let mut ax = [0.0; 4];
         pattern.mul_vec(&lower, &x, &mut ax);
         for i in 0..4 {
@@ -330,7 +335,7 @@ mod tests {
         assert!(pos > 0 && neg > 0, "the test matrix should be indefinite");
         let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let mut x = b.clone();
-        ldlt.solve_in_place(&mut x);
+        assert!(ldlt.solve_in_place(&mut x));
         let mut ax = vec![0.0; n];
         pattern.mul_vec(&lower, &x, &mut ax);
         let err = ax

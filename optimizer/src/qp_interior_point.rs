@@ -400,7 +400,10 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
                 hat[i] = (rw_hat, rp_hat, rq_hat);
                 rhs[n + i] = r;
             }
-            kkt.solve_in_place(&mut rhs);
+            if !kkt.solve_in_place(&mut rhs) {
+                // factorize_convexified succeeded above, so this cannot happen; stop unconverged
+                return finish(st, qp, kkt, &kinds, iter, delta_w, false);
+            }
             // The corrector's steps overwrite the affine ones once these have been used.
             let (sd, sw, sp, sq) = (&mut aff_d, &mut aff_w, &mut aff_p, &mut aff_q);
             for j in 0..n {

@@ -620,7 +620,9 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                             for i in 0..m {
                                 rhs[n + i] = -(c_soc[i] - c[i] - ad[i]);
                             }
-                            kkt.solve_in_place(&mut rhs);
+                            if !kkt.solve_in_place(&mut rhs) {
+                                break;
+                            }
                             // The correction accumulates: A (d + Σd̂) = −c − (nonlinear part).
                             for j in 0..n {
                                 xs[j] = (xs[j] + rhs[j]).clamp(xl[j], xu[j]);
@@ -1066,13 +1068,16 @@ fn least_squares_multipliers(
     let (n, m) = (g.len(), c.len());
     let zero_h = vec![0.0; kkt.hessian_len()];
     kkt.assemble(&zero_h, jac, &vec![0.0; n], 1.0, &vec![1e-8; m]);
-    kkt.factorize();
+    let inertia = kkt.factorize();
     let mut rhs: Vec<f64> = g
         .iter()
         .map(|v| -v)
         .chain(std::iter::repeat_n(0.0, m))
         .collect();
-    kkt.solve_in_place(&mut rhs);
+    // IPOPT's fallback: no least-squares estimate from a singular system, y = 0
+    if !kkt.has_correct_inertia(inertia) || !kkt.solve_in_place(&mut rhs) {
+        return vec![0.0; m];
+    }
     let mut y = rhs.split_off(n);
     for i in 0..m {
         if cl[i] != cu[i] {

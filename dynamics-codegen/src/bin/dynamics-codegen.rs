@@ -24,27 +24,34 @@ struct Cli {
     /// Compile the floating-base variant: the planar root set free by x and y joints.
     #[arg(long)]
     floating: bool,
+    /// Leave out the derivative functions (for models beyond 40 joints, or a faster build).
+    #[arg(long)]
+    no_derivatives: bool,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Some(m) = &cli.module {
-        if m.is_empty()
-            || !m.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-            || m.starts_with(|c: char| c.is_ascii_digit())
-        {
-            eprintln!("error: --module `{m}` is not a valid Rust identifier");
+        if let Some(why) = dynamics_codegen::identifier::problem(m) {
+            eprintln!("error: --module: {why}");
             return ExitCode::from(2);
         }
     }
+    let options = dynamics_codegen::Options {
+        floating_base: cli.floating,
+        derivatives: !cli.no_derivatives,
+    };
     let result = if cli.check {
         dynamics_codegen::Model::from_file(&cli.model)
             .and_then(|m| {
-                if cli.floating {
-                    Ok(m.with_floating_base()?)
+                let m = if cli.floating {
+                    m.with_floating_base()?
                 } else {
-                    Ok(m)
-                }
+                    m
+                };
+                let module = cli.module.clone().unwrap_or_else(|| m.name.clone());
+                dynamics_codegen::generate::preflight(&m, &module, options)?;
+                Ok(m)
             })
             .map(|m| {
                 eprintln!(
@@ -57,10 +64,6 @@ fn main() -> ExitCode {
                 );
             })
     } else {
-        let options = dynamics_codegen::Options {
-            floating_base: cli.floating,
-            ..Default::default()
-        };
         dynamics_codegen::compile_file_with(&cli.model, cli.module.as_deref(), options).and_then(
             |(_, code)| {
                 if cli.output.as_os_str() == "-" {
