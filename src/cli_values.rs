@@ -79,8 +79,14 @@ mod tests {
 
     #[test]
     fn messages() {
-        assert_eq!(finite("inf").unwrap_err(), "must be a finite number, got `inf`");
-        assert_eq!(finite("1e309").unwrap_err(), "must be a finite number, got `1e309`");
+        assert_eq!(
+            finite("inf").unwrap_err(),
+            "must be a finite number, got `inf`"
+        );
+        assert_eq!(
+            finite("1e309").unwrap_err(),
+            "must be a finite number, got `1e309`"
+        );
         assert!(finite("x").unwrap_err().contains("not a number"));
         assert!(segments("100000").unwrap_err().contains("1..=320"));
         assert!(segments("-5").unwrap_err().contains("got -5"));

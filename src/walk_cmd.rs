@@ -6,6 +6,7 @@
 //! verification after the refinements (written, with the failed checks in gait.json).
 
 use crate::cli_values::{finite, iterations, print_level, refinements, segments};
+use crate::output_dir::OutputDir;
 use crate::plots::{animated_svg, write_charts, write_filmstrip, Chart, Frame, Series};
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::DoubleSupport;
@@ -280,6 +281,8 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
         Solver::Ip => optimizer::Algorithm::InteriorPoint,
     };
     validate(&robot, &opts)?;
+    // before any work: an unusable --out fails now, not after the solve
+    let out_dir = OutputDir::prepare(&args.out, &is_output)?;
     let mut naive = naive_comparison(&robot, &opts)?;
     if args.naive {
         print_naive(&naive);
@@ -367,7 +370,7 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
         naive: &naive,
         verification: &sol.verification,
     };
-    let files = write_outputs(&args.out, &robot, &opts, &sol, &report, &samples)?;
+    let files = write_outputs(&out_dir, &robot, &opts, &sol, &report, &samples)?;
     println!("wrote into {}: {}", args.out.display(), files.join(", "));
     if sol.verified() {
         Ok(0)
@@ -489,7 +492,7 @@ struct Report<'a> {
 }
 
 fn write_outputs(
-    dir: &Path,
+    dir: &OutputDir,
     robot: &GeneratedBiped,
     opts: &GaitOptions,
     sol: &GaitSolution,
@@ -535,41 +538,42 @@ fn write_outputs(
         }
         csv.push('\n');
     }
-    // Everything goes to a staging directory first and moves into DIR only when complete:
-    // a failure leaves no partial output.
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_else(|| "walk-output".into());
-    let stage = dir
-        .parent()
-        .unwrap_or(Path::new("."))
-        .join(format!(".{name}.partial-{}", std::process::id()));
+    // Everything goes to a staging directory first and replaces DIR only when complete.
+    let stage = dir.stage()?;
     let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
-    std::fs::create_dir_all(&stage).map_err(|e| io(&stage, e))?;
-    let staged = (|| -> Result<Vec<String>, String> {
-        let mut files = vec!["gait.json".to_string(), "gait.csv".to_string()];
-        for (name, text) in [("gait.json", &json), ("gait.csv", &csv)] {
-            let path = stage.join(name);
-            std::fs::write(&path, text).map_err(|e| io(&path, e))?;
-        }
-        files.extend(pictures(&stage, robot, opts, sol, samples)?);
-        Ok(files)
-    })();
-    let files = match staged {
-        Ok(f) => f,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&stage);
-            return Err(e);
-        }
-    };
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    for f in &files {
-        let (from, to) = (stage.join(f), dir.join(f));
-        std::fs::rename(&from, &to).map_err(|e| io(&to, e))?;
+    let mut files = vec!["gait.json".to_string(), "gait.csv".to_string()];
+    for (name, text) in [("gait.json", &json), ("gait.csv", &csv)] {
+        let path = stage.path().join(name);
+        std::fs::write(&path, text).map_err(|e| io(&path, e))?;
     }
-    let _ = std::fs::remove_dir_all(&stage);
+    files.extend(pictures(stage.path(), robot, opts, sol, samples)?);
+    debug_assert!(files.iter().all(|f| is_output(f)), "{files:?}");
+    stage.commit()?;
     Ok(files)
+}
+
+/// The charts `biped walk` draws (each as PNG and SVG).
+const CHARTS: [&str; 5] = [
+    "joint_angles",
+    "torques",
+    "ground_reactions",
+    "phase_portrait",
+    "walking",
+];
+
+/// Whether `name` is a file `biped walk` writes (the output directory holds nothing else).
+pub fn is_output(name: &str) -> bool {
+    let fixed = [
+        "gait.json",
+        "gait.csv",
+        "walking_animation.svg",
+        "walking_animation.gif",
+        "index.html",
+    ];
+    fixed.contains(&name)
+        || name
+            .rsplit_once('.')
+            .is_some_and(|(stem, ext)| CHARTS.contains(&stem) && (ext == "png" || ext == "svg"))
 }
 
 /// Leg colours: the stance leg of the first half step, the other leg, the torso.

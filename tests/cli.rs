@@ -129,11 +129,20 @@ fn walk_rejects_impossible_parameters_before_solving() {
         // each numeric flag has its own range message (not clap's "unexpected argument")
         (vec!["--mu", "-1"], "friction coefficient must be positive"),
         (vec!["--mu", "inf"], "'--mu <MU>': must be a finite number"),
-        (vec!["--torque-limit", "-5"], "torque limit must be positive"),
-        (vec!["--grid", "100000"], "segment count must lie in 1..=320"),
+        (
+            vec!["--torque-limit", "-5"],
+            "torque limit must be positive",
+        ),
+        (
+            vec!["--grid", "100000"],
+            "segment count must lie in 1..=320",
+        ),
         (vec!["--grid", "-3"], "segment count must lie in 1..=320"),
         (vec!["--stride", "1e309"], "must be a finite number"),
-        (vec!["--refinements", "99"], "refinement rounds must lie in 0..=10"),
+        (
+            vec!["--refinements", "99"],
+            "refinement rounds must lie in 0..=10",
+        ),
         (vec!["--max-iter", "0"], "iteration limit must lie in"),
         (vec!["--print-level", "9"], "print level must lie in 0..=5"),
         (vec!["--duration", "nan"], "must be a finite number"),
@@ -144,7 +153,10 @@ fn walk_rejects_impossible_parameters_before_solving() {
             .args(&all)
             .output()
             .unwrap();
-        let (ok, err) = (status.status.success(), String::from_utf8_lossy(&status.stderr));
+        let (ok, err) = (
+            status.status.success(),
+            String::from_utf8_lossy(&status.stderr),
+        );
         // bad input is exit 1 (2 is "no solution", 3 "fails verification")
         assert_eq!(status.status.code(), Some(1), "{args:?}: {err}");
         assert!(!ok, "{args:?} was accepted");
@@ -160,9 +172,18 @@ fn states_file_keys_are_checked() {
     std::fs::create_dir_all(&dir).unwrap();
     for (json, needle) in [
         // a misspelt key was ignored and the run used τ = 0
-        (r#"[{"q": [0,0,0,0,0], "tua": [1,1,1,1,1]}]"#, "unknown field `tua`"),
-        (r#"[{"q": [0,0,0,0,0], "qd": [1e155,0,0,0,0]}]"#, "is not finite"),
-        (r#"[{"model": "cart_pole", "q": [0,0,0,0,0]}]"#, "not `five_link_biped`"),
+        (
+            r#"[{"q": [0,0,0,0,0], "tua": [1,1,1,1,1]}]"#,
+            "unknown field `tua`",
+        ),
+        (
+            r#"[{"q": [0,0,0,0,0], "qd": [1e155,0,0,0,0]}]"#,
+            "is not finite",
+        ),
+        (
+            r#"[{"model": "cart_pole", "q": [0,0,0,0,0]}]"#,
+            "not `five_link_biped`",
+        ),
     ] {
         let path = dir.join("states.json");
         std::fs::write(&path, json).unwrap();
@@ -186,12 +207,25 @@ fn a_degenerate_walk_is_a_status_not_a_panic() {
     // `--stride 1e-9` panicked in ldlt.rs ("solve before a successful factorisation")
     let dir = std::env::temp_dir().join(format!("biped-walk-tiny-{}", std::process::id()));
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_biped"))
-        .args(["walk", "--quiet", "--stride", "1e-9", "--grid", "6,2", "--refinements", "0"])
+        .args([
+            "walk",
+            "--quiet",
+            "--stride",
+            "1e-9",
+            "--grid",
+            "6,2",
+            "--refinements",
+            "0",
+        ])
         .args(["--out", dir.to_str().unwrap()])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
-    assert!(matches!(out.status.code(), Some(0 | 2 | 3)), "{:?}: {err}", out.status);
+    assert!(
+        matches!(out.status.code(), Some(0 | 2 | 3)),
+        "{:?}: {err}",
+        out.status
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,11 +9,11 @@
 
 /// Strict, reserved and edition-2024 keywords: none may be a module name.
 const KEYWORDS: &[&str] = &[
-    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
-    "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
-    "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait",
-    "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final",
-    "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield", "union",
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type",
+    "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "try", "typeof", "unsized", "virtual", "yield", "union",
 ];
 
 /// Why `name` cannot be a Rust identifier, or `None` when it can.
@@ -40,7 +40,9 @@ pub fn problem(name: &str) -> Option<String> {
         return Some("`_` alone is not a name".into());
     }
     if KEYWORDS.contains(&name) {
-        return Some(format!("`{name}` is a Rust keyword and cannot name a module"));
+        return Some(format!(
+            "`{name}` is a Rust keyword and cannot name a module"
+        ));
     }
     None
 }
@@ -57,10 +59,19 @@ mod tests {
 
     #[test]
     fn rejects_what_quote_cannot_make() {
-        for bad in ["", "1_000", "1E309", "0x7fff", "a-b", "é", "_", "fn", "type", "a b"] {
+        for bad in [
+            "", "1_000", "1E309", "0x7fff", "a-b", "é", "_", "fn", "type", "a b",
+        ] {
             assert!(problem(bad).is_some(), "{bad:?} accepted");
         }
-        for good in ["a", "_a", "stance_foot", "L2", "SELF", "r#x".trim_start_matches("r#")] {
+        for good in [
+            "a",
+            "_a",
+            "stance_foot",
+            "L2",
+            "SELF",
+            "r#x".trim_start_matches("r#"),
+        ] {
             assert!(problem(good).is_none(), "{good:?} rejected");
         }
         // the quote panic this guards against

@@ -102,10 +102,7 @@ impl Locations {
                     line,
                     column,
                     field,
-                    message: format!(
-                        "control character U+{:04X} is not allowed{place}",
-                        c as u32
-                    ),
+                    message: format!("control character U+{:04X} is not allowed{place}", c as u32),
                 });
             }
         }
@@ -206,9 +203,7 @@ impl Recorder {
     }
 
     fn record(&mut self, path: &str, mark: Marker) {
-        self.map
-            .entry(path.to_string())
-            .or_insert(position(mark));
+        self.map.entry(path.to_string()).or_insert(position(mark));
     }
 
     fn on_event(&mut self, ev: Event, mark: Marker) -> Result<(), Rejected> {
@@ -252,7 +247,9 @@ impl Recorder {
                 if self.stack.len() >= MAX_DEPTH {
                     return Err(oversized(
                         &path,
-                        format!("nested deeper than {MAX_DEPTH} levels; no model field nests so deep"),
+                        format!(
+                            "nested deeper than {MAX_DEPTH} levels; no model field nests so deep"
+                        ),
                     ));
                 }
                 self.record(&path, mark);

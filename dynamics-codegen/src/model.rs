@@ -268,7 +268,8 @@ fn serde_error(e: serde_yaml::Error, file: &str, loc: &Locations) -> ModelError 
         "recursion limit",
         "repetition limit",
     ];
-    let syntax = !msg.contains(": ") || msg.contains("while scanning") || msg.contains("while parsing");
+    let syntax =
+        !msg.contains(": ") || msg.contains("while scanning") || msg.contains("while parsing");
     if syntax && !data_errors.iter().any(|d| msg.contains(d)) {
         msg = format!("not valid YAML: {msg}");
     }
@@ -946,9 +947,8 @@ fn check_regular(model: &Model, ctx: &Ctx) -> Result<(), ModelError> {
         let m = crate::runtime::mass_matrix(model, &q);
         let h = crate::runtime::bias(model, &q, &qd);
         // huge (but finite) numbers can still overflow in the products of the algorithms
-        let bad = (0..model.nq).find(|&i| {
-            !h[i].is_finite() || (0..model.nq).any(|j| !m[(i, j)].is_finite())
-        });
+        let bad = (0..model.nq)
+            .find(|&i| !h[i].is_finite() || (0..model.nq).any(|j| !m[(i, j)].is_finite()));
         if let Some(k) = bad {
             let link = model.link_of_dof(k);
             return Err(ctx.err(

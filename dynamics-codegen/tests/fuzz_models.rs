@@ -14,12 +14,64 @@ use std::time::{Duration, Instant};
 
 /// Values a user (or a mangled file) might put anywhere.
 const HOSTILE: &[&str] = &[
-    "1_000", "1E309", "0x7fff", "-1", "0", "-0.0", "1e308", "-1e308", "1e-320", "1e200", ".nan",
-    ".inf", "-.inf", "99999999999999999999999", "type", "fn", "self", "Self", "_", "world", "~",
-    "null", "[]", "{}", "\"\"", "'a b'", "é", "[[[[", "]]", "}", "{", "true", "no", "!!binary aGk=",
-    "&a x", "*a", "*b", "<<: *a", "- x", ": :", "\t", "\"\\u0001\"", "1.0.0", "0.5", "-0.5", "3",
-    "revolute", "prismatic", "fixed", "stance_shin", "torso", "l0", "[0.0, 1.0]", "[1, 2, 3]",
-    "{ link: torso, at: stance_foot }", "[1e12, 1e12]", "1e12", "1e13",
+    "1_000",
+    "1E309",
+    "0x7fff",
+    "-1",
+    "0",
+    "-0.0",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "1e200",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "99999999999999999999999",
+    "type",
+    "fn",
+    "self",
+    "Self",
+    "_",
+    "world",
+    "~",
+    "null",
+    "[]",
+    "{}",
+    "\"\"",
+    "'a b'",
+    "é",
+    "[[[[",
+    "]]",
+    "}",
+    "{",
+    "true",
+    "no",
+    "!!binary aGk=",
+    "&a x",
+    "*a",
+    "*b",
+    "<<: *a",
+    "- x",
+    ": :",
+    "\t",
+    "\"\\u0001\"",
+    "1.0.0",
+    "0.5",
+    "-0.5",
+    "3",
+    "revolute",
+    "prismatic",
+    "fixed",
+    "stance_shin",
+    "torso",
+    "l0",
+    "[0.0, 1.0]",
+    "[1, 2, 3]",
+    "{ link: torso, at: stance_foot }",
+    "[1e12, 1e12]",
+    "1e12",
+    "1e13",
 ];
 
 struct Corpus {
@@ -89,7 +141,12 @@ fn mutate(base: &str, r: &mut Rng) -> String {
                     text
                 } else {
                     let (s, e) = t[r.below(t.len())];
-                    format!("{}{}{}", &text[..s], HOSTILE[r.below(HOSTILE.len())], &text[e..])
+                    format!(
+                        "{}{}{}",
+                        &text[..s],
+                        HOSTILE[r.below(HOSTILE.len())],
+                        &text[e..]
+                    )
                 }
             }
             3 => {
@@ -120,7 +177,9 @@ fn mutate(base: &str, r: &mut Rng) -> String {
                 // stray bytes, control characters included
                 let mut bytes = text.into_bytes();
                 let at = r.below(bytes.len() + 1);
-                let junk = [b'\x01', b'\x7f', b':', b'[', b'{', b'"', b'\'', b'#', b'&', b'*', b'|'];
+                let junk = [
+                    b'\x01', b'\x7f', b':', b'[', b'{', b'"', b'\'', b'#', b'&', b'*', b'|',
+                ];
                 bytes.insert(at, junk[r.below(junk.len())]);
                 String::from_utf8_lossy(&bytes).into_owned()
             }
@@ -160,7 +219,11 @@ struct Tally {
 /// What happened to one mutant.
 enum Outcome {
     Compiled,
-    Rejected { located: bool, field: bool, shown: String },
+    Rejected {
+        located: bool,
+        field: bool,
+        shown: String,
+    },
     GenerationFailed(String),
 }
 
@@ -219,10 +282,9 @@ fn fuzz(count: usize, seed: u64) -> Tally {
                         });
                         let out = match rx.recv_timeout(limit) {
                             Ok(Ok(o)) => o,
-                            Ok(Err(_)) => panic!(
-                                "mutant {k} of {} panicked; the mutant:\n{text}",
-                                base.name
-                            ),
+                            Ok(Err(_)) => {
+                                panic!("mutant {k} of {} panicked; the mutant:\n{text}", base.name)
+                            }
                             Err(_) => panic!(
                                 "mutant {k} of {} took over {limit:?}; the mutant:\n{text}",
                                 base.name
@@ -245,9 +307,9 @@ fn fuzz(count: usize, seed: u64) -> Tally {
                                     t.fieldless.push(shown);
                                 }
                             }
-                            Outcome::GenerationFailed(m) => {
-                                t.generation_errors.push(format!("{m}\n--- mutant:\n{text}"))
-                            }
+                            Outcome::GenerationFailed(m) => t
+                                .generation_errors
+                                .push(format!("{m}\n--- mutant:\n{text}")),
                         }
                     }
                     t
@@ -280,15 +342,26 @@ fn check(t: &Tally) {
         t.generation_errors.len(),
         t.slowest
     );
-    assert!(t.unlocated.is_empty(), "unlocated errors: {:#?}", &t.unlocated[..t.unlocated.len().min(10)]);
-    assert!(t.fieldless.is_empty(), "errors without a field: {:#?}", &t.fieldless[..t.fieldless.len().min(10)]);
+    assert!(
+        t.unlocated.is_empty(),
+        "unlocated errors: {:#?}",
+        &t.unlocated[..t.unlocated.len().min(10)]
+    );
+    assert!(
+        t.fieldless.is_empty(),
+        "errors without a field: {:#?}",
+        &t.fieldless[..t.fieldless.len().min(10)]
+    );
     assert!(
         t.generation_errors.is_empty(),
         "models that validate but fail to generate: {:#?}",
         &t.generation_errors[..t.generation_errors.len().min(3)]
     );
     // the mutator must exercise both paths
-    assert!(t.compiled > t.mutants / 50, "too few mutants compiled: {t:?}");
+    assert!(
+        t.compiled > t.mutants / 50,
+        "too few mutants compiled: {t:?}"
+    );
     assert!(t.errors > t.mutants / 4, "too few mutants rejected: {t:?}");
 }
 
@@ -319,12 +392,24 @@ fn found_by_fuzzing() {
         ("name: five_link_biped", "name: type", "name"),
         // overflowing physics validated, then gave NaN and "non-finite constant"
         ("mass: 20.0", "mass: 1e308", "links[2].mass"),
-        ("length: 0.72", "length: 1e200", "links[2].shape.ellipsoid.length"),
+        (
+            "length: 0.72",
+            "length: 1e200",
+            "links[2].shape.ellipsoid.length",
+        ),
         // two joints that are one constant once upper-cased
-        ("name: swing_knee", "name: STANCE_KNEE", "links[4].joint.name"),
+        (
+            "name: swing_knee",
+            "name: STANCE_KNEE",
+            "links[4].joint.name",
+        ),
         // errors serde_yaml reports without a field
         ("planar: true", "planar: true\nplanar: true", "planar"),
-        ("    mass: 20.0", "    mass: 20.0\n    colour: red", "links[2].colour"),
+        (
+            "    mass: 20.0",
+            "    mass: 20.0\n    colour: red",
+            "links[2].colour",
+        ),
         ("name: five_link_biped", "name: five\u{1}link", "name"),
     ];
     for (from, to, field) in cases {
@@ -338,16 +423,27 @@ fn found_by_fuzzing() {
     for text in [
         "[".repeat(100_000),
         format!("links: {}1{}", "{a: ".repeat(30_000), "}".repeat(30_000)),
-        format!("name: x\nlinks: {}{}", "[".repeat(30_000), "]".repeat(30_000)),
+        format!(
+            "name: x\nlinks: {}{}",
+            "[".repeat(30_000),
+            "]".repeat(30_000)
+        ),
     ] {
         let t = Instant::now();
         let e = Model::from_yaml(&text, "deep.yaml").unwrap_err();
         assert!(e.message.contains("nested deeper"), "{e}");
-        assert!(t.elapsed() < Duration::from_millis(500), "{:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_millis(500),
+            "{:?}",
+            t.elapsed()
+        );
     }
     // sizes refused up front
-    let e = Model::from_yaml(&format!("name: x\nlinks: [{}]", "1, ".repeat(5000)), "long.yaml")
-        .unwrap_err();
+    let e = Model::from_yaml(
+        &format!("name: x\nlinks: [{}]", "1, ".repeat(5000)),
+        "long.yaml",
+    )
+    .unwrap_err();
     assert!(e.message.contains("at most"), "{e}");
     let e = Model::from_yaml(&"#".repeat(2 << 20), "big.yaml").unwrap_err();
     assert!(e.message.contains("bytes"), "{e}");

@@ -94,7 +94,13 @@ fn duplicate_joint_name() {
 fn unknown_key() {
     let y = biped_with("    mass: 20.0", "    mass: 20.0\n    colour: red");
     let e = err(&y);
-    check(&e, &y, "colour: red", "links[2].colour", "unknown field `colour`");
+    check(
+        &e,
+        &y,
+        "colour: red",
+        "links[2].colour",
+        "unknown field `colour`",
+    );
 }
 
 #[test]
