@@ -48,7 +48,7 @@ pub fn problem(name: &str) -> Option<String> {
 }
 
 /// Finds two names that become the same constant once upper-cased (`foot` and `Foot`).
-pub fn upper_case_clash<'a>(names: &[&'a str]) -> Option<(usize, usize)> {
+pub fn upper_case_clash(names: &[&str]) -> Option<(usize, usize)> {
     let upper: Vec<String> = names.iter().map(|n| n.to_uppercase()).collect();
     (0..names.len()).find_map(|j| (0..j).find(|&i| upper[i] == upper[j]).map(|i| (i, j)))
 }

@@ -24,12 +24,15 @@ pub struct Rejected {
     pub message: String,
 }
 
+/// A collection's start, end (exclusive) and path.
+type Extent = ((usize, usize), (usize, usize), String);
+
 #[derive(Default, Debug)]
 pub struct Locations {
     map: HashMap<String, (usize, usize)>,
     scalars: HashMap<String, String>,
     /// Collections: (start, end, path), end exclusive.
-    extents: Vec<((usize, usize), (usize, usize), String)>,
+    extents: Vec<Extent>,
     /// Scalars by start position.
     at: HashMap<(usize, usize), String>,
 }
@@ -163,7 +166,7 @@ enum Frame {
 struct Recorder {
     map: HashMap<String, (usize, usize)>,
     scalars: HashMap<String, String>,
-    extents: Vec<((usize, usize), (usize, usize), String)>,
+    extents: Vec<Extent>,
     at: HashMap<(usize, usize), String>,
     /// Open collections: frame, path, start.
     stack: Vec<(Frame, String, (usize, usize))>,
