@@ -7,7 +7,9 @@
 
 use crate::cli_values::{finite, iterations, print_level, refinements, segments};
 use crate::output_dir::OutputDir;
-use crate::plots::{animated_svg, write_charts, write_filmstrip, Chart, Frame, Series};
+use crate::plots::{
+    animated_gif, animated_svg, write_charts, write_filmstrip, Chart, Frame, Series,
+};
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::double_support::DoubleSupport;
 use biped_model::gait::StageReport;
@@ -547,9 +549,88 @@ fn write_outputs(
         std::fs::write(&path, text).map_err(|e| io(&path, e))?;
     }
     files.extend(pictures(stage.path(), robot, opts, sol, samples)?);
+    let page = page(robot, opts, report);
+    let path = stage.path().join("index.html");
+    std::fs::write(&path, crate::html::render(&page)).map_err(|e| io(&path, e))?;
+    files.push("index.html".into());
     debug_assert!(files.iter().all(|f| is_output(f)), "{files:?}");
     stage.commit()?;
     Ok(files)
+}
+
+/// The HTML page's text: the summary of the terminal, the failed checks.
+fn page<'a>(
+    robot: &GeneratedBiped,
+    opts: &GaitOptions,
+    report: &'a Report,
+) -> crate::html::Page<'a> {
+    let s = report.summary;
+    let mut rows = vec![
+        (
+            "model".to_string(),
+            format!("{} ({})", robot.name(), robot.source()),
+        ),
+        (
+            "gait".to_string(),
+            format!(
+                "step {} m in {} s, {:.0} % double support",
+                opts.step_length,
+                opts.duration,
+                100.0 * opts.double_support
+            ),
+        ),
+        ("cost ∫‖u‖² dt".to_string(), format!("{:.6} N²m²s", s.cost)),
+        (
+            "cost per metre".to_string(),
+            format!("{:.6} N²m²s/m", s.cost_per_metre),
+        ),
+        (
+            "mean |mechanical power|".to_string(),
+            format!("{:.3} W", s.mean_mechanical_power),
+        ),
+    ];
+    for (j, p) in &s.peak_torques {
+        rows.push((format!("peak torque, {j}"), format!("{p:.3} N m")));
+    }
+    rows.push((
+        "solver".to_string(),
+        format!("{} ({})", s.solver, s.solver_status),
+    ));
+    rows.push((
+        "iterations".to_string(),
+        format!(
+            "{} in the final solve, {} in all",
+            s.iterations, s.total_iterations
+        ),
+    ));
+    rows.push((
+        "solve time".to_string(),
+        format!("{:.3} s wall", s.total_solve_seconds),
+    ));
+    if let Some(r) = report.naive.ratio {
+        rows.push(("naive / optimal cost".to_string(), format!("{r:.1}")));
+    }
+    crate::html::Page {
+        title: format!("biped walk — {}", robot.name()),
+        status: &s.status,
+        verified: s.verified,
+        rows,
+        failures: report
+            .verification
+            .failures
+            .iter()
+            .map(|f| format!("{}: {}", f.check, f.message))
+            .collect(),
+        charts: [
+            ("joint_angles", "joint angles"),
+            ("torques", "joint torques"),
+            ("ground_reactions", "ground reactions on the robot"),
+            ("phase_portrait", "phase portrait"),
+        ]
+        .iter()
+        .map(|(f, c)| (format!("{f}.png"), c.to_string()))
+        .collect(),
+    }
 }
 
 /// The charts `biped walk` draws (each as PNG and SVG).
@@ -581,21 +662,30 @@ const LEG_A: RGBColor = RGBColor(31, 119, 180);
 const LEG_B: RGBColor = RGBColor(214, 39, 40);
 const TORSO: RGBColor = RGBColor(40, 40, 40);
 
-/// The stick figure at configuration q, shifted by `dx`, legs coloured by their identity (the
-/// legs exchange roles every half step).
+/// The stick figure at configuration q, shifted by `dx`: leg A, leg B, the torso, always in this
+/// order and colour (the legs exchange the stance and swing roles every half step, so in the
+/// second of two half steps leg A is the swing leg).
 fn frame(robot: &GeneratedBiped, q: &[f64], dx: f64, swapped: bool) -> Frame {
     let sk = robot.skeleton(q);
     let shift = |p: &[f64; 2]| (p[0] + dx, p[1]);
     let chain: Vec<(f64, f64)> = sk[0].iter().map(shift).collect();
-    let (stance, swing) = if swapped {
-        (LEG_B, LEG_A)
+    let stance = chain[..3].to_vec();
+    let mut swing = chain[2..].to_vec();
+    // both legs drawn hip → foot, so a line keeps its point order when the roles change
+    swing.reverse();
+    let mut stance_hip_first = stance;
+    stance_hip_first.reverse();
+    let mut swing_hip_first = swing;
+    swing_hip_first.reverse();
+    let (a, b) = if swapped {
+        (swing_hip_first, stance_hip_first)
     } else {
-        (LEG_A, LEG_B)
+        (stance_hip_first, swing_hip_first)
     };
     Frame {
         lines: vec![
-            (chain[..3].to_vec(), stance),
-            (chain[2..].to_vec(), swing),
+            (a, LEG_A),
+            (b, LEG_B),
             (sk[1].iter().map(shift).collect(), TORSO),
         ],
     }
@@ -676,26 +766,34 @@ fn pictures(
         },
     ];
     let mut files = write_charts(dir, &charts)?;
-    // Two half steps: the second is the first relabelled, one step length further on.
+    // Half step k is the first relabelled (legs exchanged when k is odd), k step lengths on.
     let at = |t: f64| -> &Sample {
         let k = samples.partition_point(|s| s.t < t).min(samples.len() - 1);
         &samples[k]
     };
-    let strip: Vec<Frame> = (0..16)
+    let (half_steps, per_strip) = (4, 6);
+    let strip: Vec<Frame> = (0..half_steps * per_strip)
         .map(|k| {
-            let t = opts.duration * (k % 8) as f64 / 8.0;
-            let second = k >= 8;
-            let dx = if second { opts.step_length } else { 0.0 };
-            frame(robot, &at(t).q, dx, second)
+            let half = k / per_strip;
+            let t = opts.duration * (k % per_strip) as f64 / per_strip as f64;
+            frame(
+                robot,
+                &at(t).q,
+                half as f64 * opts.step_length,
+                half % 2 == 1,
+            )
         })
         .collect();
     files.extend(write_filmstrip(
         dir,
         "walking",
-        &title("two half steps, every 1/8 of a half step"),
+        &title(&format!(
+            "{half_steps} half steps, every 1/{per_strip} of a half step (blue and red: the two legs)"
+        )),
         &strip,
     )?);
-    // The animation walks on the spot (the mean advance subtracted), so its loop is seamless.
+    // The animation: two half steps (one stride) per loop, the camera following the body at the
+    // mean speed while the ground ticks scroll back by one stride, so the loop is seamless.
     let per_half = 40;
     let speed = opts.step_length / opts.duration;
     let moving: Vec<Frame> = (0..2 * per_half)
@@ -707,9 +805,15 @@ fn pictures(
             frame(robot, &at(t).q, dx - speed * time, second)
         })
         .collect();
+    let (period, advance) = (2.0 * opts.duration, 2.0 * opts.step_length);
     let path = dir.join("walking_animation.svg");
-    std::fs::write(&path, animated_svg(&moving, 2.0 * opts.duration))
+    std::fs::write(&path, animated_svg(&moving, period, advance))
         .map_err(|e| format!("{}: {e}", path.display()))?;
     files.push("walking_animation.svg".into());
+    let half_rate: Vec<Frame> = moving.into_iter().step_by(2).collect();
+    let gif = animated_gif(&half_rate, period, advance)?;
+    let path = dir.join("walking_animation.gif");
+    std::fs::write(&path, gif).map_err(|e| format!("{}: {e}", path.display()))?;
+    files.push("walking_animation.gif".into());
     Ok(files)
 }
