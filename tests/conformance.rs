@@ -84,7 +84,71 @@ fn qdd_jacobian(m: &dyn DynamicsModel, q: &[f64], qd: &[f64], tau: &[f64], wrt: 
         .collect()
 }
 
+/// Keys a case may hold, by place (DESIGN §3, and what `biped dynamics` prints): a misspelt key
+/// would otherwise leave its quantity silently unchecked.
+fn unknown_keys(case: &Value, at: &str) -> Vec<String> {
+    const CASE: &[&str] = &["q", "qd", "tau", "expect", "model", "name", "comment"];
+    const EXPECT: &[&str] = &[
+        "mass_matrix",
+        "bias",
+        "qdd",
+        "kinetic_energy",
+        "potential_energy",
+        "center_of_mass",
+        "contacts",
+        "constrained",
+        "impact",
+        "qdd_jacobian",
+    ];
+    let mut bad = Vec::new();
+    let mut check = |v: Option<&Value>, allowed: &[&str], path: &str| {
+        if let Some(Value::Object(o)) = v {
+            for k in o.keys().filter(|k| !allowed.contains(&k.as_str())) {
+                bad.push(format!(
+                    "{at}{path}: unknown key `{k}` (expected one of {})",
+                    allowed.join(", ")
+                ));
+            }
+        }
+    };
+    check(Some(case), CASE, "");
+    let expect = case.get("expect");
+    check(expect, EXPECT, ".expect");
+    if let Some(e) = expect {
+        check(
+            e.get("constrained"),
+            &["active", "qdd", "forces", "error"],
+            ".expect.constrained",
+        );
+        check(
+            e.get("impact"),
+            &["active", "qd_plus", "impulse", "error"],
+            ".expect.impact",
+        );
+        check(
+            e.get("qdd_jacobian"),
+            &["q", "qd", "tau"],
+            ".expect.qdd_jacobian",
+        );
+        if let Some(Value::Object(cs)) = e.get("contacts") {
+            for (c, v) in cs {
+                check(
+                    Some(v),
+                    &["position", "jacobian", "drift"],
+                    &format!(".expect.contacts.{c}"),
+                );
+            }
+        }
+    }
+    bad
+}
+
 fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, case: &Value) {
+    let unknown = unknown_keys(case, &format!("{name}[{i}]"));
+    if !unknown.is_empty() {
+        ch.failures.extend(unknown);
+        return;
+    }
     let get = |k: &str| -> Option<Vec<f64>> { case.get(k).map(numbers) };
     let n = m.nq();
     let q = get("q").expect("case has q");
@@ -115,6 +179,9 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
     }
     if let Some(w) = expect.get("potential_energy") {
         ch.quantity(&at("potential_energy"), &[m.potential_energy(&q)], w);
+    }
+    if let Some(w) = expect.get("center_of_mass") {
+        ch.quantity(&at("center_of_mass"), m.center_of_mass(&q).as_slice(), w);
     }
     let names = m.contact_names();
     if let Some(Value::Object(cs)) = expect.get("contacts") {
@@ -293,4 +360,20 @@ fn conformance_cases() {
         ch.checked,
         dirs.len()
     );
+}
+
+#[test]
+fn misspelt_keys_are_failures_not_skipped_checks() {
+    let case: Value = serde_json::from_str(
+        r#"{"q": [0, 0], "tua": [1, 1], "expect": {"mass_matrx": [[1]], "impact": {"qd_pls": []},
+            "contacts": {"tip": {"positon": [0, 0]}}}}"#,
+    )
+    .unwrap();
+    let bad = unknown_keys(&case, "c[0]");
+    assert_eq!(bad.len(), 4, "{bad:#?}");
+    assert!(bad[0].contains("c[0]: unknown key `tua`"));
+    let good: Value =
+        serde_json::from_str(r#"{"q": [0], "model": "m", "expect": {"center_of_mass": [0, 0]}}"#)
+            .unwrap();
+    assert!(unknown_keys(&good, "c[0]").is_empty());
 }

@@ -14,7 +14,10 @@ fn blocks(md: &str) -> Vec<(String, String)> {
     let mut lines = md.lines();
     while let Some(l) = lines.next() {
         if let Some(lang) = l.strip_prefix("```") {
-            let body: Vec<&str> = lines.by_ref().take_while(|l| !l.starts_with("```")).collect();
+            let body: Vec<&str> = lines
+                .by_ref()
+                .take_while(|l| !l.starts_with("```"))
+                .collect();
             out.push((lang.trim().to_string(), body.join("\n") + "\n"));
         }
     }
@@ -46,14 +49,20 @@ fn the_embedding_readme_builds_word_for_word() {
         let mut text = body.clone();
         if name == "Cargo.toml" {
             assert!(text.contains("/path/to/biped/dynamics-codegen"));
-            text = text.replace("/path/to/biped/dynamics-codegen", &here.display().to_string());
+            text = text.replace(
+                "/path/to/biped/dynamics-codegen",
+                &here.display().to_string(),
+            );
         }
         let path = crate_dir.join(&name);
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, text).unwrap();
         files.push(name);
     }
-    assert_eq!(files, ["Cargo.toml", "robot.yaml", "build.rs", "src/main.rs"]);
+    assert_eq!(
+        files,
+        ["Cargo.toml", "robot.yaml", "build.rs", "src/main.rs"]
+    );
     // its own target directory under this workspace's, so a second run is quick
     let target = here.join("../target/readme-crate");
     let out = Command::new(env!("CARGO"))
