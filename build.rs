@@ -1,32 +1,12 @@
-//! Compiles every `models/*.yaml`, every conformance case model (`tests/conformance/*/model.yaml`)
-//! and those of `$BIPED_CONFORMANCE_DIR` into `OUT_DIR`, plus a registry of them all.
+//! Compiles every `models/*.yaml` (each also as its floating-base variant) into `OUT_DIR`, plus a
+//! registry of them all. Conformance cases are compiled by their test, each on its own.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-fn case_models(dir: &Path, prefix: &str) -> Vec<(PathBuf, String)> {
-    let mut out = Vec::new();
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return out;
-    };
-    let mut dirs: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join("model.yaml").is_file())
-        .collect();
-    dirs.sort();
-    for d in dirs {
-        let case = d.file_name().unwrap().to_string_lossy().to_string();
-        let module = dynamics_codegen::module_ident(&case);
-        out.push((d.join("model.yaml"), format!("{prefix}{module}")));
-    }
-    out
-}
+use std::path::PathBuf;
 
 fn main() {
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=build.rs");
-    println!("cargo:rerun-if-changed=tests/conformance");
-    println!("cargo:rerun-if-env-changed=BIPED_CONFORMANCE_DIR");
     // Each robot also as its floating-base variant (`<module>_floating`): the walking model
     // needs the free robot for impacts and the stance foot's reaction.
     let mut compiled = match dynamics_codegen::Builder::new()
@@ -37,24 +17,6 @@ fn main() {
         Ok(b) => b.compile().unwrap_or_else(|e| fail(&e)),
         Err(e) => fail(&e),
     };
-    let mut builder = dynamics_codegen::Builder::new().out_dir(&out_dir);
-    let mut cases = case_models(Path::new("tests/conformance"), "conformance_");
-    if let Some(dir) = std::env::var_os("BIPED_CONFORMANCE_DIR") {
-        let dir = PathBuf::from(dir);
-        println!("cargo:rerun-if-changed={}", dir.display());
-        if !dir.is_dir() {
-            eprintln!(
-                "error: BIPED_CONFORMANCE_DIR={} is not a directory",
-                dir.display()
-            );
-            std::process::exit(1);
-        }
-        cases.extend(case_models(&dir, "user_"));
-    }
-    for (path, module) in &cases {
-        builder = builder.model_as(path, module);
-    }
-    compiled.extend(builder.compile().unwrap_or_else(|e| fail(&e)));
     // `--features bench-models`: serial chains for the scaling benchmarks (derivatives up to
     // 20 links; beyond that the derivative code is large and not benchmarked)
     if std::env::var_os("CARGO_FEATURE_BENCH_MODELS").is_some() {
@@ -83,7 +45,7 @@ fn main() {
         };
         writeln!(
             registry,
-            "crate::dyn_model!({}, {kind}, {derivs}, {:?});",
+            "dynamics_model::dyn_model!({}, {kind}, {derivs}, {:?});",
             c.module,
             c.source.display().to_string()
         )

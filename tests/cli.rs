@@ -43,20 +43,15 @@ fn dynamics_prints_the_conformance_keys() {
 
 #[test]
 fn states_file_in_the_conformance_format_is_accepted() {
+    // the conformance case of the biped holds its model's own states, with `expect`
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/tests/conformance/double_pendulum/cases.json"
+        "/tests/conformance/five_link_biped/cases.json"
     );
-    let (ok, out, err) = biped(&[
-        "dynamics",
-        "--model",
-        "conformance_double_pendulum",
-        "--states",
-        path,
-    ]);
+    let (ok, out, err) = biped(&["dynamics", "--model", "five_link_biped", "--states", path]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v.as_array().unwrap().len(), 4);
+    assert_eq!(v.as_array().unwrap().len(), 5);
 }
 
 #[test]

@@ -187,13 +187,9 @@ pub fn contact_drift_derivatives(model: &Model, q: &[f64], qd: &[f64]) -> Vec<DM
 }
 
 /// The contact algorithm's q̈ and stacked forces (zero rows for inactive contacts) with their
-/// derivatives with respect to q, q̇, τ: `(qdd, forces, [dqdd..], [dforces..])`.
-pub type ContactDerivatives = (
-    DVector<f64>,
-    DVector<f64>,
-    Vec<DMatrix<f64>>,
-    Vec<DMatrix<f64>>,
-);
+/// derivatives with respect to q, q̇, τ: `(qdd, forces, [dqdd..], [dforces..])`, as the
+/// generated modules report them through `dynamics_model::DynamicsModel`.
+pub use dynamics_model::ContactDerivatives;
 
 /// `base + Σ_r (M⁻¹Jᵀ)_r λ_r` followed by λ: the outputs whose tangents the contact and impulse
 /// derivatives report.
