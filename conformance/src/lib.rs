@@ -23,8 +23,8 @@ pub struct Report {
     /// Where it was reached.
     pub worst_at: String,
     /// Largest relative difference between `aba_derivatives` and central differences of `aba`
-    /// (reported, not compared).
-    pub finite_difference_cross_check: f64,
+    /// (reported, not compared); `None` when no case has a `qdd_jacobian`.
+    pub finite_difference_cross_check: Option<f64>,
     pub failures: Vec<String>,
 }
 
@@ -43,7 +43,6 @@ fn numbers(v: &Value) -> Result<Vec<f64>, String> {
         _ => Err(format!("expected numbers, got {v}")),
     }
 }
-
 
 struct Checker {
     report: Report,
@@ -130,10 +129,92 @@ fn qdd_jacobian_by_differences(
         .collect()
 }
 
+/// The joint order of a case: the model's, or the one its `joints` key names (a case made by
+/// another tool, from a URDF say, may number the joints differently).
+struct Joints {
+    /// `perm[k]`: the model's index of the case's joint k; `None` for the model's own order.
+    perm: Option<Vec<usize>>,
+}
+
+impl Joints {
+    fn of(m: &dyn DynamicsModel, joints: Option<&Value>) -> Result<Joints, String> {
+        let Some(v) = joints else {
+            return Ok(Joints { perm: None });
+        };
+        let names: Vec<&str> = v
+            .as_array()
+            .map(|a| a.iter().filter_map(|x| x.as_str()).collect())
+            .unwrap_or_default();
+        let model = m.joint_names();
+        let mut perm = Vec::new();
+        for n in &names {
+            match model.iter().position(|j| j == n) {
+                Some(k) if !perm.contains(&k) => perm.push(k),
+                Some(_) => return Err(format!("joint `{n}` named twice")),
+                None => {
+                    return Err(format!(
+                        "no joint `{n}` in the model (it has: {})",
+                        model.join(", ")
+                    ))
+                }
+            }
+        }
+        if perm.len() != model.len() {
+            return Err(format!(
+                "names {} joints, the model has {} ({})",
+                perm.len(),
+                model.len(),
+                model.join(", ")
+            ));
+        }
+        let identity = perm.iter().enumerate().all(|(k, &p)| k == p);
+        Ok(Joints {
+            perm: (!identity).then_some(perm),
+        })
+    }
+
+    /// A vector over the case's joints, in the model's order.
+    fn input(&self, v: &[f64]) -> Vec<f64> {
+        match &self.perm {
+            None => v.to_vec(),
+            Some(p) => {
+                let mut out = vec![0.0; v.len()];
+                for (k, &pk) in p.iter().enumerate() {
+                    out[pk] = v[k];
+                }
+                out
+            }
+        }
+    }
+
+    /// A vector over the model's joints, in the case's order.
+    fn vector(&self, v: &[f64]) -> Vec<f64> {
+        match &self.perm {
+            None => v.to_vec(),
+            Some(p) => p.iter().map(|&pk| v[pk]).collect(),
+        }
+    }
+
+    /// A matrix, row-major, in the case's order: its first `joint_rows` rows and (if
+    /// `joint_cols`) its columns are over joints.
+    fn matrix(&self, a: &nalgebra::DMatrix<f64>, joint_rows: usize, joint_cols: bool) -> Vec<f64> {
+        let Some(p) = &self.perm else {
+            return rows(a);
+        };
+        let r = |i: usize| if i < joint_rows { p[i] } else { i };
+        let c = |j: usize| if joint_cols { p[j] } else { j };
+        (0..a.nrows())
+            .flat_map(|i| (0..a.ncols()).map(move |j| a[(r(i), c(j))]))
+            .collect()
+    }
+}
+
 /// Keys a case may hold, by place (DESIGN §3, and what `biped dynamics` prints): a misspelt key
 /// would otherwise leave its quantity silently unchecked.
 fn unknown_keys(case: &Value, at: &str) -> Vec<String> {
-    const CASE: &[&str] = &["q", "qd", "tau", "expect", "model", "name", "comment"];
+    const CASE: &[&str] = &[
+        "joints", "q", "qd", "tau", "expect", "model", "name", "comment",
+    ];
     const EXPECT: &[&str] = &[
         "mass_matrix",
         "bias",
@@ -145,6 +226,8 @@ fn unknown_keys(case: &Value, at: &str) -> Vec<String> {
         "constrained",
         "impact",
         "qdd_jacobian",
+        "constrained_jacobian",
+        "impact_jacobian",
     ];
     let mut bad = Vec::new();
     let mut check = |v: Option<&Value>, allowed: &[&str], path: &str| {
@@ -205,7 +288,9 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
     let (q, qd, tau) = match (field("q"), field("qd"), field("tau")) {
         (Ok(Some(q)), Ok(qd), Ok(tau)) => (q, qd, tau),
         (Ok(None), ..) => {
-            ch.report.failures.push(format!("{name}[{i}]: the case has no `q`"));
+            ch.report
+                .failures
+                .push(format!("{name}[{i}]: the case has no `q`"));
             return;
         }
         (Err(e), ..) | (_, Err(e), _) | (.., Err(e)) => {
@@ -222,18 +307,34 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
         ));
         return;
     }
+    let order = match Joints::of(m, case.get("joints")) {
+        Ok(o) => o,
+        Err(e) => {
+            ch.report.failures.push(format!("{name}[{i}].joints: {e}"));
+            return;
+        }
+    };
+    let (q, qd, tau) = (order.input(&q), order.input(&qd), order.input(&tau));
     let Some(expect) = case.get("expect") else {
         return;
     };
     let at = |k: &str| format!("{name}[{i}].{k}");
     if let Some(w) = expect.get("mass_matrix") {
-        ch.quantity(&at("mass_matrix"), &rows(&m.mass_matrix(&q)), w);
+        ch.quantity(
+            &at("mass_matrix"),
+            &order.matrix(&m.mass_matrix(&q), n, true),
+            w,
+        );
     }
     if let Some(w) = expect.get("bias") {
-        ch.quantity(&at("bias"), m.bias(&q, &qd).as_slice(), w);
+        ch.quantity(&at("bias"), &order.vector(m.bias(&q, &qd).as_slice()), w);
     }
     if let Some(w) = expect.get("qdd") {
-        ch.quantity(&at("qdd"), m.aba(&q, &qd, &tau).as_slice(), w);
+        ch.quantity(
+            &at("qdd"),
+            &order.vector(m.aba(&q, &qd, &tau).as_slice()),
+            w,
+        );
     }
     if let Some(w) = expect.get("kinetic_energy") {
         ch.quantity(&at("kinetic_energy"), &[m.kinetic_energy(&q, &qd)], w);
@@ -269,7 +370,7 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
             if let Some(w) = want.get("jacobian") {
                 ch.quantity(
                     &at(&format!("contacts.{cname}.jacobian")),
-                    &rows(&jac[c]),
+                    &order.matrix(&jac[c], 0, true),
                     w,
                 );
             }
@@ -324,7 +425,7 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
             ("qdd", "forces")
         };
         if let Some(w) = want.get(xk) {
-            ch.quantity(&at(&format!("{key}.{xk}")), x.as_slice(), w);
+            ch.quantity(&at(&format!("{key}.{xk}")), &order.vector(x.as_slice()), w);
         }
         if let Some(w) = want.get(fk) {
             let got: Vec<f64> = list
@@ -333,6 +434,54 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
                 .flat_map(|c| f[c].as_slice().to_vec())
                 .collect();
             ch.quantity(&at(&format!("{key}.{fk}")), &got, w);
+        }
+    }
+    for (key, is_impact) in [("constrained_jacobian", false), ("impact_jacobian", true)] {
+        let Some(want) = expect.get(key) else {
+            continue;
+        };
+        // the active set is the one of `constrained` / `impact` in the same case
+        let base = if is_impact { "impact" } else { "constrained" };
+        let list: Vec<&str> = expect
+            .get(base)
+            .and_then(|b| b.get("active"))
+            .and_then(|a| a.as_array())
+            .map(|a| a.iter().filter_map(|x| x.as_str()).collect())
+            .unwrap_or_default();
+        let active: Vec<bool> = names.iter().map(|c| list.contains(c)).collect();
+        let derivatives = if is_impact {
+            m.impulse_derivatives(&q, &qd, &active)
+        } else {
+            m.constrained_dynamics_derivatives(&q, &qd, &tau, &active)
+        };
+        let Some((_, _, dx, df)) = derivatives else {
+            ch.report.failures.push(format!(
+                "{}: no derivatives to check (generated without them, or the active set `{}` is degenerate; it is `{base}.active`)",
+                at(key),
+                list.join(", ")
+            ));
+            continue;
+        };
+        let dim = m.dim();
+        // rows of the active contacts in the stacked forces
+        let force_rows: Vec<usize> = list
+            .iter()
+            .filter_map(|a| names.iter().position(|x| x == a))
+            .flat_map(|c| c * dim..(c + 1) * dim)
+            .collect();
+        let wrt: &[&str] = if is_impact {
+            &["q", "qd"]
+        } else {
+            &["q", "qd", "tau"]
+        };
+        for (k, w) in wrt.iter().enumerate() {
+            let Some(wk) = want.get(*w) else { continue };
+            // [∂x/∂w; ∂f_active/∂w], joints in the file's order
+            let fa =
+                nalgebra::DMatrix::from_fn(force_rows.len(), n, |r, c| df[k][(force_rows[r], c)]);
+            let mut got = order.matrix(&dx[k], n, true);
+            got.extend(order.matrix(&fa, 0, true));
+            ch.quantity(&at(&format!("{key}.{w}")), &got, wk);
         }
     }
     if let Some(w) = expect.get("qdd_jacobian") {
@@ -344,15 +493,27 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
             return;
         };
         for (k, wrt) in [("q", 0), ("qd", 1), ("tau", 2)] {
-            let generated = rows(&d[wrt]);
-            let differences = qdd_jacobian_by_differences(m, &q, &qd, &tau, wrt);
+            let generated = order.matrix(&d[wrt], n, true);
+            let differences = order.matrix(
+                &nalgebra::DMatrix::from_row_slice(
+                    n,
+                    n,
+                    &qdd_jacobian_by_differences(m, &q, &qd, &tau, wrt),
+                ),
+                n,
+                true,
+            );
             let scale = generated.iter().fold(1.0f64, |a, x| a.max(x.abs()));
             let cross = generated
                 .iter()
                 .zip(&differences)
                 .fold(0.0f64, |a, (g, f)| a.max((g - f).abs() / scale));
-            ch.report.finite_difference_cross_check =
-                ch.report.finite_difference_cross_check.max(cross);
+            ch.report.finite_difference_cross_check = Some(
+                ch.report
+                    .finite_difference_cross_check
+                    .unwrap_or(0.0)
+                    .max(cross),
+            );
             if let Some(wk) = w.get(k) {
                 ch.quantity(&at(&format!("qdd_jacobian.{k}")), &generated, wk);
             }

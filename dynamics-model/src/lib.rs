@@ -74,7 +74,12 @@ pub trait DynamicsModel: Sync {
 }
 
 /// (value, forces or impulses stacked per row, [∂value/∂x…], [∂forces/∂x…]).
-pub type ContactDerivatives = (DVector<f64>, DVector<f64>, Vec<DMatrix<f64>>, Vec<DMatrix<f64>>);
+pub type ContactDerivatives = (
+    DVector<f64>,
+    DVector<f64>,
+    Vec<DMatrix<f64>>,
+    Vec<DMatrix<f64>>,
+);
 
 #[doc(hidden)]
 pub fn dm<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> DMatrix<f64> {
@@ -211,4 +216,3 @@ macro_rules! dyn_model {
         }
     };
 }
-

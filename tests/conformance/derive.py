@@ -250,31 +250,62 @@ def derive(case_dir):
                 exp["contacts"][name] = {"position": tolist(P(x)), "jacobian": tomat(J), "drift": tolist(d)}
             active = st.get("active", [c["name"] for c in contacts])
             m = len(active) * dim
-            K = mp.zeros(n + m, n + m)
-            for i in range(n):
-                for j in range(n):
-                    K[i, j] = Mn[i, j]
-            for a, name in enumerate(active):
-                for r in range(dim):
+
+            def kkt(y, w, t, impact):
+                """[q̈; f] of the contact algorithm, or [q̇⁺; Λ] of the impact, at (y, w, t) from
+                scratch: K = [M −Jᵀ; J 0] (forces act on the robot)."""
+                My = mass_matrix(y)
+                K = mp.zeros(n + m, n + m)
+                for i in range(n):
+                    for j in range(n):
+                        K[i, j] = My[i, j]
+                for a, name in enumerate(active):
+                    P = lambda z: mp.matrix(cpoint[name](z))
                     for col in range(n):
-                        K[n + a * dim + r, col] = jac[name][r, col]
-                        K[col, n + a * dim + r] = -jac[name][r, col]
+                        c = diff(P, y, col, H1)
+                        for r in range(dim):
+                            K[n + a * dim + r, col] = c[r]
+                            K[col, n + a * dim + r] = -c[r]
+                rhs = mp.zeros(n + m, 1)
+                if impact:
+                    Mw = My * mp.matrix(w)
+                    for i in range(n):
+                        rhs[i] = Mw[i]
+                else:
+                    hy = bias(y, w)
+                    for i in range(n):
+                        rhs[i] = t[i] - hy[i]
+                    for a, name in enumerate(active):
+                        P = lambda z: mp.matrix(cpoint[name](z))
+                        yp = [p + H1 * b for p, b in zip(y, w)]
+                        ym = [p - H1 * b for p, b in zip(y, w)]
+                        d = (P(yp) - 2 * P(y) + P(ym)) / (H1 * H1)
+                        for r in range(dim):
+                            rhs[n + a * dim + r] = -d[r]
+                return mp.lu_solve(K, rhs)
+
             split = lambda sol: [[float(sol[n + a * dim + r]) for r in range(dim)] for a in range(len(active))]
-            rhs = mp.zeros(n + m, 1)
-            for i in range(n):
-                rhs[i] = tau[i] - hn[i]
-            for a, name in enumerate(active):
-                for r in range(dim):
-                    rhs[n + a * dim + r] = -drift[name][r]
-            sol = mp.lu_solve(K, rhs)
+            sol = kkt(x, v, t, False)
             exp["constrained"] = {"active": active, "qdd": [float(sol[i]) for i in range(n)], "forces": split(sol)}
-            rhs = mp.zeros(n + m, 1)
-            Mq = Mn * vm
-            for i in range(n):
-                rhs[i] = Mq[i]
-            sol = mp.lu_solve(K, rhs)
+            sol = kkt(x, v, t, True)
             exp["impact"] = {"active": active, "qd_plus": [float(sol[i]) for i in range(n)], "impulse": split(sol)}
-        out.append({"q": qs, "qd": qds, "tau": taus, "expect": exp})
+
+            def jacobian(f, at):
+                cols = [diff(f, at, k, H3) for k in range(n)]
+                return [[float(cols[k][i]) for k in range(n)] for i in range(n + m)]
+
+            # rows: q̈ then the active contacts' forces (q̇⁺ then the impulses)
+            exp["constrained_jacobian"] = {
+                "q": jacobian(lambda y: kkt(y, v, t, False), x),
+                "qd": jacobian(lambda w: kkt(x, w, t, False), v),
+                "tau": jacobian(lambda u: kkt(x, v, u, False), t),
+            }
+            exp["impact_jacobian"] = {
+                "q": jacobian(lambda y: kkt(y, v, t, True), x),
+                "qd": jacobian(lambda w: kkt(x, w, t, True), v),
+            }
+        names = [l["joint"]["name"] for l in moving]
+        out.append({"joints": names, "q": qs, "qd": qds, "tau": taus, "expect": exp})
     (case_dir / "cases.json").write_text(json.dumps(out, indent=1) + "\n")
     print(f"{case_dir}: {len(out)} cases")
 
