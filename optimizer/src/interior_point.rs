@@ -289,7 +289,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
 
     let mut mu = opts.mu_init;
     // Complementarity is measured against tol_dual; primal feasibility needs no smaller μ.
-    let mu_min = 0.1 * opts.tol_dual.min(1e-8);
+    let mu_min = 0.1 * opts.tol_dual.min(opts.tol_complementarity).min(1e-8);
     let theta = |c: &[f64], p: &[f64]| -> f64 {
         (0..m)
             .map(|i| match rows[i] {

@@ -17,6 +17,7 @@ pub mod collocation;
 pub mod derivative_check;
 pub mod dormand_prince;
 pub mod filter;
+mod fixed_variables;
 pub mod interior_point;
 pub mod kkt;
 pub mod ldlt;

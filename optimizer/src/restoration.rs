@@ -65,6 +65,14 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
     let (xl, xu, cl, cu) = bounds;
     let (n, m) = (x.len(), c.len());
     let mut hess = vec![0.0; kkt.hessian_len()];
+    // The constraints' curvature only where the KKT system holds the problem's own Hessian
+    // pattern: in quasi-Newton mode it is laid out for the BFGS blocks, and the exact values
+    // would land on the wrong entries.
+    let exact = opts.exact_hessian
+        && sp
+            .nlp
+            .hessian_structure()
+            .is_some_and(|h| h.len() == kkt.hessian_len());
     let mut y_prev: Option<Vec<f64>> = None;
     let zero_g = vec![0.0; n];
     let (v_entry, _) = violation(c, cl, cu);
@@ -80,7 +88,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
         let (v, v_max) = violation(c, cl, cu);
         let (dl, du, _) = step_box(x, xl, xu, f64::INFINITY);
         let mut delta_min = rho;
-        if let Some(y) = &y_prev {
+        if let Some(y) = y_prev.as_ref().filter(|_| exact) {
             // The constraints' curvature, convexified on the whole space (H + δI ≻ 0).
             if sp.hessian_with(x, 0.0, y, &mut hess).is_ok() {
                 let sigma = vec![0.0; n];

@@ -25,8 +25,11 @@ use std::time::{Duration, Instant};
 pub struct SqpOptions {
     /// Scaled primal infeasibility tolerance (max constraint violation).
     pub tol_primal: f64,
-    /// Scaled dual infeasibility (and complementarity) tolerance.
+    /// Scaled dual infeasibility tolerance.
     pub tol_dual: f64,
+    /// Scaled complementarity tolerance (IPOPT's `tol` applies to it too: 1e-8; looser, an
+    /// active bound is met only to ~μ, 1e-5 off on a problem with a multiplier of 1e4).
+    pub tol_complementarity: f64,
     /// "Acceptable" tolerances, reached for `acceptable_iter` consecutive iterations.
     pub acceptable_primal: f64,
     pub acceptable_dual: f64,
@@ -89,6 +92,7 @@ impl Default for SqpOptions {
         Self {
             tol_primal: 1e-8,
             tol_dual: 1e-6,
+            tol_complementarity: 1e-8,
             acceptable_primal: 1e-6,
             acceptable_dual: 1e-4,
             acceptable_iter: 15,
@@ -208,6 +212,80 @@ pub struct IterationInfo {
     pub delta_w: f64,
 }
 
+/// The solve of `nlp` with its fixed variables removed, mapped back: x in full, and the bound
+/// multiplier of each fixed variable from the dual residual, z = ∇f + Jᵀy.
+fn solve_without_fixed<P: Nlp + ?Sized>(
+    nlp: &P,
+    reduced: &crate::fixed_variables::WithoutFixed<'_, P>,
+    opts: &SqpOptions,
+    observer: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> SolveResult {
+    let start = Instant::now();
+    let (n, m) = (nlp.num_variables(), nlp.num_constraints());
+    let mut r = if reduced.free().is_empty() {
+        // nothing to optimise: the point is the fixed values; feasible or not
+        let x = reduced.expand(&[]);
+        let mut c = vec![0.0; m];
+        let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
+        nlp.constraint_bounds(&mut cl, &mut cu);
+        let evaluated = nlp
+            .objective(&x)
+            .and_then(|f| nlp.constraints(&x, &mut c).map(|_| f));
+        let violation = (0..m)
+            .map(|i| (cl[i] - c[i]).max(c[i] - cu[i]).max(0.0))
+            .fold(0.0, f64::max);
+        let (status, message) = match &evaluated {
+            Err(e) => (Status::EvaluationError, e.to_string()),
+            Ok(_) if violation <= opts.tol_primal => (Status::Solved, String::new()),
+            Ok(_) => (
+                Status::Infeasible,
+                format!("every variable is fixed and the rows are violated by {violation:e}"),
+            ),
+        };
+        SolveResult {
+            status,
+            x: vec![],
+            y: vec![0.0; m],
+            z: vec![],
+            objective: evaluated.unwrap_or(f64::NAN),
+            constraint_violation: violation,
+            inf_pr: violation,
+            inf_du: 0.0,
+            complementarity: 0.0,
+            iterations: 0,
+            qp_iterations: 0,
+            factorizations: 0,
+            timings: Timings::default(),
+            message,
+        }
+    } else {
+        solve_free(reduced, opts, observer)
+    };
+    let x = reduced.expand(&r.x);
+    let mut z = vec![0.0; n];
+    for (k, &j) in reduced.free().iter().enumerate() {
+        z[j] = r.z[k];
+    }
+    let mut g = vec![0.0; n];
+    let structure = nlp.jacobian_structure();
+    let mut jac = vec![0.0; structure.len()];
+    if nlp.gradient(&x, &mut g).is_ok() && nlp.jacobian_values(&x, &mut jac).is_ok() {
+        let mut fixed_z = g;
+        for (k, &(i, j)) in structure.iter().enumerate() {
+            fixed_z[j] += jac[k] * r.y[i];
+        }
+        for j in 0..n {
+            if !reduced.free().contains(&j) {
+                z[j] = fixed_z[j];
+            }
+        }
+    }
+    r.x = x;
+    r.z = z;
+    r.timings.total = start.elapsed();
+    r
+}
+
 /// Solves the NLP. The iteration log goes to stdout at `print_level ≥ 2`.
 pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SqpOptions) -> SolveResult {
     solve_with_observer(nlp, options, &mut |_| true)
@@ -216,6 +294,18 @@ pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SqpOptions) -> SolveResult {
 /// [`solve`], calling `observer` at every iteration (progress bars, custom logs); when it
 /// returns false the solve stops there with [`Status::UserRequestedStop`].
 pub fn solve_with_observer<P: Nlp + ?Sized>(
+    nlp: &P,
+    opts: &SqpOptions,
+    observer: &mut dyn FnMut(&IterationInfo) -> bool,
+) -> SolveResult {
+    match crate::fixed_variables::WithoutFixed::of(nlp) {
+        Some(reduced) => solve_without_fixed(nlp, &reduced, opts, observer),
+        None => solve_free(nlp, opts, observer),
+    }
+}
+
+/// [`solve_with_observer`] on an NLP without fixed variables.
+fn solve_free<P: Nlp + ?Sized>(
     nlp: &P,
     opts: &SqpOptions,
     observer: &mut dyn FnMut(&IterationInfo) -> bool,
@@ -268,6 +358,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     let mut radius = opts.trust_radius;
 
     let nu_init = nu;
+    let mut idle_restorations = 0;
     let mut filter = Filter::new(violation(&c, &cl, &cu).0);
     let mut iter = 0usize;
     loop {
@@ -363,6 +454,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         let mut full_convexification = false;
         let mut previous_violation: Option<f64> = None;
         let mut nu_raised = false;
+        let mut stalls = 0;
         let inconsistent;
         loop {
             let qp = Qp {
@@ -416,8 +508,15 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 continue;
             }
             let elastic = sol.linear_violation > 0.1 * viol + 0.1 * opts.tol_primal;
-            // Raise ν only while it buys feasibility of the linearisation.
-            let stalled = previous_violation.is_some_and(|p| sol.linear_violation > 0.9 * p);
+            // Raise ν only while it buys feasibility of the linearisation. The elastic QP's
+            // violation is piecewise constant in ν (it drops only once ν passes the true
+            // multiplier), so one raise that buys nothing proves nothing: three in a row do.
+            if previous_violation.is_some_and(|p| sol.linear_violation > 0.9 * p) {
+                stalls += 1;
+            } else {
+                stalls = 0;
+            }
+            let stalled = stalls >= 3;
             if stalled {
                 // The linearisation is inconsistent whatever ν: keep the smaller penalty.
                 nu /= 10.0;
@@ -493,6 +592,22 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
                 if status != Status::Solved {
                     return run.result(&sp, &kkt, status, msg, x.clone(), f, &y, &z, &err, iter);
                 }
+                // A restoration that changed nothing (the point was feasible enough) would
+                // restart the same iteration: the next QP gets the largest penalty instead,
+                // and a second such restoration in a row ends the solve.
+                if r.iterations == 0 {
+                    idle_restorations += 1;
+                    if idle_restorations >= 2 {
+                        return run.result(
+                            &sp, &kkt, Status::LineSearchFailed,
+                            format!("no progress: the linearisation is inconsistent even with the largest penalty ν = {nu_max:.1e} at a point the restoration cannot improve"),
+                            x.clone(), f, &y, &z, &err, iter,
+                        );
+                    }
+                    nu = nu_max;
+                    continue;
+                }
+                idle_restorations = 0;
                 filter.add(viol, f);
                 nu = nu_init;
                 pi = 1.0;
@@ -975,7 +1090,10 @@ pub(crate) fn termination(
     start: Instant,
     go_on: bool,
 ) -> Option<(Status, String)> {
-    if err.inf_pr <= opts.tol_primal && err.inf_du <= opts.tol_dual && err.compl <= opts.tol_dual {
+    if err.inf_pr <= opts.tol_primal
+        && err.inf_du <= opts.tol_dual
+        && err.compl <= opts.tol_complementarity
+    {
         return Some((Status::Solved, String::new()));
     }
     if err.inf_pr <= opts.acceptable_primal

@@ -1,0 +1,118 @@
+//! The defects found by running the solvers on problems they were never tuned on (issue 17),
+//! each as its minimal case; IPOPT's iteration counts in the comments.
+mod common;
+
+use common::problem;
+use optimizer::{solve, Algorithm, SqpOptions, Status};
+use std::time::{Duration, Instant};
+
+fn opts(algorithm: Algorithm, exact: bool) -> SqpOptions {
+    SqpOptions {
+        print_level: 0,
+        algorithm,
+        exact_hessian: exact,
+        max_time: Duration::from_secs(20),
+        ..Default::default()
+    }
+}
+
+const ALL: [(Algorithm, bool); 4] = [
+    (Algorithm::Sqp, true),
+    (Algorithm::Sqp, false),
+    (Algorithm::InteriorPoint, true),
+    (Algorithm::InteriorPoint, false),
+];
+
+#[test]
+fn a_multiplier_beyond_the_qp_penalty_does_not_hang_the_sqp() {
+    // min x₁ s.t. 1e-4 x₁ − 5e-3 ≥ 0, 0 ≤ x₁ ≤ 100: y* = 1e4, above the elastic QP's first
+    // penalties (200, 2000); the SQP restarted the same iteration until max_time (IPOPT: 6).
+    let p = problem("penalty", &[1.0], 50.0, |x| x[0])
+        .cons(0, |x| vec![1e-4 * x[0] - 5e-3])
+        .bounds(&[0.0], &[100.0]);
+    for (a, exact) in ALL {
+        let t = Instant::now();
+        let r = solve(&p, &opts(a, exact));
+        assert!(t.elapsed() < Duration::from_secs(5), "{a:?} {exact}: {:?}", t.elapsed());
+        assert_eq!(r.status, Status::Solved, "{a:?} {exact}: {}", r.message);
+        // the row's scale is 1e-4: a violation within tol_primal is 1e-4 in x
+        assert!(r.constraint_violation <= 1e-8, "{a:?} {exact}: {}", r.constraint_violation);
+        assert!(
+            (r.objective - 50.0).abs() < 1e-4,
+            "{a:?} {exact}: {} ({:?}, {} iterations, compl {:e}, inf_du {:e})",
+            r.objective,
+            r.status,
+            r.iterations,
+            r.complementarity,
+            r.inf_du
+        );
+    }
+}
+
+#[test]
+fn a_fixed_variable_is_a_parameter() {
+    // x₂ ∈ [2, 2]: "‖Δx‖ = 0" line-search failure without rows, Infeasible with one (IPOPT: 1).
+    let p = problem("fixed", &[0.0, 2.0], 1.0, |x| (x[0] - x[1]).sq() + 1.0)
+        .bounds(&[-10.0, 2.0], &[10.0, 2.0]);
+    let q = problem("fixed_row", &[0.0, 2.0], 1.0, |x| (x[0] - 1.0).sq() + x[1].sq() - 3.0)
+        .cons(1, |x| vec![x[0] + x[1] - 3.0])
+        .bounds(&[-10.0, 2.0], &[10.0, 2.0]);
+    for (a, exact) in ALL {
+        for (p, xs) in [(&p, [2.0, 2.0]), (&q, [1.0, 2.0])] {
+            let r = solve(p, &opts(a, exact));
+            assert_eq!(r.status, Status::Solved, "{} {a:?} {exact}: {}", p.name, r.message);
+            assert!((r.x[0] - xs[0]).abs() < 1e-6 && r.x[1] == 2.0, "{} {a:?}: {:?}", p.name, r.x);
+        }
+    }
+}
+
+/// HS074 (a = 0.55, f* = 5126.4981) and HS075 (a = 0.48, f* = 5174.4129).
+fn hs074_075(a: f64) -> common::Dense {
+    let (name, fstar) = if a == 0.55 {
+        ("hs074", 5126.4981)
+    } else {
+        ("hs075", 5174.4129)
+    };
+    let p = problem(name, &[0.0; 4], fstar, |x| {
+        3.0 * x[0] + 1e-6 * x[0].powi(3) + 2.0 * x[1] + 2e-6 / 3.0 * x[1].powi(3)
+    });
+    // the constant a enters the bounds and the two linear rows; the closures take no state,
+    // so both problems are written out
+    let p = if a == 0.55 {
+        p.cons(3, |x| {
+            vec![
+                1000.0 * (-x[2] - 0.25).sin() + 1000.0 * (-x[3] - 0.25).sin() + 894.8 - x[0],
+                1000.0 * (x[2] - 0.25).sin() + 1000.0 * (x[2] - x[3] - 0.25).sin() + 894.8 - x[1],
+                1000.0 * (x[3] - 0.25).sin() + 1000.0 * (x[3] - x[2] - 0.25).sin() + 1294.8,
+                x[3] - x[2] + 0.55,
+                x[2] - x[3] + 0.55,
+            ]
+        })
+    } else {
+        p.cons(3, |x| {
+            vec![
+                1000.0 * (-x[2] - 0.25).sin() + 1000.0 * (-x[3] - 0.25).sin() + 894.8 - x[0],
+                1000.0 * (x[2] - 0.25).sin() + 1000.0 * (x[2] - x[3] - 0.25).sin() + 894.8 - x[1],
+                1000.0 * (x[3] - 0.25).sin() + 1000.0 * (x[3] - x[2] - 0.25).sin() + 1294.8,
+                x[3] - x[2] + 0.48,
+                x[2] - x[3] + 0.48,
+            ]
+        })
+    };
+    p.bounds(&[0.0, 0.0, -a, -a], &[1200.0, 1200.0, a, a])
+}
+
+#[test]
+fn quasi_newton_restoration_keeps_to_its_own_hessian_pattern() {
+    // In restoration the exact Hessian's values were written into the BFGS pattern's buffer:
+    // hs074/hs075 with exact_hessian = false ended at MaxIterations (IPOPT: 16 and 17).
+    for a in [0.55, 0.48] {
+        let p = hs074_075(a);
+        for algorithm in [Algorithm::Sqp, Algorithm::InteriorPoint] {
+            let r = solve(&p, &opts(algorithm, false));
+            assert!(r.status.is_success(), "{} {algorithm:?}: {:?} {}", p.name, r.status, r.message);
+            let err = (r.objective - p.fstar).abs() / p.fstar;
+            assert!(err < 1e-6, "{} {algorithm:?}: f = {}", p.name, r.objective);
+        }
+    }
+}
