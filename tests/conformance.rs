@@ -297,3 +297,44 @@ fn conformance_cases() {
         failures.join("\n")
     );
 }
+
+#[test]
+fn cases_that_cannot_be_checked_say_where() {
+    // the checker on the biped compiled into this crate, with broken cases
+    let m = biped::find_model("five_link_biped").unwrap();
+    let q = "[0.1, 0.2, -0.1, 0.3, -0.4]";
+    for (case, needle) in [
+        (
+            format!(
+                r#"[{{"q": {q}, "expect": {{"contacts": {{"left_foot": {{"position": [0, 0]}}}}}}}}]"#
+            ),
+            "mine[0].contacts: no contact `left_foot` in the model",
+        ),
+        (
+            format!(r#"[{{"q": {q}}}, {{"q": {q}, "expect": {{"mass_matrx": []}}}}]"#),
+            "mine[1].expect: unknown key `mass_matrx`",
+        ),
+        (
+            format!(
+                r#"[{{"q": {q}, "expect": {{"impact": {{"active": ["left_foot"], "qd_plus": [0, 0, 0, 0, 0]}}}}}}]"#
+            ),
+            "mine[0].impact: unknown contact `left_foot`",
+        ),
+        (
+            format!(r#"[{{"joints": ["stance_ankle", "knee"], "q": {q}}}]"#),
+            "mine[0].joints: no joint `knee` in the model",
+        ),
+        (
+            "[{\"q\": [1, 2]}]".to_string(),
+            "mine[0]: q/qd/tau need 5 entries",
+        ),
+        ("{\"q\": 1".to_string(), "mine/cases.json:1:"),
+    ] {
+        let r = conformance::check(m, "mine", &case);
+        assert!(
+            r.failures.iter().any(|f| f.contains(needle)),
+            "`{needle}` not in {:#?}",
+            r.failures
+        );
+    }
+}

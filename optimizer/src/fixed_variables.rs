@@ -146,7 +146,13 @@ impl<P: Nlp + ?Sized> Nlp for WithoutFixed<'_, P> {
     fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
         self.hess_structure.clone()
     }
-    fn hessian_values(&self, x: &[f64], obj_factor: f64, y: &[f64], values: &mut [f64]) -> EvalResult {
+    fn hessian_values(
+        &self,
+        x: &[f64],
+        obj_factor: f64,
+        y: &[f64],
+        values: &mut [f64],
+    ) -> EvalResult {
         let mut full = vec![0.0; self.hess_len];
         self.nlp
             .hessian_values(&self.expand(x), obj_factor, y, &mut full)?;
@@ -159,7 +165,11 @@ impl<P: Nlp + ?Sized> Nlp for WithoutFixed<'_, P> {
         self.nlp.hessian_blocks().map(|blocks| {
             blocks
                 .into_iter()
-                .map(|b| b.into_iter().filter_map(|j| self.reduced[j]).collect::<Vec<_>>())
+                .map(|b| {
+                    b.into_iter()
+                        .filter_map(|j| self.reduced[j])
+                        .collect::<Vec<_>>()
+                })
                 .filter(|b| !b.is_empty())
                 .collect()
         })

@@ -33,10 +33,18 @@ fn a_multiplier_beyond_the_qp_penalty_does_not_hang_the_sqp() {
     for (a, exact) in ALL {
         let t = Instant::now();
         let r = solve(&p, &opts(a, exact));
-        assert!(t.elapsed() < Duration::from_secs(5), "{a:?} {exact}: {:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_secs(5),
+            "{a:?} {exact}: {:?}",
+            t.elapsed()
+        );
         assert_eq!(r.status, Status::Solved, "{a:?} {exact}: {}", r.message);
         // the row's scale is 1e-4: a violation within tol_primal is 1e-4 in x
-        assert!(r.constraint_violation <= 1e-8, "{a:?} {exact}: {}", r.constraint_violation);
+        assert!(
+            r.constraint_violation <= 1e-8,
+            "{a:?} {exact}: {}",
+            r.constraint_violation
+        );
         assert!(
             (r.objective - 50.0).abs() < 1e-4,
             "{a:?} {exact}: {} ({:?}, {} iterations, compl {:e}, inf_du {:e})",
@@ -54,14 +62,27 @@ fn a_fixed_variable_is_a_parameter() {
     // x₂ ∈ [2, 2]: "‖Δx‖ = 0" line-search failure without rows, Infeasible with one (IPOPT: 1).
     let p = problem("fixed", &[0.0, 2.0], 1.0, |x| (x[0] - x[1]).sq() + 1.0)
         .bounds(&[-10.0, 2.0], &[10.0, 2.0]);
-    let q = problem("fixed_row", &[0.0, 2.0], 1.0, |x| (x[0] - 1.0).sq() + x[1].sq() - 3.0)
-        .cons(1, |x| vec![x[0] + x[1] - 3.0])
-        .bounds(&[-10.0, 2.0], &[10.0, 2.0]);
+    let q = problem("fixed_row", &[0.0, 2.0], 1.0, |x| {
+        (x[0] - 1.0).sq() + x[1].sq() - 3.0
+    })
+    .cons(1, |x| vec![x[0] + x[1] - 3.0])
+    .bounds(&[-10.0, 2.0], &[10.0, 2.0]);
     for (a, exact) in ALL {
         for (p, xs) in [(&p, [2.0, 2.0]), (&q, [1.0, 2.0])] {
             let r = solve(p, &opts(a, exact));
-            assert_eq!(r.status, Status::Solved, "{} {a:?} {exact}: {}", p.name, r.message);
-            assert!((r.x[0] - xs[0]).abs() < 1e-6 && r.x[1] == 2.0, "{} {a:?}: {:?}", p.name, r.x);
+            assert_eq!(
+                r.status,
+                Status::Solved,
+                "{} {a:?} {exact}: {}",
+                p.name,
+                r.message
+            );
+            assert!(
+                (r.x[0] - xs[0]).abs() < 1e-6 && r.x[1] == 2.0,
+                "{} {a:?}: {:?}",
+                p.name,
+                r.x
+            );
         }
     }
 }
@@ -103,16 +124,105 @@ fn hs074_075(a: f64) -> common::Dense {
 }
 
 #[test]
-fn quasi_newton_restoration_keeps_to_its_own_hessian_pattern() {
-    // In restoration the exact Hessian's values were written into the BFGS pattern's buffer:
-    // hs074/hs075 with exact_hessian = false ended at MaxIterations (IPOPT: 16 and 17).
+fn hs074_and_hs075_in_quasi_newton_mode() {
+    // Reported to end at MaxIterations with exact_hessian = false (IPOPT: 16 and 17
+    // iterations); here they solved before the restoration fix too, which
+    // `quasi_newton_mode_never_asks_for_the_exact_hessian` reproduces instead.
     for a in [0.55, 0.48] {
         let p = hs074_075(a);
         for algorithm in [Algorithm::Sqp, Algorithm::InteriorPoint] {
             let r = solve(&p, &opts(algorithm, false));
-            assert!(r.status.is_success(), "{} {algorithm:?}: {:?} {}", p.name, r.status, r.message);
+            assert!(
+                r.status.is_success(),
+                "{} {algorithm:?}: {:?} {}",
+                p.name,
+                r.status,
+                r.message
+            );
             let err = (r.objective - p.fstar).abs() / p.fstar;
             assert!(err < 1e-6, "{} {algorithm:?}: f = {}", p.name, r.objective);
+        }
+    }
+}
+
+/// A problem that records every call of its exact Hessian.
+struct Watched<P> {
+    inner: P,
+    hessian_calls: std::sync::atomic::AtomicUsize,
+}
+
+impl<P: optimizer::Nlp> optimizer::Nlp for Watched<P> {
+    fn num_variables(&self) -> usize {
+        self.inner.num_variables()
+    }
+    fn num_constraints(&self) -> usize {
+        self.inner.num_constraints()
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.inner.variable_bounds(l, u)
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.inner.constraint_bounds(l, u)
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        self.inner.initial_point(x)
+    }
+    fn objective(&self, x: &[f64]) -> Result<f64, optimizer::EvalError> {
+        self.inner.objective(x)
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> optimizer::EvalResult {
+        self.inner.gradient(x, g)
+    }
+    fn constraints(&self, x: &[f64], c: &mut [f64]) -> optimizer::EvalResult {
+        self.inner.constraints(x, c)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.jacobian_structure()
+    }
+    fn jacobian_values(&self, x: &[f64], v: &mut [f64]) -> optimizer::EvalResult {
+        self.inner.jacobian_values(x, v)
+    }
+    fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
+        self.inner.hessian_structure()
+    }
+    fn hessian_values(&self, x: &[f64], s: f64, y: &[f64], v: &mut [f64]) -> optimizer::EvalResult {
+        self.hessian_calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // the collocation transcription asserts this (and panicked)
+        let expected = self.inner.hessian_structure().map_or(0, |h| h.len());
+        assert_eq!(
+            v.len(),
+            expected,
+            "Hessian values into a buffer of another pattern"
+        );
+        self.inner.hessian_values(x, s, y, v)
+    }
+}
+
+#[test]
+fn quasi_newton_mode_never_asks_for_the_exact_hessian() {
+    // Restoration asked the NLP for its exact Hessian even with exact_hessian = false, into a
+    // buffer laid out for the BFGS pattern. Problems that enter restoration: an infeasible
+    // start of hs074, a disc and a half-plane that do not meet, x² + 1 = 0.
+    let problems = [
+        hs074_075(0.55),
+        problem("disc", &[0.0, 0.0], f64::NAN, |x| x[0] + x[1])
+            .cons(0, |x| vec![1.0 - x[0].sq() - x[1].sq(), x[0] + x[1] - 3.0]),
+        problem("x2p1", &[1.5], f64::NAN, |x| x[0]).cons(1, |x| vec![x[0].sq() + 1.0]),
+    ];
+    for p in problems {
+        for algorithm in [Algorithm::Sqp, Algorithm::InteriorPoint] {
+            let w = Watched {
+                inner: p.clone(),
+                hessian_calls: Default::default(),
+            };
+            let r = solve(&w, &opts(algorithm, false));
+            let calls = w.hessian_calls.load(std::sync::atomic::Ordering::Relaxed);
+            assert_eq!(
+                calls, 0,
+                "{} {algorithm:?}: {calls} exact Hessians ({:?})",
+                p.name, r.status
+            );
         }
     }
 }
