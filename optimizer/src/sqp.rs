@@ -27,8 +27,9 @@ pub struct SqpOptions {
     pub tol_primal: f64,
     /// Scaled dual infeasibility tolerance.
     pub tol_dual: f64,
-    /// Scaled complementarity tolerance (IPOPT's `tol` applies to it too: 1e-8; looser, an
-    /// active bound is met only to ~μ, 1e-5 off on a problem with a multiplier of 1e4).
+    /// Scaled complementarity tolerance. IPOPT's `tol` (1e-8) applies to it; the default here
+    /// stays 1e-6 (as tol_dual) because at 1e-8 the SQP's QP multipliers stop a warm-started
+    /// collocation solve at "acceptable" (optimizer/tests/collocation.rs, the swing-up).
     pub tol_complementarity: f64,
     /// "Acceptable" tolerances, reached for `acceptable_iter` consecutive iterations.
     pub acceptable_primal: f64,
@@ -92,7 +93,7 @@ impl Default for SqpOptions {
         Self {
             tol_primal: 1e-8,
             tol_dual: 1e-6,
-            tol_complementarity: 1e-8,
+            tol_complementarity: 1e-6,
             acceptable_primal: 1e-6,
             acceptable_dual: 1e-4,
             acceptable_iter: 15,
