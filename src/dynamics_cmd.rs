@@ -16,6 +16,14 @@ pub struct State {
     /// Expected values (conformance cases); not read here.
     #[serde(default)]
     pub expect: Option<Value>,
+    /// The joint order of q, q̇, τ (conformance cases); must be the model's.
+    #[serde(default)]
+    pub joints: Option<Vec<String>>,
+    /// A case's name or comment (conformance cases); not read here.
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub comment: Option<String>,
     pub q: Vec<f64>,
     #[serde(default)]
     pub qd: Option<Vec<f64>>,
@@ -47,6 +55,16 @@ pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Chec
             return Err(format!(
                 "{what}: the state is for model `{m}`, not `{}` (choose it with --model)",
                 model.name()
+            ));
+        }
+    }
+    if let Some(j) = &s.joints {
+        if j.iter().map(String::as_str).ne(model.joint_names().iter().copied()) {
+            return Err(format!(
+                "{what}: `joints` is [{}], model `{}` numbers its joints [{}]",
+                j.join(", "),
+                model.name(),
+                model.joint_names().join(", ")
             ));
         }
     }

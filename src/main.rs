@@ -97,6 +97,9 @@ fn run(cli: Cli) -> Result<u8, String> {
                     vec![State {
                         model: None,
                         expect: None,
+                        joints: None,
+                        name: None,
+                        comment: None,
                         q: q.unwrap_or(sample),
                         qd: Some(qd.unwrap_or(sample_qd)),
                         tau,
