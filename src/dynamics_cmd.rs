@@ -59,7 +59,10 @@ pub fn validate(model: &dyn DynamicsModel, s: &State, what: &str) -> Result<Chec
         }
     }
     if let Some(j) = &s.joints {
-        if j.iter().map(String::as_str).ne(model.joint_names().iter().copied()) {
+        if j.iter()
+            .map(String::as_str)
+            .ne(model.joint_names().iter().copied())
+        {
             return Err(format!(
                 "{what}: `joints` is [{}], model `{}` numbers its joints [{}]",
                 j.join(", "),

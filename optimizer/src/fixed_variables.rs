@@ -32,6 +32,21 @@ impl<'a, P: Nlp + ?Sized> WithoutFixed<'a, P> {
         if !(0..n).any(|j| xl[j] == xu[j]) {
             return None;
         }
+        // an index outside the problem is reported by the solver's own check, unreduced
+        let m = nlp.num_constraints();
+        let outside = nlp
+            .jacobian_structure()
+            .iter()
+            .any(|&(i, j)| i >= m || j >= n)
+            || nlp
+                .hessian_structure()
+                .is_some_and(|h| h.iter().any(|&(i, j)| i >= n || j >= n))
+            || nlp
+                .hessian_blocks()
+                .is_some_and(|b| b.iter().flatten().any(|&j| j >= n));
+        if outside {
+            return None;
+        }
         let mut template = vec![0.0; n];
         nlp.initial_point(&mut template);
         let mut reduced = vec![None; n];

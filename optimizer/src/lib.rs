@@ -22,6 +22,7 @@ pub mod interior_point;
 pub mod kkt;
 pub mod ldlt;
 pub mod nlp;
+mod problem_check;
 pub mod qp_interior_point;
 mod restoration;
 pub mod scaling;

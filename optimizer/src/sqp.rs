@@ -132,6 +132,9 @@ pub enum Status {
     LineSearchFailed,
     /// The observer asked to stop (IPOPT's intermediate callback returning false).
     UserRequestedStop,
+    /// The problem's declaration is inconsistent (an index outside it, a NaN or crossed
+    /// bound); the message says which.
+    InvalidProblem,
 }
 
 impl Status {
@@ -151,6 +154,7 @@ impl fmt::Display for Status {
             Status::Timeout => "Maximum wall time exceeded",
             Status::EvaluationError => "Error in a user callback (invalid number or failure)",
             Status::LineSearchFailed => "Line search failed: no acceptable step",
+            Status::InvalidProblem => "Invalid problem definition",
             Status::UserRequestedStop => {
                 "Stopping optimization at current point as requested by user"
             }
@@ -1021,8 +1025,21 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
     nlp.constraint_bounds(&mut cl, &mut cu);
     let mut x = vec![0.0; n];
     nlp.initial_point(&mut x);
+    let jac_structure = nlp.jacobian_structure();
+    if let Some(msg) =
+        crate::problem_check::problem_error(nlp, (&xl, &xu, &cl, &cu), &x, &jac_structure)
+    {
+        let sp = Scaled::new(nlp, vec![]);
+        let run = Run::new(n, m, opts, start);
+        return Err(Box::new(run.failure(
+            &sp,
+            x,
+            Status::InvalidProblem,
+            EvalError(msg),
+        )));
+    }
     for j in 0..n {
-        x[j] = x[j].clamp(xl[j], xu[j].max(xl[j]));
+        x[j] = x[j].clamp(xl[j], xu[j]);
     }
     if opts.derivative_test {
         let check = DerivativeCheckOptions {
@@ -1034,7 +1051,6 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
             Err(e) => println!("Derivative checker: {e}"),
         }
     }
-    let jac_structure = nlp.jacobian_structure();
     let jac_rows: Vec<usize> = jac_structure.iter().map(|e| e.0).collect();
     let exact = opts.exact_hessian && nlp.hessian_structure().is_some();
     let bfgs = (!exact).then(|| BlockBfgs::new(n, nlp.hessian_blocks()));

@@ -226,3 +226,106 @@ fn quasi_newton_mode_never_asks_for_the_exact_hessian() {
         }
     }
 }
+
+/// min (x₀ − 1)² + (x₁ − 2)² s.t. x₀ + x₁ ≥ 1, with one defect of declaration at a time.
+#[derive(Clone, Default)]
+struct Declared {
+    defect: usize,
+}
+
+impl optimizer::Nlp for Declared {
+    fn num_variables(&self) -> usize {
+        2
+    }
+    fn num_constraints(&self) -> usize {
+        1
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l.copy_from_slice(&[-5.0, -5.0]);
+        u.copy_from_slice(&[5.0, 5.0]);
+        match self.defect {
+            1 => l[1] = f64::NAN,
+            2 => (l[0], u[0]) = (3.0, 1.0),
+            _ => {}
+        }
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l[0] = 1.0;
+        u[0] = if self.defect == 3 { 0.0 } else { f64::INFINITY };
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&[0.0, if self.defect == 4 { f64::NAN } else { 0.0 }]);
+    }
+    fn objective(&self, x: &[f64]) -> Result<f64, optimizer::EvalError> {
+        Ok((x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2))
+    }
+    fn gradient(&self, x: &[f64], g: &mut [f64]) -> optimizer::EvalResult {
+        g.copy_from_slice(&[2.0 * (x[0] - 1.0), 2.0 * (x[1] - 2.0)]);
+        Ok(())
+    }
+    fn constraints(&self, x: &[f64], c: &mut [f64]) -> optimizer::EvalResult {
+        c[0] = x[0] + x[1];
+        Ok(())
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        match self.defect {
+            5 => vec![(0, 0), (0, 2)],
+            6 => vec![(1, 0), (0, 1)],
+            _ => vec![(0, 0), (0, 1)],
+        }
+    }
+    fn jacobian_values(&self, _x: &[f64], v: &mut [f64]) -> optimizer::EvalResult {
+        v.iter_mut().for_each(|x| *x = 1.0);
+        Ok(())
+    }
+    fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
+        Some(match self.defect {
+            7 => vec![(0, 0), (0, 1)],
+            8 => vec![(0, 0), (3, 3)],
+            _ => vec![(0, 0), (1, 1)],
+        })
+    }
+    fn hessian_values(
+        &self,
+        _x: &[f64],
+        s: f64,
+        _y: &[f64],
+        v: &mut [f64],
+    ) -> optimizer::EvalResult {
+        v.iter_mut().for_each(|x| *x = 2.0 * s);
+        Ok(())
+    }
+}
+
+#[test]
+fn a_badly_declared_problem_is_a_status_not_a_panic() {
+    let expect = [
+        (1, "x[1] are NaN"),
+        (2, "lower bound 3 above upper bound 1"),
+        (3, "c[0]: lower bound 1 above upper bound 0"),
+        (4, "starting point's x[1] is NaN"),
+        (5, "(0, 2) is outside the 1 × 2 Jacobian"),
+        (6, "(1, 0) is outside the 1 × 2 Jacobian"),
+        (7, "above the diagonal"),
+        (8, "(3, 3) is outside the 2 × 2 Hessian"),
+    ];
+    for (a, exact) in ALL {
+        let ok = solve(&Declared::default(), &opts(a, exact));
+        assert_eq!(ok.status, Status::Solved, "{a:?}: {}", ok.message);
+        for (defect, needle) in expect {
+            let r = std::panic::catch_unwind(|| solve(&Declared { defect }, &opts(a, exact)))
+                .unwrap_or_else(|_| panic!("defect {defect} panicked ({a:?}, exact {exact})"));
+            assert_eq!(
+                r.status,
+                Status::InvalidProblem,
+                "defect {defect} {a:?}: {}",
+                r.message
+            );
+            assert!(
+                r.message.contains(needle),
+                "defect {defect}: `{needle}` not in {}",
+                r.message
+            );
+        }
+    }
+}
