@@ -73,7 +73,14 @@ impl Filter {
             return (phi_t <= phi + ETA_PHI * alpha * grad_d + slack)
                 .then_some(Acceptance::Objective);
         }
-        let better = theta_t <= (1.0 - GAMMA_THETA) * theta || phi_t <= phi - GAMMA_PHI * theta;
+        // At θ = 0 there is no violation to reduce: "θₜ ≤ (1 − γ) θ" would accept any feasible
+        // trial, uphill too; only φ may then decide (up to round-off at a converged φ).
+        let slack = 1e-14 * phi.abs().max(1.0);
+        let better = if theta > 0.0 {
+            theta_t <= (1.0 - GAMMA_THETA) * theta || phi_t <= phi - GAMMA_PHI * theta
+        } else {
+            phi_t <= phi + slack
+        };
         better.then_some(Acceptance::Violation)
     }
 

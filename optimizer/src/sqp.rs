@@ -364,6 +364,7 @@ fn solve_free<P: Nlp + ?Sized>(
 
     let nu_init = nu;
     let mut idle_restorations = 0;
+    let mut unconverged_retries = 0;
     let mut filter = Filter::new(violation(&c, &cl, &cu).0);
     let mut iter = 0usize;
     loop {
@@ -639,6 +640,20 @@ fn solve_free<P: Nlp + ?Sized>(
         }
         let d = &sol.d;
         let dnorm = inf_norm(d);
+        // A QP stopped unconverged may return an ascent direction that gains no feasibility;
+        // no line search may take it (at θ = 0 a filter would, uphill). The QP is solved again
+        // in a trust region ten times smaller, up to five times, before the step is left to
+        // the line search (which rejects it).
+        let useless = !sol.converged
+            && dot(&g, d) >= 0.0
+            && viol - sol.linear_violation <= 1e-12 * (1.0 + viol);
+        if useless && unconverged_retries < 5 && dnorm > 0.0 {
+            unconverged_retries += 1;
+            let scale = 1.0 + inf_norm(&x);
+            radius = (0.1 * dnorm / scale).min(radius);
+            continue;
+        }
+        unconverged_retries = 0;
 
         // Local infeasibility: the violation is stationary — a larger ν buys no first-order
         // decrease and the steps have become negligible — for three iterations in a row.

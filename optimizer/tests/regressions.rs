@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 fn opts(algorithm: Algorithm, exact: bool) -> SqpOptions {
     SqpOptions {
-        print_level: 0,
+        print_level: std::env::var("PRINT").map_or(0, |v| v.parse().unwrap()),
         algorithm,
         exact_hessian: exact,
         max_time: Duration::from_secs(20),
@@ -327,5 +327,41 @@ fn a_badly_declared_problem_is_a_status_not_a_panic() {
                 r.message
             );
         }
+    }
+}
+
+#[test]
+fn hs013_degenerate_optimum() {
+    // x* = (1, 0) violates the constraint qualification; SQP BFGS took an uphill step from an
+    // unconverged QP at zero violation, f 1.0002 → 4, and that filter entry blocked every
+    // later step (LineSearchFailed at f = 4). f* = 1.
+    let p = problem("hs013", &[-2.0, -2.0], 1.0, |x| {
+        (x[0] - 2.0).sq() + x[1].sq()
+    })
+    .cons(0, |x| vec![(1.0 - x[0]).powi(3) - x[1]])
+    .lower(&[0.0, 0.0]);
+    for (a, exact) in ALL {
+        let r = solve(&p, &opts(a, exact));
+        println!(
+            "hs013 {a:?} exact {exact}: {:?} f = {} in {} iterations",
+            r.status, r.objective, r.iterations
+        );
+        assert!(
+            r.status.is_success(),
+            "{a:?} {exact}: {:?} {}",
+            r.status,
+            r.message
+        );
+        // (1 − x₁)³ is flat at x*: a violation within tol_primal (1e-8) moves x₁ by 2e-3
+        assert!(
+            (r.objective - 1.0).abs() < 5e-3,
+            "{a:?} {exact}: f = {}",
+            r.objective
+        );
+        assert!(
+            r.constraint_violation <= 1e-8,
+            "{a:?} {exact}: {}",
+            r.constraint_violation
+        );
     }
 }
