@@ -8,7 +8,7 @@ use biped::robot_adapter::GeneratedBiped;
 use biped_model::solve::solve_gait;
 use biped_model::GaitOptions;
 use criterion::{criterion_group, criterion_main, Criterion};
-use optimizer::{Algorithm, SqpOptions};
+use optimizer::{Algorithm, SolverOptions};
 use std::time::Duration;
 
 fn options(ss: usize, ds: usize, algorithm: Algorithm) -> GaitOptions {
@@ -18,9 +18,9 @@ fn options(ss: usize, ds: usize, algorithm: Algorithm) -> GaitOptions {
         ..Default::default()
     };
     if algorithm == Algorithm::Sqp {
-        o.sqp = SqpOptions::default();
+        o.solver = SolverOptions::default();
     }
-    o.sqp.print_level = 0;
+    o.solver.print_level = 0;
     o
 }
 

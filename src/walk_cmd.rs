@@ -75,17 +75,17 @@ pub struct WalkArgs {
     /// Output directory for gait.json and gait.csv.
     #[arg(long, default_value = "walk-output")]
     pub out: PathBuf,
-    /// No SQP iteration log.
+    /// No solver iteration log.
     #[arg(long)]
     pub quiet: bool,
-    /// SQP log detail: 0 silent, 2 one line per iteration (default), 4 QP details, 5 rows the
+    /// Solver log detail: 0 silent, 2 one line per iteration (default), 4 QP or KKT details, 5 rows the
     /// linearisation leaves violated.
     #[arg(long, default_value_t = 2, allow_hyphen_values = true, value_parser = print_level)]
     pub print_level: u8,
     /// Check the NLP's derivatives by finite differences at each stage's start.
     #[arg(long)]
     pub derivative_test: bool,
-    /// SQP iteration limit per solve.
+    /// Iteration limit per solve (either algorithm).
     #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = iterations)]
     pub max_iter: usize,
     /// Minimum swing-foot height at mid-swing [m].
@@ -275,10 +275,10 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
             ))
         }
     }
-    opts.sqp.print_level = if args.quiet { 0 } else { args.print_level };
-    opts.sqp.derivative_test = args.derivative_test;
-    opts.sqp.max_iter = args.max_iter;
-    opts.sqp.algorithm = match args.solver {
+    opts.solver.print_level = if args.quiet { 0 } else { args.print_level };
+    opts.solver.derivative_test = args.derivative_test;
+    opts.solver.max_iter = args.max_iter;
+    opts.solver.algorithm = match args.solver {
         Solver::Sqp => optimizer::Algorithm::Sqp,
         Solver::Ip => optimizer::Algorithm::InteriorPoint,
     };
@@ -444,7 +444,7 @@ fn evaluate(
             status: sol.status(),
             verified: sol.verified(),
             solver_status: format!("{:?}", r.status),
-            solver: match opts.sqp.algorithm {
+            solver: match opts.solver.algorithm {
                 optimizer::Algorithm::InteriorPoint => "interior point".into(),
                 optimizer::Algorithm::Sqp => "SQP".into(),
             },

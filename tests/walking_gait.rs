@@ -19,7 +19,7 @@ fn quiet(ss: usize, ds: usize) -> GaitOptions {
         double_support_segments: ds,
         ..Default::default()
     };
-    o.sqp.print_level = 0;
+    o.solver.print_level = 0;
     o
 }
 
@@ -253,10 +253,10 @@ fn sqp_and_interior_point_agree_on_the_gait() {
     // Two independent outer algorithms on the same transcription must reach the same optimum
     // from the same starts.
     let ip = fixed(10, 5);
-    assert_eq!(ip.sqp.algorithm, optimizer::Algorithm::InteriorPoint);
+    assert_eq!(ip.solver.algorithm, optimizer::Algorithm::InteriorPoint);
     let mut sqp = fixed(10, 5);
-    sqp.sqp.algorithm = optimizer::Algorithm::Sqp;
-    sqp.sqp.tol_primal = optimizer::SqpOptions::default().tol_primal;
+    sqp.solver.algorithm = optimizer::Algorithm::Sqp;
+    sqp.solver.tol_primal = optimizer::SolverOptions::default().tol_primal;
     let (a, va) = solve("five_link_biped", &ip);
     let (b, vb) = solve("five_link_biped", &sqp);
     let rel = (a.cost - b.cost).abs() / b.cost;
@@ -436,7 +436,7 @@ fn sweep(problems: std::ops::Range<u64>) {
     }
     for (k, o) in all.iter_mut().enumerate().skip(problems.start as usize) {
         // A refinement that crawls is a failure to report, not to wait for.
-        o.sqp.max_iter = 300;
+        o.solver.max_iter = 300;
         let o = &*o;
         let what = format!(
             "problem {k}: stride {:.3}, duration {:.3}, double support {:.3}, μ {:.3}",

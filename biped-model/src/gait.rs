@@ -352,7 +352,7 @@ pub fn solve_stage(
 ) -> Result<StageOutcome, String> {
     let (name, trust_radius) = (st.name.clone(), st.trust_radius);
     with_transcription(robot, o, st, |tr, completion| {
-        let mut sqp = o.sqp.clone();
+        let mut sqp = o.solver.clone();
         if !sqp.trust_radius.is_finite() {
             // From a guess the Lagrangian has no curvature in the states: keep the first steps
             // in the region the linearisation describes.

@@ -3,7 +3,7 @@
 //! tolerances a gait must meet to be called verified.
 
 use crate::robot::Robot;
-use optimizer::SqpOptions;
+use optimizer::SolverOptions;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum KneeConstraint {
@@ -102,7 +102,7 @@ pub struct GaitOptions {
     /// instead of the full DAE (5 coordinates, the constraint held at the acceleration level).
     pub reduced_double_support: bool,
     #[serde(skip)]
-    pub sqp: SqpOptions,
+    pub solver: SolverOptions,
 }
 
 impl GaitOptions {
@@ -152,10 +152,10 @@ impl Default for GaitOptions {
             // (docs/benchmarks.md); the SQP stays available and is cross-checked in the tests.
             // The constraints to 1e-11 (scaled): the SQP's final Newton steps reach that
             // anyway, and the verification re-applies the collision map to this accuracy.
-            sqp: SqpOptions {
+            solver: SolverOptions {
                 algorithm: optimizer::Algorithm::InteriorPoint,
                 tol_primal: 1e-11,
-                ..SqpOptions::default()
+                ..SolverOptions::default()
             },
         }
     }

@@ -173,10 +173,10 @@ pub fn solve_gait_observed(
     let fine = requested(o);
     let coarse: Vec<usize> = fine.iter().zip([10, 5]).map(|(&f, c)| f.min(c)).collect();
     let mut quiet = o.clone();
-    quiet.sqp.print_level = 0;
+    quiet.solver.print_level = 0;
     // A start that has not converged in this many iterations is left behind: the others
     // decide, and the slowest start sets the wall time.
-    quiet.sqp.max_iter = quiet.sqp.max_iter.min(START_ITERATIONS);
+    quiet.solver.max_iter = quiet.solver.max_iter.min(START_ITERATIONS);
     // The starts race: once one has converged in k iterations and s seconds, a start still
     // running after 2k + 20 iterations, or 2s + 0.1 s of its own solve, is stopped (it is in a
     // worse basin or crawling through restoration, and would set the wall time).

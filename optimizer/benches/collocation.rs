@@ -4,7 +4,7 @@
 //! `cargo bench -p optimizer --bench collocation`.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use optimizer::collocation::{Guess, Transcription};
-use optimizer::{solve, SqpOptions};
+use optimizer::{solve, SolverOptions};
 use std::time::Duration;
 
 #[path = "../tests/common/swing_up.rs"]
@@ -20,7 +20,7 @@ fn naive() -> Guess {
 }
 
 fn bench(c: &mut Criterion) {
-    let opts = SqpOptions {
+    let opts = SolverOptions {
         print_level: 0,
         ..Default::default()
     };

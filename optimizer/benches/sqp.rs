@@ -2,7 +2,7 @@
 //! 10⁵ variables (criterion), with iterations, time per iteration and the linear-algebra share
 //! printed from one solve of each size. `cargo bench -p optimizer --bench sqp`.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use optimizer::{solve, Nlp, SqpOptions};
+use optimizer::{solve, Nlp, SolverOptions};
 use std::time::Duration;
 
 #[path = "../tests/common/pendulum.rs"]
@@ -10,7 +10,7 @@ mod pendulum;
 use pendulum::PendulumSwingUp;
 
 fn bench(c: &mut Criterion) {
-    let opts = SqpOptions {
+    let opts = SolverOptions {
         print_level: 0,
         ..Default::default()
     };

@@ -24,7 +24,7 @@ use crate::qp_interior_point::inf_norm;
 use crate::restoration::{self, Target};
 use crate::sqp::{
     bfgs_update, eval_point, initial_multipliers, kkt_errors, set_up, termination, IterationInfo,
-    Setup, SolveResult, SqpOptions, Status,
+    Setup, SolveResult, SolverOptions, Status,
 };
 use std::time::Instant;
 
@@ -199,7 +199,7 @@ struct Iterate {
 /// options, result and log conventions as the SQP.
 pub fn solve_with_observer<P: Nlp + ?Sized>(
     nlp: &P,
-    opts: &SqpOptions,
+    opts: &SolverOptions,
     observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
     let start = Instant::now();

@@ -30,6 +30,6 @@ pub mod sqp;
 
 pub use nlp::{EvalError, EvalResult, Nlp};
 pub use sqp::{
-    solve, solve_with_observer, Algorithm, IterationInfo, LineSearch, SolveResult, SqpOptions,
+    solve, solve_with_observer, Algorithm, IterationInfo, LineSearch, SolveResult, SolverOptions,
     Status, Timings,
 };

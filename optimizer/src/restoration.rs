@@ -17,7 +17,7 @@ use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
 use crate::qp_interior_point::{self, violation, Qp};
 use crate::scaling::Scaled;
-use crate::sqp::{step_box, IterationInfo, SqpOptions};
+use crate::sqp::{step_box, IterationInfo, SolverOptions};
 use std::time::{Duration, Instant};
 
 pub(crate) enum Outcome {
@@ -59,7 +59,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
     c: &mut Vec<f64>,
     jac: &mut Vec<f64>,
     bounds: (&[f64], &[f64], &[f64], &[f64]),
-    opts: &SqpOptions,
+    opts: &SolverOptions,
     target: Target<'_>,
 ) -> Restoration {
     let (xl, xu, cl, cu) = bounds;

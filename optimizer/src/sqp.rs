@@ -21,8 +21,10 @@ use crate::scaling::Scaled;
 use std::fmt;
 use std::time::{Duration, Instant};
 
+/// Options of both NLP algorithms ([`Algorithm::Sqp`], [`Algorithm::InteriorPoint`]): tolerances,
+/// limits, the log, the Hessian, scaling, and the SQP's QP and line search.
 #[derive(Debug, Clone)]
-pub struct SqpOptions {
+pub struct SolverOptions {
     /// Scaled primal infeasibility tolerance (max constraint violation).
     pub tol_primal: f64,
     /// Scaled dual infeasibility tolerance.
@@ -88,7 +90,7 @@ pub enum LineSearch {
     L1Merit,
 }
 
-impl Default for SqpOptions {
+impl Default for SolverOptions {
     fn default() -> Self {
         Self {
             tol_primal: 1e-8,
@@ -222,7 +224,7 @@ pub struct IterationInfo {
 fn solve_without_fixed<P: Nlp + ?Sized>(
     nlp: &P,
     reduced: &crate::fixed_variables::WithoutFixed<'_, P>,
-    opts: &SqpOptions,
+    opts: &SolverOptions,
     observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
     let start = Instant::now();
@@ -292,7 +294,7 @@ fn solve_without_fixed<P: Nlp + ?Sized>(
 }
 
 /// Solves the NLP. The iteration log goes to stdout at `print_level ≥ 2`.
-pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SqpOptions) -> SolveResult {
+pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SolverOptions) -> SolveResult {
     solve_with_observer(nlp, options, &mut |_| true)
 }
 
@@ -300,7 +302,7 @@ pub fn solve<P: Nlp + ?Sized>(nlp: &P, options: &SqpOptions) -> SolveResult {
 /// returns false the solve stops there with [`Status::UserRequestedStop`].
 pub fn solve_with_observer<P: Nlp + ?Sized>(
     nlp: &P,
-    opts: &SqpOptions,
+    opts: &SolverOptions,
     observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
     match crate::fixed_variables::WithoutFixed::of(nlp) {
@@ -312,7 +314,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
 /// [`solve_with_observer`] on an NLP without fixed variables.
 fn solve_free<P: Nlp + ?Sized>(
     nlp: &P,
-    opts: &SqpOptions,
+    opts: &SolverOptions,
     observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
     if opts.algorithm == Algorithm::InteriorPoint {
@@ -887,14 +889,14 @@ fn solve_free<P: Nlp + ?Sized>(
 pub(crate) struct Run<'o> {
     n: usize,
     m: usize,
-    opts: &'o SqpOptions,
+    opts: &'o SolverOptions,
     start: Instant,
     qp_time: Duration,
     qp_iterations: usize,
 }
 
 impl<'o> Run<'o> {
-    pub(crate) fn new(n: usize, m: usize, opts: &'o SqpOptions, start: Instant) -> Self {
+    pub(crate) fn new(n: usize, m: usize, opts: &'o SolverOptions, start: Instant) -> Self {
         Self {
             n,
             m,
@@ -1029,7 +1031,7 @@ pub(crate) struct Setup<'a, P: Nlp + ?Sized> {
 /// returned result.
 pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
     nlp: &'a P,
-    opts: &'o SqpOptions,
+    opts: &'o SolverOptions,
     start: Instant,
     header: (&str, &str),
 ) -> Result<(Setup<'a, P>, Run<'o>), Box<SolveResult>> {
@@ -1114,7 +1116,7 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn termination(
     err: &KktErrors,
-    opts: &SqpOptions,
+    opts: &SolverOptions,
     acceptable_count: &mut usize,
     f: f64,
     x: &[f64],
@@ -1193,7 +1195,7 @@ pub(crate) fn initial_multipliers(
     cl: &[f64],
     cu: &[f64],
     jac: &[f64],
-    opts: &SqpOptions,
+    opts: &SolverOptions,
 ) -> Vec<f64> {
     let m = c.len();
     if opts.multiplier_init_max > 0.0 && m > 0 {

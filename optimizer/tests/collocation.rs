@@ -8,10 +8,10 @@ use optimizer::collocation::{
     Transcription,
 };
 use optimizer::derivative_check::{check_derivatives, DerivativeCheckOptions};
-use optimizer::{solve, EvalResult, Nlp, SqpOptions, Status};
+use optimizer::{solve, EvalResult, Nlp, SolverOptions, Status};
 
-fn quiet() -> SqpOptions {
-    SqpOptions {
+fn quiet() -> SolverOptions {
+    SolverOptions {
         print_level: 0,
         ..Default::default()
     }

@@ -2,7 +2,7 @@
 //! compared with its published optimal objective (relative 1e-6, absolute 1e-8 when f* = 0).
 mod common;
 
-use optimizer::{solve, Algorithm, SqpOptions, Status};
+use optimizer::{solve, Algorithm, SolverOptions, Status};
 
 /// Problems whose published starting point leads to another local minimum (a KKT point the
 /// test still requires the solver to reach): hs016 starts at (−2, 1), outside x₁ ≥ −0.5; from
@@ -17,7 +17,7 @@ const OTHER_LOCAL_MINIMUM_INTERIOR_POINT: &[&str] = &["hs016", "hs044"];
 fn check(exact: bool, algorithm: Algorithm) {
     let problems = common::hs::all();
     assert!(problems.len() >= 40);
-    let opts = SqpOptions {
+    let opts = SolverOptions {
         print_level: 0,
         exact_hessian: exact,
         algorithm,

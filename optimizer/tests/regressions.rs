@@ -3,11 +3,11 @@
 mod common;
 
 use common::problem;
-use optimizer::{solve, Algorithm, SqpOptions, Status};
+use optimizer::{solve, Algorithm, SolverOptions, Status};
 use std::time::{Duration, Instant};
 
-fn opts(algorithm: Algorithm, exact: bool) -> SqpOptions {
-    SqpOptions {
+fn opts(algorithm: Algorithm, exact: bool) -> SolverOptions {
+    SolverOptions {
         print_level: std::env::var("PRINT").map_or(0, |v| v.parse().unwrap()),
         algorithm,
         exact_hessian: exact,

@@ -4,7 +4,7 @@ mod common;
 
 use common::pendulum::PendulumSwingUp;
 use optimizer::derivative_check::{check_derivatives, DerivativeCheckOptions};
-use optimizer::{solve, Nlp, SqpOptions, Status};
+use optimizer::{solve, Nlp, SolverOptions, Status};
 
 #[test]
 fn pendulum_derivatives_are_exact() {
@@ -20,7 +20,7 @@ fn pendulum_derivatives_are_exact() {
 
 #[test]
 fn pendulum_swing_up_iterations_do_not_grow_with_the_grid() {
-    let opts = SqpOptions {
+    let opts = SolverOptions {
         print_level: 0,
         ..Default::default()
     };
@@ -59,14 +59,14 @@ fn pendulum_with_block_bfgs() {
     let p = PendulumSwingUp::with_variables(60);
     let exact = solve(
         &p,
-        &SqpOptions {
+        &SolverOptions {
             print_level: 0,
             ..Default::default()
         },
     );
     let bfgs = solve(
         &p,
-        &SqpOptions {
+        &SolverOptions {
             print_level: 0,
             exact_hessian: false,
             ..Default::default()

@@ -5,13 +5,13 @@ mod common;
 use common::hyperdual::Hd;
 use common::{problem, Dense};
 use optimizer::{
-    solve, solve_with_observer, Algorithm, EvalError, EvalResult, Nlp, SolveResult, SqpOptions,
+    solve, solve_with_observer, Algorithm, EvalError, EvalResult, Nlp, SolveResult, SolverOptions,
     Status,
 };
 use std::time::Duration;
 
-fn quiet() -> SqpOptions {
-    SqpOptions {
+fn quiet() -> SolverOptions {
+    SolverOptions {
         print_level: 0,
         ..Default::default()
     }
@@ -19,11 +19,11 @@ fn quiet() -> SqpOptions {
 
 /// The solve by each algorithm (SQP, interior point) with these options: every status must be
 /// reported by both.
-fn solve_all<P: Nlp>(p: &P, opts: &SqpOptions) -> Vec<(Algorithm, SolveResult)> {
+fn solve_all<P: Nlp>(p: &P, opts: &SolverOptions) -> Vec<(Algorithm, SolveResult)> {
     [Algorithm::Sqp, Algorithm::InteriorPoint]
         .into_iter()
         .map(|algorithm| {
-            let o = SqpOptions {
+            let o = SolverOptions {
                 algorithm,
                 ..opts.clone()
             };
@@ -172,7 +172,7 @@ fn hs071() -> Dense {
 
 #[test]
 fn iteration_and_time_limits() {
-    let limited = SqpOptions {
+    let limited = SolverOptions {
         max_iter: 2,
         ..quiet()
     };
@@ -180,7 +180,7 @@ fn iteration_and_time_limits() {
         assert_eq!(r.status, Status::MaxIterations, "{a:?}");
         assert_eq!(r.iterations, 2, "{a:?}");
     }
-    let timed = SqpOptions {
+    let timed = SolverOptions {
         max_time: Duration::ZERO,
         ..quiet()
     };
@@ -220,7 +220,7 @@ fn degenerate_start_outside_bounds_is_projected() {
 #[test]
 fn an_observer_can_stop_the_solve() {
     for algorithm in [Algorithm::Sqp, Algorithm::InteriorPoint] {
-        let opts = SqpOptions {
+        let opts = SolverOptions {
             algorithm,
             ..quiet()
         };

@@ -5,7 +5,7 @@
 use super::interpolation::{PhaseTrajectory, Trajectory};
 use super::ocp::{Guess, Ocp};
 use super::transcription::Transcription;
-use crate::sqp::{solve, SolveResult, SqpOptions, Status};
+use crate::sqp::{solve, SolveResult, SolverOptions, Status};
 
 #[derive(Debug, Clone)]
 pub struct RefinementOptions {
@@ -13,7 +13,7 @@ pub struct RefinementOptions {
     pub max_rounds: usize,
     /// Most segments a phase may have.
     pub max_segments: usize,
-    pub sqp: SqpOptions,
+    pub sqp: SolverOptions,
 }
 
 impl Default for RefinementOptions {
@@ -22,7 +22,7 @@ impl Default for RefinementOptions {
             tolerance: 1e-6,
             max_rounds: 6,
             max_segments: 2000,
-            sqp: SqpOptions::default(),
+            sqp: SolverOptions::default(),
         }
     }
 }
