@@ -11,15 +11,5 @@ pub mod walk_cmd;
 
 pub use dynamics_model::{dyn_model, ContactDerivatives, DynamicsModel};
 
-/// The generated modules, one per model, and [`models::ALL`].
-pub mod models {
-    include!(concat!(env!("OUT_DIR"), "/registry.rs"));
-}
-
-/// Finds a compiled model by module name, model name or source path.
-pub fn find_model(key: &str) -> Option<&'static dyn DynamicsModel> {
-    models::ALL
-        .iter()
-        .copied()
-        .find(|m| m.module() == key || m.name() == key || m.source() == key)
-}
+/// The generated models (crate `biped-robots`, rebuilt only when a model changes).
+pub use biped_robots::{find_model, models};

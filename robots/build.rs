@@ -1,5 +1,6 @@
-//! Compiles every `models/*.yaml` (each also as its floating-base variant) into `OUT_DIR`, plus a
-//! registry of them all. Conformance cases are compiled by their test, each on its own.
+//! Compiles every `models/*.yaml` of the workspace (each also as its floating-base variant) into
+//! `OUT_DIR`, plus a registry of them all. A crate of its own, so that editing the rest of the
+//! project does not recompile the generated code. Conformance cases are compiled by their test.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -9,14 +10,22 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     // Each robot also as its floating-base variant (`<module>_floating`): the walking model
     // needs the free robot for impacts and the stance foot's reaction.
+    // From the workspace root, so that each module's SOURCE (and every message) reads
+    // `models/<name>.yaml`; cargo reads rerun-if-changed paths relative to this crate.
+    std::env::set_current_dir("..").expect("the workspace root");
+    println!("cargo:rerun-if-changed=../models");
     let mut compiled = match dynamics_codegen::Builder::new()
         .out_dir(&out_dir)
         .floating_variants(true)
+        .cargo_directives(false)
         .models_in("models")
     {
         Ok(b) => b.compile().unwrap_or_else(|e| fail(&e)),
         Err(e) => fail(&e),
     };
+    for c in &compiled {
+        println!("cargo:rerun-if-changed=../{}", c.source.display());
+    }
     // `--features bench-models`: serial chains for the scaling benchmarks (derivatives up to
     // 20 links; beyond that the derivative code is large and not benchmarked)
     if std::env::var_os("CARGO_FEATURE_BENCH_MODELS").is_some() {
