@@ -366,13 +366,13 @@ pub fn solve_stage(
             use optimizer::Nlp;
             let mut x0 = vec![0.0; tr.num_variables()];
             tr.initial_point(&mut x0);
-            for (name, v) in optimizer::sqp::worst_violations(tr, &x0, 5) {
+            for (name, v) in optimizer::solver::worst_violations(tr, &x0, 5) {
                 println!("  guess violates {name} by {v:.3e}");
             }
         }
         let result = solve_with_observer(tr, &sqp, &mut |info| keep_going(info.iter));
         if !result.status.is_success() && sqp.print_level > 0 {
-            for (name, v) in optimizer::sqp::worst_violations(tr, &result.x, 5) {
+            for (name, v) in optimizer::solver::worst_violations(tr, &result.x, 5) {
                 println!("  violated: {name} by {v:.3e}");
             }
         }

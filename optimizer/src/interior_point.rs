@@ -22,7 +22,7 @@ use crate::kkt::KktSystem;
 use crate::nlp::Nlp;
 use crate::qp_interior_point::inf_norm;
 use crate::restoration::{self, Target};
-use crate::sqp::{
+use crate::solver::{
     bfgs_update, eval_point, initial_multipliers, kkt_errors, set_up, termination, IterationInfo,
     Setup, SolveResult, SolverOptions, Status,
 };
@@ -348,7 +348,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             };
         }
         if opts.print_level >= 5 {
-            for (name, v) in crate::sqp::worst_violations(nlp, &it.p[..n], 4) {
+            for (name, v) in crate::solver::worst_violations(nlp, &it.p[..n], 4) {
                 println!("        violated: {name} by {v:.3e}");
             }
         }
@@ -578,7 +578,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
             let r = restoration::restore(
                 &mut sp, &mut kkt, &mut xr, &mut c, &mut jac, bounds, opts, target,
             );
-            run.add_restoration(&r);
+            run.add_restoration(r.qp_iterations, r.qp_time);
             iter += r.iterations;
             match r.outcome {
                 restoration::Outcome::Restored => {}

@@ -17,7 +17,7 @@ use crate::kkt::KktSystem;
 use crate::nlp::{EvalError, Nlp};
 use crate::qp_interior_point::{self, violation, Qp};
 use crate::scaling::Scaled;
-use crate::sqp::{step_box, IterationInfo, SolverOptions};
+use crate::solver::{step_box, IterationInfo, SolverOptions};
 use std::time::{Duration, Instant};
 
 pub(crate) enum Outcome {

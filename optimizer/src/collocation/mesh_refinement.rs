@@ -5,7 +5,8 @@
 use super::interpolation::{PhaseTrajectory, Trajectory};
 use super::ocp::{Guess, Ocp};
 use super::transcription::Transcription;
-use crate::sqp::{solve, SolveResult, SolverOptions, Status};
+use crate::driver::solve;
+use crate::solver::{SolveResult, SolverOptions, Status};
 
 #[derive(Debug, Clone)]
 pub struct RefinementOptions {
