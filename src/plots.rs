@@ -59,6 +59,21 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Series colours (Tableau 10): distinct, and all dark enough to read on white (plotters'
+/// Palette99 starts with a pale yellow).
+const SERIES: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
 /// Width of the legend column right of a chart's data [px].
 const LEGEND_WIDTH: u32 = 210;
 
@@ -92,7 +107,7 @@ fn draw_chart<DB: DrawingBackend>(
     }
     let font = ("sans-serif", 15).into_font();
     for (k, s) in c.series.iter().enumerate() {
-        let colour = Palette99::pick(k).to_rgba();
+        let colour = SERIES[k % SERIES.len()].to_rgba();
         chart.draw_series(LineSeries::new(
             s.points.iter().copied(),
             colour.stroke_width(2),
