@@ -143,17 +143,9 @@ pub fn preflight(model: &Model, module: &str, options: Options) -> Result<(), Er
 /// 40-joint chain gives 320 000 lines in 5 s and 1 GB; 100 joints took 400 s and 6 GB).
 pub const MAX_DOFS_WITH_DERIVATIVES: usize = 40;
 
-pub fn generate_module_with(
-    model: &Model,
-    module: &str,
-    source_text: &str,
-    options: Options,
-) -> Result<String, Error> {
-    preflight(model, module, options)?;
+/// The functions of every model: M, h, RNEA, ABA, the energies, the centre of mass.
+fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
     let nq = model.nq;
-    let nc = model.contacts.len();
-    let dim = model.contact_dim();
-    let nr = nc * dim;
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let tq = quote! { nalgebra::SVector<f64, NQ> };
     let mut specs: Vec<FnSpec> = Vec::new();
@@ -261,188 +253,215 @@ pub fn generate_module_with(
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { DIM }, outs)),
     });
+    specs
+}
 
+/// The contact functions (models with contact points): positions, velocities, Jacobians,
+/// drifts, and the terms of the contact and impulse algorithms.
+fn contact_specs(model: &Model) -> Vec<FnSpec> {
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let nr = nc * dim;
+    let nq = model.nq;
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let mut specs: Vec<FnSpec> = Vec::new();
+
+    let point_array = move |outs: &[TokenStream]| -> TokenStream {
+        let pts = (0..nc).map(|c| vector_ctor(quote! { DIM }, &outs[c * dim..(c + 1) * dim]));
+        quote! { [#(#pts),*] }
+    };
+    let m8 = model.clone();
+    specs.push(FnSpec {
+        name: "contact_positions",
+        doc: " World positions of the contact points, in the order of `CONTACT_NAMES`.".into(),
+        args: vec![("q", vq.clone())],
+        ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
+        build: Box::new(move || {
+            let q = inputs(&m8, "q");
+            let fr = kinematics::frames(&m8, &q);
+            let d = m8.contact_dim();
+            m8.contacts
+                .iter()
+                .flat_map(|c| kinematics::contact_position(&fr, c)[..d].to_vec())
+                .collect()
+        }),
+        finish: Box::new(move |outs, _| point_array(outs)),
+    });
+    let m9 = model.clone();
+    specs.push(FnSpec {
+        name: "contact_velocities",
+        doc: " World velocities of the contact points (J_c q̇).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone())],
+        ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m9, "q"), inputs(&m9, "qd"));
+            let fr = kinematics::frames(&m9, &q);
+            let (v, _) = kinematics::velocities_accelerations(&m9, &fr, &qd, None);
+            let d = m9.contact_dim();
+            m9.contacts
+                .iter()
+                .flat_map(|c| kinematics::contact_velocity(&fr, &v, c)[..d].to_vec())
+                .collect()
+        }),
+        finish: Box::new(move |outs, _| point_array(outs)),
+    });
+    let m10 = model.clone();
+    specs.push(FnSpec {
+        name: "contact_jacobians",
+        doc: " Contact Jacobians J_c (DIM × NQ each, world frame).".into(),
+        args: vec![("q", vq.clone())],
+        ret: quote! { [nalgebra::SMatrix<f64, DIM, NQ>; NC] },
+        build: Box::new(move || {
+            let q = inputs(&m10, "q");
+            let fr = kinematics::frames(&m10, &q);
+            let d = m10.contact_dim();
+            let mut out = Vec::new();
+            for c in &m10.contacts {
+                let cols = kinematics::contact_jacobian(&m10, &fr, c);
+                for r in 0..d {
+                    out.extend(cols.iter().map(|col| col[r]));
+                }
+            }
+            out
+        }),
+        finish: Box::new(move |outs, zero| {
+            let mut parts = Vec::new();
+            let mut lets = TokenStream::new();
+            for c in 0..nc {
+                let j = format_ident!("j{}", c);
+                let range = c * dim * nq..(c + 1) * dim * nq;
+                lets.extend(matrix_let(
+                    &j,
+                    quote! { nalgebra::SMatrix::<f64, DIM, NQ> },
+                    dim,
+                    nq,
+                    &outs[range.clone()],
+                    &zero[range],
+                ));
+                parts.push(j);
+            }
+            quote! { #lets [#(#parts),*] }
+        }),
+    });
+    let m11 = model.clone();
+    specs.push(FnSpec {
+        name: "contact_drifts",
+        doc: " Contact drifts J̇_c q̇: the contact points' accelerations at q̈ = 0, without gravity."
+            .into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone())],
+        ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m11, "q"), inputs(&m11, "qd"));
+            let fr = kinematics::frames(&m11, &q);
+            contact::drift(&m11, &fr, &qd)
+        }),
+        finish: Box::new(move |outs, _| point_array(outs)),
+    });
+    let op_tail = move |outs: &[TokenStream], zero: &[bool], extra: usize| -> TokenStream {
+        // outputs: [extra vector entries][minv_jt nq×nr][omega nr×nr][rhs nr]
+        let k = format_ident!("minv_jt");
+        let o = format_ident!("omega");
+        let a = extra;
+        let b = a + nq * nr;
+        let cc = b + nr * nr;
+        // minv_jt is stored column by column (one column per row of J)
+        let mut kt = Vec::with_capacity(nq * nr);
+        let mut kz = Vec::with_capacity(nq * nr);
+        for r in 0..nq {
+            for col in 0..nr {
+                kt.push(outs[a + col * nq + r].clone());
+                kz.push(zero[a + col * nq + r]);
+            }
+        }
+        let kbody = matrix_let(
+            &k,
+            quote! { nalgebra::SMatrix::<f64, NQ, NR> },
+            nq,
+            nr,
+            &kt,
+            &kz,
+        );
+        let obody = matrix_let(
+            &o,
+            quote! { nalgebra::SMatrix::<f64, NR, NR> },
+            nr,
+            nr,
+            &outs[b..cc],
+            &zero[b..cc],
+        );
+        let rhs = vector_ctor(quote! { NR }, &outs[cc..cc + nr]);
+        quote! {
+            #kbody
+            #obody
+            let rhs = #rhs;
+        }
+    };
+    let m12 = model.clone();
+    specs.push(FnSpec {
+        name: "contact_terms",
+        doc: " Terms of the contact algorithm for all contact rows (paper eq. 4): the free \
+              acceleration q̈_f, M⁻¹J_cᵀ, Ω = J_c M⁻¹ J_cᵀ and J_c q̈_f + J̇_c q̇."
+            .into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
+        ret: quote! { ContactTerms },
+        build: Box::new(move || {
+            let (q, qd, tau) = (inputs(&m12, "q"), inputs(&m12, "qd"), inputs(&m12, "tau"));
+            let fr = kinematics::frames(&m12, &q);
+            let art = aba::articulated(&m12, &fr);
+            let t = contact::contact_terms(&m12, &fr, &art, &qd, &tau);
+            let mut out = t.qdd_free.clone();
+            out.extend(t.op.minv_jt.iter().flatten());
+            out.extend(t.op.omega.iter().flatten());
+            out.extend(t.rhs.iter());
+            out
+        }),
+        finish: Box::new(move |outs, zero| {
+            let qf = vector_ctor(quote! { NQ }, &outs[..nq]);
+            let tail = op_tail(outs, zero, nq);
+            quote! { let qdd_free = #qf; #tail ContactTerms { qdd_free, minv_jt, omega, rhs } }
+        }),
+    });
+    let m13 = model.clone();
+    specs.push(FnSpec {
+        name: "impulse_terms",
+        doc: " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
+              and the contact velocities J_c q̇⁻."
+            .into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone())],
+        ret: quote! { ImpulseTerms },
+        build: Box::new(move || {
+            let (q, qd) = (inputs(&m13, "q"), inputs(&m13, "qd"));
+            let fr = kinematics::frames(&m13, &q);
+            let art = aba::articulated(&m13, &fr);
+            let t = impulse::impulse_terms(&m13, &fr, &art, &qd);
+            let mut out: Vec<Expr> = t.op.minv_jt.iter().flatten().copied().collect();
+            out.extend(t.op.omega.iter().flatten());
+            out.extend(t.rhs.iter());
+            out
+        }),
+        finish: Box::new(move |outs, zero| {
+            let tail = op_tail(outs, zero, 0);
+            quote! { #tail ImpulseTerms { minv_jt, omega, rhs } }
+        }),
+    });
+    specs
+}
+
+pub fn generate_module_with(
+    model: &Model,
+    module: &str,
+    source_text: &str,
+    options: Options,
+) -> Result<String, Error> {
+    preflight(model, module, options)?;
+    let nq = model.nq;
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let nr = nc * dim;
+    let mut specs = dynamics_specs(model);
     if nc > 0 {
-        let point_array = move |outs: &[TokenStream]| -> TokenStream {
-            let pts = (0..nc).map(|c| vector_ctor(quote! { DIM }, &outs[c * dim..(c + 1) * dim]));
-            quote! { [#(#pts),*] }
-        };
-        let m8 = model.clone();
-        specs.push(FnSpec {
-            name: "contact_positions",
-            doc: " World positions of the contact points, in the order of `CONTACT_NAMES`.".into(),
-            args: vec![("q", vq.clone())],
-            ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
-            build: Box::new(move || {
-                let q = inputs(&m8, "q");
-                let fr = kinematics::frames(&m8, &q);
-                let d = m8.contact_dim();
-                m8.contacts
-                    .iter()
-                    .flat_map(|c| kinematics::contact_position(&fr, c)[..d].to_vec())
-                    .collect()
-            }),
-            finish: Box::new(move |outs, _| point_array(outs)),
-        });
-        let m9 = model.clone();
-        specs.push(FnSpec {
-            name: "contact_velocities",
-            doc: " World velocities of the contact points (J_c q̇).".into(),
-            args: vec![("q", vq.clone()), ("qd", vq.clone())],
-            ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
-            build: Box::new(move || {
-                let (q, qd) = (inputs(&m9, "q"), inputs(&m9, "qd"));
-                let fr = kinematics::frames(&m9, &q);
-                let (v, _) = kinematics::velocities_accelerations(&m9, &fr, &qd, None);
-                let d = m9.contact_dim();
-                m9.contacts
-                    .iter()
-                    .flat_map(|c| kinematics::contact_velocity(&fr, &v, c)[..d].to_vec())
-                    .collect()
-            }),
-            finish: Box::new(move |outs, _| point_array(outs)),
-        });
-        let m10 = model.clone();
-        specs.push(FnSpec {
-            name: "contact_jacobians",
-            doc: " Contact Jacobians J_c (DIM × NQ each, world frame).".into(),
-            args: vec![("q", vq.clone())],
-            ret: quote! { [nalgebra::SMatrix<f64, DIM, NQ>; NC] },
-            build: Box::new(move || {
-                let q = inputs(&m10, "q");
-                let fr = kinematics::frames(&m10, &q);
-                let d = m10.contact_dim();
-                let mut out = Vec::new();
-                for c in &m10.contacts {
-                    let cols = kinematics::contact_jacobian(&m10, &fr, c);
-                    for r in 0..d {
-                        out.extend(cols.iter().map(|col| col[r]));
-                    }
-                }
-                out
-            }),
-            finish: Box::new(move |outs, zero| {
-                let mut parts = Vec::new();
-                let mut lets = TokenStream::new();
-                for c in 0..nc {
-                    let j = format_ident!("j{}", c);
-                    let range = c * dim * nq..(c + 1) * dim * nq;
-                    lets.extend(matrix_let(
-                        &j,
-                        quote! { nalgebra::SMatrix::<f64, DIM, NQ> },
-                        dim,
-                        nq,
-                        &outs[range.clone()],
-                        &zero[range],
-                    ));
-                    parts.push(j);
-                }
-                quote! { #lets [#(#parts),*] }
-            }),
-        });
-        let m11 = model.clone();
-        specs.push(FnSpec {
-            name: "contact_drifts",
-            doc: " Contact drifts J̇_c q̇: the contact points' accelerations at q̈ = 0, without gravity.".into(),
-            args: vec![("q", vq.clone()), ("qd", vq.clone())],
-            ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
-            build: Box::new(move || {
-                let (q, qd) = (inputs(&m11, "q"), inputs(&m11, "qd"));
-                let fr = kinematics::frames(&m11, &q);
-                contact::drift(&m11, &fr, &qd)
-            }),
-            finish: Box::new(move |outs, _| point_array(outs)),
-        });
-        let op_tail = move |outs: &[TokenStream], zero: &[bool], extra: usize| -> TokenStream {
-            // outputs: [extra vector entries][minv_jt nq×nr][omega nr×nr][rhs nr]
-            let k = format_ident!("minv_jt");
-            let o = format_ident!("omega");
-            let a = extra;
-            let b = a + nq * nr;
-            let cc = b + nr * nr;
-            // minv_jt is stored column by column (one column per row of J)
-            let mut kt = Vec::with_capacity(nq * nr);
-            let mut kz = Vec::with_capacity(nq * nr);
-            for r in 0..nq {
-                for col in 0..nr {
-                    kt.push(outs[a + col * nq + r].clone());
-                    kz.push(zero[a + col * nq + r]);
-                }
-            }
-            let kbody = matrix_let(
-                &k,
-                quote! { nalgebra::SMatrix::<f64, NQ, NR> },
-                nq,
-                nr,
-                &kt,
-                &kz,
-            );
-            let obody = matrix_let(
-                &o,
-                quote! { nalgebra::SMatrix::<f64, NR, NR> },
-                nr,
-                nr,
-                &outs[b..cc],
-                &zero[b..cc],
-            );
-            let rhs = vector_ctor(quote! { NR }, &outs[cc..cc + nr]);
-            quote! {
-                #kbody
-                #obody
-                let rhs = #rhs;
-            }
-        };
-        let m12 = model.clone();
-        specs.push(FnSpec {
-            name: "contact_terms",
-            doc: " Terms of the contact algorithm for all contact rows (paper eq. 4): the free \
-                  acceleration q̈_f, M⁻¹J_cᵀ, Ω = J_c M⁻¹ J_cᵀ and J_c q̈_f + J̇_c q̇."
-                .into(),
-            args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
-            ret: quote! { ContactTerms },
-            build: Box::new(move || {
-                let (q, qd, tau) = (inputs(&m12, "q"), inputs(&m12, "qd"), inputs(&m12, "tau"));
-                let fr = kinematics::frames(&m12, &q);
-                let art = aba::articulated(&m12, &fr);
-                let t = contact::contact_terms(&m12, &fr, &art, &qd, &tau);
-                let mut out = t.qdd_free.clone();
-                out.extend(t.op.minv_jt.iter().flatten());
-                out.extend(t.op.omega.iter().flatten());
-                out.extend(t.rhs.iter());
-                out
-            }),
-            finish: Box::new(move |outs, zero| {
-                let qf = vector_ctor(quote! { NQ }, &outs[..nq]);
-                let tail = op_tail(outs, zero, nq);
-                quote! { let qdd_free = #qf; #tail ContactTerms { qdd_free, minv_jt, omega, rhs } }
-            }),
-        });
-        let m13 = model.clone();
-        specs.push(FnSpec {
-            name: "impulse_terms",
-            doc:
-                " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
-                  and the contact velocities J_c q̇⁻."
-                    .into(),
-            args: vec![("q", vq.clone()), ("qd", vq.clone())],
-            ret: quote! { ImpulseTerms },
-            build: Box::new(move || {
-                let (q, qd) = (inputs(&m13, "q"), inputs(&m13, "qd"));
-                let fr = kinematics::frames(&m13, &q);
-                let art = aba::articulated(&m13, &fr);
-                let t = impulse::impulse_terms(&m13, &fr, &art, &qd);
-                let mut out: Vec<Expr> = t.op.minv_jt.iter().flatten().copied().collect();
-                out.extend(t.op.omega.iter().flatten());
-                out.extend(t.rhs.iter());
-                out
-            }),
-            finish: Box::new(move |outs, zero| {
-                let tail = op_tail(outs, zero, 0);
-                quote! { #tail ImpulseTerms { minv_jt, omega, rhs } }
-            }),
-        });
+        specs.extend(contact_specs(model));
     }
-
     if options.derivatives {
         specs.extend(crate::generate_derivatives::specs(model));
     }
