@@ -621,25 +621,20 @@ fn page<'a>(
             .iter()
             .map(|f| format!("{}: {}", f.check, f.message))
             .collect(),
-        charts: [
-            ("joint_angles", "joint angles"),
-            ("torques", "joint torques"),
-            ("ground_reactions", "ground reactions on the robot"),
-            ("phase_portrait", "phase portrait"),
-        ]
-        .iter()
-        .map(|(f, c)| (format!("{f}.png"), c.to_string()))
-        .collect(),
+        charts: PLOTS
+            .iter()
+            .map(|(f, c)| (format!("{f}.png"), c.to_string()))
+            .collect(),
     }
 }
 
-/// The charts `biped walk` draws (each as PNG and SVG).
-const CHARTS: [&str; 5] = [
-    "joint_angles",
-    "torques",
-    "ground_reactions",
-    "phase_portrait",
-    "walking",
+/// The line charts `biped walk` draws, each as PNG and SVG: file stem and what it shows (the
+/// chart's title and the page's caption). The filmstrip `walking` is drawn besides them.
+const PLOTS: [(&str, &str); 4] = [
+    ("joint_angles", "joint angles"),
+    ("torques", "joint torques"),
+    ("ground_reactions", "ground reactions on the robot"),
+    ("phase_portrait", "phase portrait"),
 ];
 
 /// Whether `name` is a file `biped walk` writes (the output directory holds nothing else).
@@ -652,9 +647,10 @@ pub fn is_output(name: &str) -> bool {
         "index.html",
     ];
     fixed.contains(&name)
-        || name
-            .rsplit_once('.')
-            .is_some_and(|(stem, ext)| CHARTS.contains(&stem) && (ext == "png" || ext == "svg"))
+        || name.rsplit_once('.').is_some_and(|(stem, ext)| {
+            (stem == "walking" || PLOTS.iter().any(|p| p.0 == stem))
+                && (ext == "png" || ext == "svg")
+        })
 }
 
 /// Leg colours: the stance leg of the first half step, the other leg, the torso.
@@ -716,8 +712,8 @@ fn pictures(
     };
     let charts = vec![
         Chart {
-            file: "joint_angles",
-            title: title("joint angles"),
+            file: PLOTS[0].0,
+            title: title(PLOTS[0].1),
             x_label: "t [s]",
             y_label: "q [rad]",
             series: (0..nq)
@@ -726,8 +722,8 @@ fn pictures(
             markers: vec![touchdown],
         },
         Chart {
-            file: "torques",
-            title: title("joint torques"),
+            file: PLOTS[1].0,
+            title: title(PLOTS[1].1),
             x_label: "t [s]",
             y_label: "u [N m]",
             series: sol
@@ -739,8 +735,8 @@ fn pictures(
             markers: vec![touchdown],
         },
         Chart {
-            file: "ground_reactions",
-            title: title("ground reactions on the robot"),
+            file: PLOTS[2].0,
+            title: title(PLOTS[2].1),
             x_label: "t [s]",
             y_label: "F [N]",
             series: vec![
@@ -752,8 +748,8 @@ fn pictures(
             markers: vec![touchdown],
         },
         Chart {
-            file: "phase_portrait",
-            title: title("phase portrait"),
+            file: PLOTS[3].0,
+            title: title(PLOTS[3].1),
             x_label: "q [rad]",
             y_label: "q̇ [rad/s]",
             series: (0..nq)

@@ -109,8 +109,8 @@ fn write_workspace<'a>(root: &Path, cases: &'a [Case]) -> (Vec<&'a Case>, Vec<St
         ),
     );
     // the workspace's lock file: the same versions, resolved offline
-    let lock = std::fs::read_to_string(repo.join("Cargo.lock")).unwrap();
     if !root.join("Cargo.lock").exists() {
+        let lock = std::fs::read_to_string(repo.join("Cargo.lock")).unwrap();
         write(&root.join("Cargo.lock"), &lock);
     }
     (ok, errors)

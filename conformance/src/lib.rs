@@ -106,7 +106,7 @@ fn qdd_jacobian_by_differences(
     qd: &[f64],
     tau: &[f64],
     wrt: usize,
-) -> Vec<f64> {
+) -> nalgebra::DMatrix<f64> {
     let n = m.nq();
     let f = |x: &[Vec<f64>; 3]| m.aba(&x[0], &x[1], &x[2]);
     let mut cols = Vec::new();
@@ -124,9 +124,10 @@ fn qdd_jacobian_by_differences(
         let r2 = (&d3 * 4.0 - &d2) / 3.0;
         cols.push((&r2 * 16.0 - &r1) / 15.0);
     }
-    (0..n)
-        .flat_map(|i| cols.iter().map(move |c| c[i]).collect::<Vec<_>>())
-        .collect()
+    if cols.is_empty() {
+        return nalgebra::DMatrix::zeros(0, 0); // a model without joints
+    }
+    nalgebra::DMatrix::from_columns(&cols)
 }
 
 /// The joint order of a case: the model's, or the one its `joints` key names (a case made by
@@ -494,15 +495,8 @@ fn check_case(ch: &mut Checker, m: &dyn DynamicsModel, name: &str, i: usize, cas
         };
         for (k, wrt) in [("q", 0), ("qd", 1), ("tau", 2)] {
             let generated = order.matrix(&d[wrt], n, true);
-            let differences = order.matrix(
-                &nalgebra::DMatrix::from_row_slice(
-                    n,
-                    n,
-                    &qdd_jacobian_by_differences(m, &q, &qd, &tau, wrt),
-                ),
-                n,
-                true,
-            );
+            let differences =
+                order.matrix(&qdd_jacobian_by_differences(m, &q, &qd, &tau, wrt), n, true);
             let scale = generated.iter().fold(1.0f64, |a, x| a.max(x.abs()));
             let cross = generated
                 .iter()

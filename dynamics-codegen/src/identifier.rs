@@ -64,19 +64,10 @@ mod tests {
         ] {
             assert!(problem(bad).is_some(), "{bad:?} accepted");
         }
-        for good in [
-            "a",
-            "_a",
-            "stance_foot",
-            "L2",
-            "SELF",
-            "r#x".trim_start_matches("r#"),
-        ] {
+        for good in ["a", "_a", "stance_foot", "L2", "SELF", "x"] {
             assert!(problem(good).is_none(), "{good:?} rejected");
-        }
-        // the quote panic this guards against
-        for ok in ["a", "_a", "stance_foot"] {
-            let _ = proc_macro2::Ident::new(ok, proc_macro2::Span::call_site());
+            // what quote makes of an accepted name (it panics on a number)
+            let _ = proc_macro2::Ident::new(good, proc_macro2::Span::call_site());
         }
     }
 

@@ -25,9 +25,7 @@ fn solve_without_fixed<P: Nlp + ?Sized>(
         let evaluated = nlp
             .objective(&x)
             .and_then(|f| nlp.constraints(&x, &mut c).map(|_| f));
-        let violation = (0..m)
-            .map(|i| (cl[i] - c[i]).max(c[i] - cu[i]).max(0.0))
-            .fold(0.0, f64::max);
+        let violation = crate::qp_interior_point::violation(&c, &cl, &cu).1;
         let (status, message) = match &evaluated {
             Err(e) => (Status::EvaluationError, e.to_string()),
             Ok(_) if violation <= opts.tol_primal => (Status::Solved, String::new()),
@@ -68,10 +66,8 @@ fn solve_without_fixed<P: Nlp + ?Sized>(
         for (k, &(i, j)) in structure.iter().enumerate() {
             fixed_z[j] += jac[k] * r.y[i];
         }
-        for j in 0..n {
-            if !reduced.free().contains(&j) {
-                z[j] = fixed_z[j];
-            }
+        for j in (0..n).filter(|&j| reduced.is_fixed(j)) {
+            z[j] = fixed_z[j];
         }
     }
     r.x = x;

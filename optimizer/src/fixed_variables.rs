@@ -34,12 +34,11 @@ impl<'a, P: Nlp + ?Sized> WithoutFixed<'a, P> {
         }
         // an index outside the problem is reported by the solver's own check, unreduced
         let m = nlp.num_constraints();
-        let outside = nlp
-            .jacobian_structure()
-            .iter()
-            .any(|&(i, j)| i >= m || j >= n)
-            || nlp
-                .hessian_structure()
+        let full_jac = nlp.jacobian_structure();
+        let full_hess = nlp.hessian_structure();
+        let outside = full_jac.iter().any(|&(i, j)| i >= m || j >= n)
+            || full_hess
+                .as_ref()
                 .is_some_and(|h| h.iter().any(|&(i, j)| i >= n || j >= n))
             || nlp
                 .hessian_blocks()
@@ -59,13 +58,11 @@ impl<'a, P: Nlp + ?Sized> WithoutFixed<'a, P> {
                 free.push(j);
             }
         }
-        let full_jac = nlp.jacobian_structure();
         let (jac_keep, jac_structure): (Vec<usize>, Vec<(usize, usize)>) = full_jac
             .iter()
             .enumerate()
             .filter_map(|(k, &(i, j))| reduced[j].map(|r| (k, (i, r))))
             .unzip();
-        let full_hess = nlp.hessian_structure();
         let hess_len = full_hess.as_ref().map_or(0, Vec::len);
         let (hess_keep, hess_structure) = match full_hess {
             None => (Vec::new(), None),
@@ -97,6 +94,11 @@ impl<'a, P: Nlp + ?Sized> WithoutFixed<'a, P> {
 
     pub(crate) fn free(&self) -> &[usize] {
         &self.free
+    }
+
+    /// Whether full variable `j` is held fixed.
+    pub(crate) fn is_fixed(&self, j: usize) -> bool {
+        self.reduced[j].is_none()
     }
 
     /// The full point of a reduced one.

@@ -14,53 +14,27 @@ pub(crate) fn problem_error<P: Nlp + ?Sized>(
     let (xl, xu, cl, cu) = bounds;
     let (n, m) = (xl.len(), cl.len());
     for j in 0..n {
-        let name = || nlp.variable_name(j);
-        if xl[j].is_nan() || xu[j].is_nan() {
-            return Some(format!(
-                "the bounds of {} are NaN ([{}, {}])",
-                name(),
-                xl[j],
-                xu[j]
-            ));
-        }
-        if xl[j] > xu[j] {
-            return Some(format!(
-                "{}: lower bound {} above upper bound {}",
-                name(),
-                xl[j],
-                xu[j]
-            ));
+        if let Some(e) = bounds_error(|| nlp.variable_name(j), xl[j], xu[j]) {
+            return Some(e);
         }
         if xl[j] == f64::INFINITY || xu[j] == f64::NEG_INFINITY {
             return Some(format!(
                 "{}: bounds [{}, {}] admit no value",
-                name(),
+                nlp.variable_name(j),
                 xl[j],
                 xu[j]
             ));
         }
         if !x0[j].is_finite() {
-            return Some(format!("the starting point's {} is {}", name(), x0[j]));
+            return Some(format!(
+                "the starting point's {} is {}",
+                nlp.variable_name(j),
+                x0[j]
+            ));
         }
     }
-    for i in 0..m {
-        let name = || nlp.constraint_name(i);
-        if cl[i].is_nan() || cu[i].is_nan() {
-            return Some(format!(
-                "the bounds of {} are NaN ([{}, {}])",
-                name(),
-                cl[i],
-                cu[i]
-            ));
-        }
-        if cl[i] > cu[i] {
-            return Some(format!(
-                "{}: lower bound {} above upper bound {}",
-                name(),
-                cl[i],
-                cu[i]
-            ));
-        }
+    if let Some(e) = (0..m).find_map(|i| bounds_error(|| nlp.constraint_name(i), cl[i], cu[i])) {
+        return Some(e);
     }
     if let Some((k, &(i, j))) = jac.iter().enumerate().find(|(_, &(i, j))| i >= m || j >= n) {
         return Some(format!(
@@ -97,4 +71,19 @@ pub(crate) fn problem_error<P: Nlp + ?Sized>(
         }
     }
     None
+}
+
+/// A NaN or crossed pair of bounds of a variable or row (named only when it is wrong: names
+/// are formatted on demand, and a transcription has thousands).
+fn bounds_error(name: impl Fn() -> String, lo: f64, hi: f64) -> Option<String> {
+    if lo.is_nan() || hi.is_nan() {
+        Some(format!("the bounds of {} are NaN ([{lo}, {hi}])", name()))
+    } else if lo > hi {
+        Some(format!(
+            "{}: lower bound {lo} above upper bound {hi}",
+            name()
+        ))
+    } else {
+        None
+    }
 }

@@ -68,11 +68,7 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
     // The constraints' curvature only where the KKT system holds the problem's own Hessian
     // pattern: in quasi-Newton mode it is laid out for the BFGS blocks, and the exact values
     // would land on the wrong entries.
-    let exact = opts.exact_hessian
-        && sp
-            .nlp
-            .hessian_structure()
-            .is_some_and(|h| h.len() == kkt.hessian_len());
+    let exact = sp.exact_hessian;
     let mut y_prev: Option<Vec<f64>> = None;
     let zero_g = vec![0.0; n];
     let (v_entry, _) = violation(c, cl, cu);

@@ -20,6 +20,8 @@ pub struct Scaled<'a, P: Nlp + ?Sized> {
     /// Time spent inside user callbacks.
     pub eval_time: Duration,
     pub evaluations: usize,
+    /// The KKT systems hold the problem's own Hessian pattern (not the BFGS blocks').
+    pub exact_hessian: bool,
 }
 
 impl<'a, P: Nlp + ?Sized> Scaled<'a, P> {
@@ -34,6 +36,7 @@ impl<'a, P: Nlp + ?Sized> Scaled<'a, P> {
             jac_rows,
             eval_time: Duration::ZERO,
             evaluations: 0,
+            exact_hessian: false,
         }
     }
 

@@ -401,6 +401,7 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
         None => nlp.hessian_structure().unwrap(),
     };
     let mut sp = Scaled::new(nlp, jac_rows);
+    sp.exact_hessian = exact;
     let run = Run::new(n, m, opts, start);
     if let Err(e) = sp.choose_scales(&x, opts.scaling) {
         return Err(Box::new(run.failure(&sp, x, Status::EvaluationError, e)));

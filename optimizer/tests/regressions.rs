@@ -87,6 +87,17 @@ fn a_fixed_variable_is_a_parameter() {
     }
 }
 
+/// The rows of HS074/HS075: three equalities, then |x₃ − x₄| ≤ a as two inequalities.
+fn hs074_075_rows(x: &[common::hyperdual::Hd], a: f64) -> Vec<common::hyperdual::Hd> {
+    vec![
+        1000.0 * (-x[2] - 0.25).sin() + 1000.0 * (-x[3] - 0.25).sin() + 894.8 - x[0],
+        1000.0 * (x[2] - 0.25).sin() + 1000.0 * (x[2] - x[3] - 0.25).sin() + 894.8 - x[1],
+        1000.0 * (x[3] - 0.25).sin() + 1000.0 * (x[3] - x[2] - 0.25).sin() + 1294.8,
+        x[3] - x[2] + a,
+        x[2] - x[3] + a,
+    ]
+}
+
 /// HS074 (a = 0.55, f* = 5126.4981) and HS075 (a = 0.48, f* = 5174.4129).
 fn hs074_075(a: f64) -> common::Dense {
     let (name, fstar) = if a == 0.55 {
@@ -97,28 +108,11 @@ fn hs074_075(a: f64) -> common::Dense {
     let p = problem(name, &[0.0; 4], fstar, |x| {
         3.0 * x[0] + 1e-6 * x[0].powi(3) + 2.0 * x[1] + 2e-6 / 3.0 * x[1].powi(3)
     });
-    // the constant a enters the bounds and the two linear rows; the closures take no state,
-    // so both problems are written out
+    // the constraints take no state (`fn` pointers): one per value of a
     let p = if a == 0.55 {
-        p.cons(3, |x| {
-            vec![
-                1000.0 * (-x[2] - 0.25).sin() + 1000.0 * (-x[3] - 0.25).sin() + 894.8 - x[0],
-                1000.0 * (x[2] - 0.25).sin() + 1000.0 * (x[2] - x[3] - 0.25).sin() + 894.8 - x[1],
-                1000.0 * (x[3] - 0.25).sin() + 1000.0 * (x[3] - x[2] - 0.25).sin() + 1294.8,
-                x[3] - x[2] + 0.55,
-                x[2] - x[3] + 0.55,
-            ]
-        })
+        p.cons(3, |x| hs074_075_rows(x, 0.55))
     } else {
-        p.cons(3, |x| {
-            vec![
-                1000.0 * (-x[2] - 0.25).sin() + 1000.0 * (-x[3] - 0.25).sin() + 894.8 - x[0],
-                1000.0 * (x[2] - 0.25).sin() + 1000.0 * (x[2] - x[3] - 0.25).sin() + 894.8 - x[1],
-                1000.0 * (x[3] - 0.25).sin() + 1000.0 * (x[3] - x[2] - 0.25).sin() + 1294.8,
-                x[3] - x[2] + 0.48,
-                x[2] - x[3] + 0.48,
-            ]
-        })
+        p.cons(3, |x| hs074_075_rows(x, 0.48))
     };
     p.bounds(&[0.0, 0.0, -a, -a], &[1200.0, 1200.0, a, a])
 }
