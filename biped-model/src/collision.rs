@@ -35,6 +35,8 @@ pub struct Touchdown<'r> {
     pub relabel: Option<Vec<f64>>,
     /// Largest speed of the landing foot just before impact [m/s] (∞: no limit).
     pub max_foot_speed: f64,
+    /// Least downward speed of the landing foot just before impact [m/s] (0: it may graze).
+    pub min_descent: f64,
     /// The approach and rear-foot rows left free (a continuation's relaxed first stage).
     pub relaxed: bool,
 }
@@ -72,6 +74,7 @@ impl<'r> Touchdown<'r> {
             rear_held: !instant,
             relabel: instant.then(|| robot.leg_swap()),
             max_foot_speed: o.max_touchdown_speed,
+            min_descent: o.min_touchdown_descent,
             relaxed: o.relaxed_contacts,
         }
     }
@@ -136,8 +139,8 @@ impl Boundary for Touchdown<'_> {
         lower.iter_mut().for_each(|v| *v = 0.0);
         upper.iter_mut().for_each(|v| *v = 0.0);
         upper[k..].iter_mut().for_each(|v| *v = f64::INFINITY);
-        // v_y⁻ ≤ 0.
-        (lower[k + 3], upper[k + 3]) = (f64::NEG_INFINITY, 0.0);
+        // v_y⁻ ≤ −v_min (≤ 0).
+        (lower[k + 3], upper[k + 3]) = (f64::NEG_INFINITY, -self.min_descent);
         if self.limits_speed() {
             (lower[k + 4], upper[k + 4]) = (f64::NEG_INFINITY, self.max_foot_speed.powi(2));
         }

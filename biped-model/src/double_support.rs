@@ -23,6 +23,8 @@ pub struct DoubleSupport<'r> {
     pub robot: &'r dyn Robot,
     pub actuated: Vec<usize>,
     pub friction: f64,
+    /// Least normal force of the front foot [N] (0: it may unload; a margin for feedback).
+    pub front_floor: f64,
     /// A and A⁻ᵀ of the leg swap, row-major.
     swap: Vec<f64>,
     swap_inv_t: Vec<f64>,
@@ -39,6 +41,7 @@ impl<'r> DoubleSupport<'r> {
             robot,
             actuated,
             friction,
+            front_floor: 0.0,
             swap,
             swap_inv_t,
         }
@@ -213,6 +216,8 @@ impl Phase for DoubleSupport<'_> {
     fn path_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         lower.iter_mut().for_each(|v| *v = 0.0);
         upper.iter_mut().for_each(|v| *v = f64::INFINITY);
+        // Row 0: the front foot's normal force.
+        lower[0] = self.front_floor;
     }
     fn path(&self, x: &[f64], u: &[f64], g: &mut [f64]) -> EvalResult {
         let (f, r) = (self.solve(x, u)?, self.solve_swapped(x, u)?);

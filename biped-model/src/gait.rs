@@ -15,6 +15,7 @@ use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
+use crate::off_orbit::{OffOrbitBoundary, OffOrbitEnds};
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::reduced_dynamics::{ReducedDoubleSupport, INDEPENDENT};
 use crate::robot::Robot;
@@ -177,10 +178,9 @@ pub(crate) fn double_support<'r>(
     o: &GaitOptions,
     actuated: Vec<usize>,
 ) -> ReducedDoubleSupport<'r> {
-    ReducedDoubleSupport::new(
-        DoubleSupport::new(robot, actuated, o.friction),
-        o.step_length,
-    )
+    let mut full = DoubleSupport::new(robot, actuated, o.friction);
+    full.front_floor = o.min_front_force;
+    ReducedDoubleSupport::new(full, o.step_length)
     .human_knees(o.knees == KneeConstraint::Human)
 }
 
@@ -225,6 +225,16 @@ fn mid_swing(mesh: &[f64]) -> (f64, f64) {
     (0.5 - half, 0.5 + half)
 }
 
+/// How the half step's ends are tied.
+#[derive(Clone, Copy)]
+pub enum Ends<'a> {
+    /// The gait: the relabelled end equals the start (states, and controls when the options
+    /// ask).
+    Periodic,
+    /// One step from a given start that ends on the periodic orbit (`off_orbit.rs`).
+    OffOrbit(&'a OffOrbitEnds),
+}
+
 /// Builds the stage's collocation problem and hands its transcription to `f` (the problem
 /// borrows its phases and boundaries, so it lives in this call). Also returns whether double
 /// support is in reduced coordinates, and the phase that completes them.
@@ -232,6 +242,17 @@ pub fn with_transcription<R>(
     robot: &dyn Robot,
     o: &GaitOptions,
     st: Stage,
+    f: impl FnOnce(&Transcription, Option<&ReducedDoubleSupport>) -> R,
+) -> Result<R, String> {
+    with_transcription_for(robot, o, st, Ends::Periodic, f)
+}
+
+/// [`with_transcription`] with the ends tied as `ends` says.
+pub fn with_transcription_for<R>(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    st: Stage,
+    ends: Ends,
     f: impl FnOnce(&Transcription, Option<&ReducedDoubleSupport>) -> R,
 ) -> Result<R, String> {
     let nq = robot.nq();
@@ -313,14 +334,28 @@ pub fn with_transcription<R>(
     };
     let touchdown = Touchdown::for_gait(robot, o, after_joints);
     let last = phases.len() - 1;
+    let off_orbit = match ends {
+        Ends::Periodic => None,
+        Ends::OffOrbit(e) => {
+            if !reduced {
+                return Err(
+                    "an off-orbit step needs a double support of its own in reduced coordinates \
+                     (double_support > 0, reduced_double_support)"
+                        .into(),
+                );
+            }
+            Some(OffOrbitBoundary::new(e, nq, last)?)
+        }
+    };
     let periodic = Periodicity {
         swap,
         control_swap,
         nq,
         nu,
-        // An instantaneous double support ties the end to the start through the impact.
-        states: !instant,
-        controls: o.control_periodicity,
+        // An instantaneous double support ties the end to the start through the impact; an
+        // off-orbit step ties its ends to the orbit instead.
+        states: !instant && off_orbit.is_none(),
+        controls: o.control_periodicity && off_orbit.is_none(),
         first: 0,
         last,
         completion: reduced.then_some(&rds),
@@ -333,6 +368,9 @@ pub fn with_transcription<R>(
     let mut ocp = Ocp::new(phases).boundary(&touchdown);
     if periodic.num_constraints() > 0 {
         ocp = ocp.boundary(&periodic);
+    }
+    if let Some(b) = &off_orbit {
+        ocp = ocp.boundary(b);
     }
     if !instant && !relaxed {
         // The instantaneous form releases the rear foot with v_y⁺ ≥ 0 in the impact instead.
@@ -350,8 +388,19 @@ pub fn solve_stage(
     st: Stage,
     keep_going: &dyn Fn(usize) -> bool,
 ) -> Result<StageOutcome, String> {
+    solve_stage_for(robot, o, st, Ends::Periodic, keep_going)
+}
+
+/// [`solve_stage`] with the ends tied as `ends` says.
+pub fn solve_stage_for(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    st: Stage,
+    ends: Ends,
+    keep_going: &dyn Fn(usize) -> bool,
+) -> Result<StageOutcome, String> {
     let (name, trust_radius) = (st.name.clone(), st.trust_radius);
-    with_transcription(robot, o, st, |tr, completion| {
+    with_transcription_for(robot, o, st, ends, |tr, completion| {
         let mut sqp = o.solver.clone();
         if !sqp.trust_radius.is_finite() {
             // From a guess the Lagrangian has no curvature in the states: keep the first steps

@@ -85,6 +85,14 @@ pub struct GaitOptions {
     pub max_joint_speed: f64,
     /// Bound on the landing foot's speed just before touch-down [m/s] (∞: none).
     pub max_touchdown_speed: f64,
+    /// Least downward speed of the landing foot just before touch-down [m/s]. The optimum
+    /// without it lands grazing (v_y⁻ = 0): the touch-down time is then infinitely sensitive
+    /// to a perturbation, and a feedback law needs a definite landing (`feedback/lqr.rs`).
+    pub min_touchdown_descent: f64,
+    /// Least normal force of the landed (front) foot in double support [N]. The optimum
+    /// without it unloads that foot to nothing for an instant before lift-off: no margin for a
+    /// perturbed robot.
+    pub min_front_force: f64,
     /// The starting grid: collocation segments of single and double support.
     pub single_support_segments: usize,
     pub double_support_segments: usize,
@@ -141,6 +149,8 @@ impl Default for GaitOptions {
             clearance: 0.0,
             max_joint_speed: 30.0,
             max_touchdown_speed: f64::INFINITY,
+            min_touchdown_descent: 0.0,
+            min_front_force: 0.0,
             single_support_segments: 20,
             double_support_segments: 5,
             refinements: 4,
@@ -205,6 +215,18 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
         return Err(format!(
             "touch-down speed limit must be positive (got {})",
             o.max_touchdown_speed
+        ));
+    }
+    if !(o.min_touchdown_descent >= 0.0 && o.min_touchdown_descent < o.max_touchdown_speed) {
+        return Err(format!(
+            "least touch-down descent speed must lie in [0, {}) m/s (got {})",
+            o.max_touchdown_speed, o.min_touchdown_descent
+        ));
+    }
+    if !(o.min_front_force >= 0.0 && o.min_front_force < robot.total_mass() * robot.gravity()) {
+        return Err(format!(
+            "least front-foot force must lie in [0, body weight) N (got {})",
+            o.min_front_force
         ));
     }
     if let Some(t) = o.torque_limit {

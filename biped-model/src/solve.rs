@@ -10,11 +10,11 @@
 //! The outcome says which: a verified gait, a gait optimal on its grid that fails verification
 //! (and which checks), or no converged solve.
 
-use crate::gait::{guess_from, solve_stage, warm_start, Stage, StageOutcome, StageReport};
+use crate::gait::{guess_from, solve_stage, warm_start, Ends, Stage, StageOutcome, StageReport};
 use crate::naive::{naive_gait_shaped, NaiveShape};
 use crate::options::{actuated_joints, validate, GaitOptions, StartStrategy};
 use crate::robot::Robot;
-use crate::verification::{verify, Verification};
+use crate::verification::{verify_for, Verification};
 use optimizer::collocation::mesh_refinement::{parts_for_error, split};
 use optimizer::collocation::ocp::uniform_mesh;
 use optimizer::collocation::{Scheme, Trajectory};
@@ -359,8 +359,36 @@ pub fn solve_gait_observed(
         }
         current = out;
     }
-    // Verification decides; refine where it fails.
-    let mut verification = verify(robot, o, &current.trajectory, &actuated, FINE_GRID)?;
+    let (current, verification, verdict) =
+        verify_and_refine(robot, o, Ends::Periodic, &actuated, current, &mut run)?;
+    Ok(GaitSolution {
+        cost: current.result.objective,
+        result: current.result,
+        trajectory: current.trajectory,
+        actuated,
+        phase_durations: o.phase_durations(),
+        stages,
+        winner,
+        seconds: started.elapsed().as_secs_f64(),
+        verification,
+        verdict,
+    })
+}
+
+/// A stage's solve on the given meshes, warm-started from a trajectory.
+pub(crate) type StageRun<'a> =
+    dyn FnMut(String, Vec<Vec<f64>>, &Trajectory) -> Result<StageOutcome, String> + 'a;
+
+/// Verification decides: the mesh is refined where a check fails, up to the options' rounds.
+pub(crate) fn verify_and_refine(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    ends: Ends,
+    actuated: &[usize],
+    mut current: StageOutcome,
+    run: &mut StageRun,
+) -> Result<(StageOutcome, Verification, Verdict), String> {
+    let mut verification = verify_for(robot, o, &current.trajectory, actuated, FINE_GRID, ends)?;
     let mut verdict = Verdict::Verified;
     let mut round = 0;
     while !verification.passed {
@@ -393,18 +421,7 @@ pub fn solve_gait_observed(
             break;
         }
         current = out;
-        verification = verify(robot, o, &current.trajectory, &actuated, FINE_GRID)?;
+        verification = verify_for(robot, o, &current.trajectory, actuated, FINE_GRID, ends)?;
     }
-    Ok(GaitSolution {
-        cost: current.result.objective,
-        result: current.result,
-        trajectory: current.trajectory,
-        actuated,
-        phase_durations: o.phase_durations(),
-        stages,
-        winner,
-        seconds: started.elapsed().as_secs_f64(),
-        verification,
-        verdict,
-    })
+    Ok((current, verification, verdict))
 }

@@ -17,6 +17,8 @@
 
 use crate::collision::{Impact, Touchdown};
 use crate::double_support::{com_velocity, ground_force, DoubleSupport};
+use crate::gait::Ends;
+use crate::reduced_dynamics::ReducedDoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::options::{GaitOptions, KneeConstraint, Tolerances};
@@ -134,6 +136,19 @@ pub fn verify(
     actuated: &[usize],
     fine: usize,
 ) -> Result<Verification, String> {
+    verify_for(robot, o, traj, actuated, fine, Ends::Periodic)
+}
+
+/// [`verify`] for a half step whose ends are tied as `ends` says: periodicity for the gait, the
+/// given start and the orbit's end for an off-orbit step.
+pub fn verify_for(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    traj: &Trajectory,
+    actuated: &[usize],
+    fine: usize,
+    ends: Ends,
+) -> Result<Verification, String> {
     let nq = robot.nq();
     let tol = &o.tolerances;
     let mut v = Checks {
@@ -213,12 +228,13 @@ pub fn verify(
         );
     }
     let touchdown_velocity = touchdown.foot_velocity(qm, qdm);
-    if touchdown_velocity[1] > tol.kinematic {
+    if touchdown_velocity[1] > tol.kinematic - o.min_touchdown_descent {
         v.fail(
             "touch-down approach",
             format!(
-                "the landing foot moves up at {:.3e} m/s when it reaches the ground",
-                touchdown_velocity[1]
+                "the landing foot descends at {:.3e} m/s when it reaches the ground (least {})",
+                -touchdown_velocity[1],
+                o.min_touchdown_descent
             ),
             at_impact.clone(),
         );
@@ -306,7 +322,16 @@ pub fn verify(
     // Periodicity (states through the leg swap; controls when imposed).
     let last = traj.phases.last().unwrap();
     let mut periodicity_error = 0.0f64;
-    if let Some(p2) = p2 {
+    if let (Ends::OffOrbit(ends), Some(p2)) = (ends, p2) {
+        // The given start, and the orbit's state at the end.
+        let xe = ReducedDoubleSupport::reduce(p2.states.last().unwrap(), nq);
+        let pairs = [(&p1.states[0][..], &ends.start[..]), (&xe[..], &ends.end[..])];
+        for (a, b) in pairs {
+            for (x, y) in a.iter().zip(b) {
+                periodicity_error = periodicity_error.max((x - y).abs());
+            }
+        }
+    } else if let Some(p2) = p2 {
         let (xe, x0) = (p2.states.last().unwrap(), &p1.states[0]);
         let (qe, qde) = (apply(&swap, &xe[..nq]), apply(&swap, &xe[nq..]));
         for i in 0..nq {
@@ -315,7 +340,7 @@ pub fn verify(
                 .max((qde[i] - x0[nq + i]).abs());
         }
     }
-    if o.control_periodicity {
+    if o.control_periodicity && matches!(ends, Ends::Periodic) {
         let tau_end = crate::single_support::torques(nq, actuated, last.controls.last().unwrap());
         let tau0 = crate::single_support::torques(nq, actuated, &p1.controls[0]);
         let swapped = apply(&inverse_transpose(&swap, nq), &tau_end);
@@ -326,7 +351,14 @@ pub fn verify(
     if periodicity_error > tol.boundary {
         v.fail(
             "periodicity",
-            format!("the relabelled end differs from the start by {periodicity_error:.2e}"),
+            match ends {
+                Ends::Periodic => format!(
+                    "the relabelled end differs from the start by {periodicity_error:.2e}"
+                ),
+                Ends::OffOrbit(_) => format!(
+                    "the step's start or its end on the orbit is missed by {periodicity_error:.2e}"
+                ),
+            },
             vec![(0, 0.0)],
         );
     }
@@ -425,7 +457,8 @@ pub fn verify(
                 if f[1] > force_floor {
                     max_friction_ratio = max_friction_ratio.max(f[0].abs() / f[1]);
                 }
-                if !v.in_cone(f, mu, force_floor) {
+                let least = if k == 0 { o.min_front_force } else { 0.0 };
+                if !v.in_cone(f, mu, force_floor) || f[1] < least - force_floor {
                     bad[k].push((1, t));
                 }
             }

@@ -7,7 +7,7 @@
 use super::ocp::{Phase, Scheme};
 use crate::nlp::EvalError;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PhaseTrajectory {
     pub scheme: Scheme,
     pub duration: f64,
@@ -21,7 +21,7 @@ pub struct PhaseTrajectory {
     pub rates: Vec<Vec<f64>>,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trajectory {
     pub phases: Vec<PhaseTrajectory>,
 }

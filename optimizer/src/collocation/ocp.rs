@@ -182,7 +182,7 @@ impl Duration {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Scheme {
     /// Separated Hermite–Simpson (cubic states, controls at nodes and midpoints), order 4.
     HermiteSimpson,

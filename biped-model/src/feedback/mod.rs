@@ -1,0 +1,111 @@
+//! Closed-loop walking (paper §4): laws that return the robot to the periodic orbit after a
+//! perturbation, the hybrid system they drive, and their stability.
+//!
+//! - [`grid`]: off-orbit optimal steps over a grid around the orbit's lift-off state, in
+//!   parallel, sharded and merged (the table a law is built from);
+//! - [`grid_law`]: the optimal control interpolated over that grid, re-planned at each
+//!   lift-off from the state there (optionally tracked by the LQR below);
+//! - [`lqr`]: a periodic time-varying LQR about the orbit, the impact linearised by its
+//!   saltation matrix, and the closed loop's monodromy (Floquet multipliers);
+//! - [`simulation`]: many steps of the hybrid system under a law (adaptive integration,
+//!   touch-down located, the impact map, every contact condition checked), with pushes;
+//! - [`poincare`]: the step-to-step map's eigenvalues by finite differences of simulated steps.
+//!
+//! The controller runs on a clock of fixed ticks (zero-order hold, 1 kHz by default) that
+//! restarts at each touch-down and each lift-off, as a robot's contact sensors would restart
+//! it; a law sees the phase, the tick, the state, and the section coordinates z of the last
+//! lift-off.
+
+pub mod grid;
+pub mod grid_law;
+pub mod lqr;
+pub mod poincare;
+pub mod simulation;
+
+use crate::off_orbit::Orbit;
+use optimizer::collocation::PhaseTrajectory;
+
+/// Where the controller is: single (0) or double (1) support, the tick since the phase began,
+/// and the section coordinates of the lift-off that began the step.
+#[derive(Debug, Clone)]
+pub struct LawContext<'a> {
+    pub phase: usize,
+    pub tick: usize,
+    pub z_step: &'a [f64],
+}
+
+/// A feedback law u = κ(phase, tick, x, z_step).
+pub trait FeedbackLaw: Sync {
+    fn name(&self) -> &str;
+    /// The actuated torques (the orbit's control layout) for the state x.
+    fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64>;
+}
+
+/// The controller's clock: ticks per phase and their length, from the orbit's durations.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Clock {
+    pub ticks: [usize; 2],
+    pub dt: [f64; 2],
+}
+
+impl Clock {
+    /// About `rate` ticks per second, a whole number in each phase.
+    pub fn new(orbit: &Orbit, rate: f64) -> Self {
+        let d = [0, 1].map(|k| orbit.trajectory.phases[k].duration);
+        let ticks = d.map(|d| ((d * rate).round() as usize).max(1));
+        Self {
+            ticks,
+            dt: [d[0] / ticks[0] as f64, d[1] / ticks[1] as f64],
+        }
+    }
+}
+
+/// A trajectory sampled on the clock: the state at each tick and the control held over it
+/// (taken at the tick's midpoint, so the held control errs by O(dt²)).
+#[derive(Debug, Clone)]
+pub struct Sampled {
+    /// Per phase: states at ticks 0..=n, controls for ticks 0..n.
+    pub states: [Vec<Vec<f64>>; 2],
+    pub controls: [Vec<Vec<f64>>; 2],
+}
+
+impl Sampled {
+    pub fn new(phases: &[PhaseTrajectory], clock: &Clock) -> Self {
+        let f = |k: usize| {
+            let (n, h, p) = (clock.ticks[k], clock.dt[k], &phases[k]);
+            let states = (0..=n).map(|i| p.state(i as f64 * h)).collect();
+            let controls = (0..n).map(|i| p.control((i as f64 + 0.5) * h)).collect();
+            (states, controls)
+        };
+        let ((s0, c0), (s1, c1)) = (f(0), f(1));
+        Self {
+            states: [s0, s1],
+            controls: [c0, c1],
+        }
+    }
+
+    /// The control at a tick, held at the last one past the phase's end.
+    pub fn control(&self, phase: usize, tick: usize) -> &[f64] {
+        let c = &self.controls[phase];
+        &c[tick.min(c.len() - 1)]
+    }
+
+    pub fn state(&self, phase: usize, tick: usize) -> &[f64] {
+        let s = &self.states[phase];
+        &s[tick.min(s.len() - 1)]
+    }
+}
+
+/// The orbit's controls replayed on the clock, whatever the state: the open loop.
+pub struct OpenLoop {
+    pub nominal: Sampled,
+}
+
+impl FeedbackLaw for OpenLoop {
+    fn name(&self) -> &str {
+        "open loop"
+    }
+    fn control(&self, ctx: &LawContext, _x: &[f64]) -> Vec<f64> {
+        self.nominal.control(ctx.phase, ctx.tick).to_vec()
+    }
+}

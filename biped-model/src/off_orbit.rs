@@ -1,0 +1,274 @@
+//! Off-orbit optimal steps (paper §4): from a state beside the periodic orbit, the
+//! minimum-energy half step that returns to it. A grid of them (`feedback/grid.rs`) tabulates
+//! how the optimal control changes with the state the step starts from: a closed-loop law.
+//!
+//! The states live on the Poincaré section at lift-off — the end of double support, before the
+//! legs are relabelled — where both feet are on the ground and at rest. Its coordinates are
+//! z = (θ₁, θ̇₁, L): the reduced state of `reduced_dynamics.rs` and the distance between the
+//! feet (the previous touch-down may land short or long). Every z is a consistent state.
+//!
+//! The step from z is the gait's half step (the same phases, contact conditions and mesh) with
+//! its ends tied differently: x(0) is the relabelled state of z, and at the end the reduced
+//! state and the control are the orbit's, so that the periodic gait continues with no jump.
+//! At z = z* the periodic optimum is feasible for this problem and every feasible step is a
+//! feasible periodic gait, so it is the step's optimum too.
+
+use crate::double_support::DoubleSupport;
+use crate::gait::{solve_stage_for, warm_start, Ends, Stage};
+use crate::leg_swap::apply;
+use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
+use crate::reduced_dynamics::ReducedDoubleSupport;
+use crate::robot::{Foot, Robot};
+use crate::solve::{verify_and_refine, GaitSolution, Verdict};
+use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
+use optimizer::collocation::Trajectory;
+use optimizer::EvalResult;
+
+/// The ends of an off-orbit step: its full start state (single support, after the relabel),
+/// and the orbit's reduced state ξ at the end of double support.
+#[derive(Debug, Clone)]
+pub struct OffOrbitEnds {
+    pub start: Vec<f64>,
+    pub end: Vec<f64>,
+}
+
+/// Rows x(0) − x₀ (2 nq) and ξ(T) − ξ* (6), all = 0. The controls at both ends are free: the
+/// law re-plans at every lift-off and the torques may jump there. (Fixing u(T) as well would
+/// over-determine the end: the rear foot's normal force vanishes at lift-off, a path row
+/// that is active at the orbit's end state and control.)
+pub(crate) struct OffOrbitBoundary<'a> {
+    ends: &'a OffOrbitEnds,
+    nq: usize,
+    last: usize,
+}
+
+impl<'a> OffOrbitBoundary<'a> {
+    pub(crate) fn new(ends: &'a OffOrbitEnds, nq: usize, last: usize) -> Result<Self, String> {
+        if ends.start.len() != 2 * nq || ends.end.len() != 6 {
+            return Err(format!(
+                "off-orbit ends have {} and {} entries (expected {} and 6)",
+                ends.start.len(),
+                ends.end.len(),
+                2 * nq
+            ));
+        }
+        Ok(Self { ends, nq, last })
+    }
+
+    fn parts(&self) -> [(usize, EndpointPart, &[f64]); 2] {
+        [
+            (0, EndpointPart::InitialState, &self.ends.start[..]),
+            (self.last, EndpointPart::FinalState, &self.ends.end[..]),
+        ]
+    }
+}
+
+impl Boundary for OffOrbitBoundary<'_> {
+    fn num_constraints(&self) -> usize {
+        2 * self.nq + 6
+    }
+    fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(0.0);
+        upper.fill(0.0);
+    }
+    fn eval(&self, e: &Endpoints, out: &mut [f64]) -> EvalResult {
+        let mut row = 0;
+        for (phase, part, target) in self.parts() {
+            let v = match part {
+                EndpointPart::InitialState => e.initial_state(phase),
+                _ => e.final_state(phase),
+            };
+            for (a, b) in v.iter().zip(target) {
+                out[row] = a - b;
+                row += 1;
+            }
+        }
+        Ok(())
+    }
+    fn jacobian(&self, e: &Endpoints, jac: &mut [f64]) -> EvalResult {
+        let len = e.as_slice().len();
+        jac.fill(0.0);
+        let mut row = 0;
+        for (phase, part, target) in self.parts() {
+            for k in 0..target.len() {
+                jac[row * len + e.index(phase, part, k)] = 1.0;
+                row += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Coordinates of the Poincaré section at lift-off: z = (θ₁ (3), θ̇₁ (3), L).
+pub struct Section<'r> {
+    pub robot: &'r dyn Robot,
+    pub actuated: Vec<usize>,
+    pub friction: f64,
+    pub human_knees: bool,
+}
+
+/// Names of the section's coordinates, for files and messages.
+pub fn section_names(robot: &dyn Robot) -> Vec<String> {
+    let names = robot.joint_names();
+    let joints: Vec<&String> = crate::reduced_dynamics::INDEPENDENT
+        .iter()
+        .map(|&j| &names[j])
+        .collect();
+    joints
+        .iter()
+        .map(|n| format!("q.{n}"))
+        .chain(joints.iter().map(|n| format!("qd.{n}")))
+        .chain(["step_length".to_string()])
+        .collect()
+}
+
+pub const SECTION_DIM: usize = 7;
+
+impl<'r> Section<'r> {
+    pub fn new(robot: &'r dyn Robot, o: &GaitOptions) -> Self {
+        Self {
+            robot,
+            actuated: actuated_joints(robot, o),
+            friction: o.friction,
+            human_knees: o.knees == KneeConstraint::Human,
+        }
+    }
+
+    /// z of a full double-support state (front foot on the ground at (L, 0)).
+    pub fn coordinates(&self, x: &[f64]) -> Vec<f64> {
+        let nq = self.robot.nq();
+        let mut z = ReducedDoubleSupport::reduce(x, nq);
+        z.push(self.robot.foot_position(&x[..nq], Foot::Swing)[0]);
+        z
+    }
+
+    /// The full double-support state of z.
+    pub fn state(&self, z: &[f64]) -> Result<Vec<f64>, String> {
+        let ds = DoubleSupport::new(self.robot, self.actuated.clone(), self.friction);
+        let rds = ReducedDoubleSupport::new(ds, z[6]).human_knees(self.human_knees);
+        Ok(rds.complete(&z[..6]).map_err(|e| e.to_string())?.x)
+    }
+
+    /// The single-support state that starts the next half step from z (legs relabelled).
+    pub fn step_start(&self, z: &[f64]) -> Result<Vec<f64>, String> {
+        let x = self.state(z)?;
+        let nq = self.robot.nq();
+        let swap = self.robot.leg_swap();
+        Ok(apply(&swap, &x[..nq])
+            .into_iter()
+            .chain(apply(&swap, &x[nq..]))
+            .collect())
+    }
+}
+
+/// The periodic orbit a feedback law is built about.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Orbit {
+    pub trajectory: Trajectory,
+    pub cost: f64,
+    pub actuated: Vec<usize>,
+    /// z* (the section's coordinates of the end of double support).
+    pub section: Vec<f64>,
+    /// u(T) at the end of double support.
+    pub end_control: Vec<f64>,
+}
+
+impl Orbit {
+    pub fn new(robot: &dyn Robot, o: &GaitOptions, sol: &GaitSolution) -> Result<Self, String> {
+        if sol.trajectory.phases.len() != 2 || !o.reduced_double_support {
+            return Err(
+                "a feedback law needs a gait with a double support of its own in reduced \
+                 coordinates (double_support > 0)"
+                    .into(),
+            );
+        }
+        let ds = &sol.trajectory.phases[1];
+        Ok(Self {
+            trajectory: sol.trajectory.clone(),
+            cost: sol.cost,
+            actuated: sol.actuated.clone(),
+            section: Section::new(robot, o).coordinates(ds.states.last().unwrap()),
+            end_control: ds.controls.last().unwrap().clone(),
+        })
+    }
+
+    /// Segment boundaries of each phase in normalised time.
+    pub fn meshes(&self) -> Vec<Vec<f64>> {
+        self.trajectory
+            .phases
+            .iter()
+            .map(|p| p.mesh.iter().map(|t| t / p.duration).collect())
+            .collect()
+    }
+}
+
+/// The outcome of one off-orbit step.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct OffOrbitStep {
+    pub z: Vec<f64>,
+    /// "verified", or what went wrong (solver status, failed checks).
+    pub status: String,
+    pub verified: bool,
+    pub cost: f64,
+    pub iterations: usize,
+    pub seconds: f64,
+    pub trajectory: Option<Trajectory>,
+}
+
+/// Solves the step from z, warm-started from the orbit on its mesh, refined until verified.
+pub fn solve_off_orbit(robot: &dyn Robot, o: &GaitOptions, orbit: &Orbit, z: &[f64]) -> OffOrbitStep {
+    let started = std::time::Instant::now();
+    let failed = |status: String, iterations: usize| OffOrbitStep {
+        z: z.to_vec(),
+        status,
+        verified: false,
+        cost: f64::NAN,
+        iterations,
+        seconds: started.elapsed().as_secs_f64(),
+        trajectory: None,
+    };
+    let start = match Section::new(robot, o).step_start(z) {
+        Ok(x) => x,
+        Err(e) => return failed(format!("no consistent start: {e}"), 0),
+    };
+    let ends = OffOrbitEnds {
+        start,
+        end: orbit.section[..6].to_vec(),
+    };
+    let mut quiet = o.clone();
+    quiet.solver.print_level = std::env::var("PL").map(|v| v.parse().unwrap()).unwrap_or(0);
+    let mut iterations = 0;
+    let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
+        let stage = Stage {
+            name,
+            meshes,
+            guesses: warm_start(from),
+            trust_radius: 0.01,
+        };
+        let out = solve_stage_for(robot, &quiet, stage, Ends::OffOrbit(&ends), &|_| true)?;
+        iterations += out.result.iterations;
+        Ok(out)
+    };
+    let first = match run("off-orbit step".into(), orbit.meshes(), &orbit.trajectory) {
+        Ok(out) if out.result.status.is_success() => out,
+        Ok(out) => return failed(format!("solver: {}", out.result.status), out.result.iterations),
+        Err(e) => return failed(e, 0),
+    };
+    let refined = verify_and_refine(robot, &quiet, Ends::OffOrbit(&ends), &orbit.actuated, first, &mut run);
+    match refined {
+        Ok((out, v, verdict)) => OffOrbitStep {
+            z: z.to_vec(),
+            status: if verdict == Verdict::Verified {
+                "verified".into()
+            } else {
+                format!("fails verification: {}", v.summary())
+            },
+            verified: verdict == Verdict::Verified,
+            cost: out.result.objective,
+            iterations,
+            seconds: started.elapsed().as_secs_f64(),
+            trajectory: Some(out.trajectory),
+        },
+        Err(e) => failed(e, iterations),
+    }
+}
