@@ -48,6 +48,54 @@ pub fn print_level(s: &str) -> Result<u8, String> {
     count(s, 0, 5, "the print level").map(|n| n as u8)
 }
 
+/// Grid points per side of a feedback table.
+pub fn grid_points(s: &str) -> Result<usize, String> {
+    count(s, 1, 50, "points per side")
+}
+
+/// Steps of a simulation.
+pub fn steps(s: &str) -> Result<usize, String> {
+    count(s, 0, 10_000, "the number of steps")
+}
+
+/// A number in [0, 1].
+pub fn unit_interval(s: &str) -> Result<f64, String> {
+    let x = finite(s)?;
+    if (0.0..=1.0).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("must lie in [0, 1], got {x}"))
+    }
+}
+
+/// A positive finite number.
+pub fn positive(s: &str) -> Result<f64, String> {
+    let x = finite(s)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("must be positive, got {x}"))
+    }
+}
+
+/// I/N with 0 ≤ I < N (a shard of N).
+pub fn shard(s: &str) -> Result<[usize; 2], String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}` is not I/N (for example 0/4)"))?;
+    let n = count(n, 1, 1_000_000, "the number of shards N")?;
+    let i = count(i, 0, n - 1, "the shard index I (0 ≤ I < N)")?;
+    Ok([i, n])
+}
+
+/// INDEX=VALUE.
+pub fn index_value(s: &str) -> Result<(usize, f64), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not INDEX=VALUE (for example 3=0.05)"))?;
+    Ok((count(k, 0, 1_000, "the coordinate index")?, finite(v)?))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

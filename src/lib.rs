@@ -3,6 +3,7 @@
 
 pub mod cli_values;
 pub mod dynamics_cmd;
+pub mod feedback_cmd;
 pub mod html;
 pub mod output_dir;
 pub mod plots;

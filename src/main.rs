@@ -38,6 +38,9 @@ enum Command {
     },
     /// Solve for the periodic minimum-energy walking gait (the paper's experiment).
     Walk(biped::walk_cmd::WalkArgs),
+    /// The closed-loop controller: off-orbit table, laws, simulation, stability (paper §4).
+    #[command(subcommand)]
+    Feedback(biped::feedback_cmd::FeedbackCommand),
     /// List the compiled models.
     Models,
 }
@@ -46,6 +49,7 @@ enum Command {
 fn run(cli: Cli) -> Result<u8, String> {
     match cli.command {
         Command::Walk(args) => biped::walk_cmd::run(args),
+        Command::Feedback(cmd) => biped::feedback_cmd::run(cmd),
         Command::Models => {
             for m in biped::models::ALL {
                 println!(

@@ -180,8 +180,7 @@ pub(crate) fn double_support<'r>(
 ) -> ReducedDoubleSupport<'r> {
     let mut full = DoubleSupport::new(robot, actuated, o.friction);
     full.front_floor = o.min_front_force;
-    ReducedDoubleSupport::new(full, o.step_length)
-    .human_knees(o.knees == KneeConstraint::Human)
+    ReducedDoubleSupport::new(full, o.step_length).human_knees(o.knees == KneeConstraint::Human)
 }
 
 /// One solve; the actuation and bounds come from the options.

@@ -209,20 +209,26 @@ pub struct OffOrbitStep {
     /// "verified", or what went wrong (solver status, failed checks).
     pub status: String,
     pub verified: bool,
-    pub cost: f64,
+    /// ∫‖u‖² dt of the solved step (none when no solve converged).
+    pub cost: Option<f64>,
     pub iterations: usize,
     pub seconds: f64,
     pub trajectory: Option<Trajectory>,
 }
 
 /// Solves the step from z, warm-started from the orbit on its mesh, refined until verified.
-pub fn solve_off_orbit(robot: &dyn Robot, o: &GaitOptions, orbit: &Orbit, z: &[f64]) -> OffOrbitStep {
+pub fn solve_off_orbit(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    orbit: &Orbit,
+    z: &[f64],
+) -> OffOrbitStep {
     let started = std::time::Instant::now();
     let failed = |status: String, iterations: usize| OffOrbitStep {
         z: z.to_vec(),
         status,
         verified: false,
-        cost: f64::NAN,
+        cost: None,
         iterations,
         seconds: started.elapsed().as_secs_f64(),
         trajectory: None,
@@ -251,10 +257,22 @@ pub fn solve_off_orbit(robot: &dyn Robot, o: &GaitOptions, orbit: &Orbit, z: &[f
     };
     let first = match run("off-orbit step".into(), orbit.meshes(), &orbit.trajectory) {
         Ok(out) if out.result.status.is_success() => out,
-        Ok(out) => return failed(format!("solver: {}", out.result.status), out.result.iterations),
+        Ok(out) => {
+            return failed(
+                format!("solver: {}", out.result.status),
+                out.result.iterations,
+            )
+        }
         Err(e) => return failed(e, 0),
     };
-    let refined = verify_and_refine(robot, &quiet, Ends::OffOrbit(&ends), &orbit.actuated, first, &mut run);
+    let refined = verify_and_refine(
+        robot,
+        &quiet,
+        Ends::OffOrbit(&ends),
+        &orbit.actuated,
+        first,
+        &mut run,
+    );
     match refined {
         Ok((out, v, verdict)) => OffOrbitStep {
             z: z.to_vec(),
@@ -264,7 +282,7 @@ pub fn solve_off_orbit(robot: &dyn Robot, o: &GaitOptions, orbit: &Orbit, z: &[f
                 format!("fails verification: {}", v.summary())
             },
             verified: verdict == Verdict::Verified,
-            cost: out.result.objective,
+            cost: Some(out.result.objective),
             iterations,
             seconds: started.elapsed().as_secs_f64(),
             trajectory: Some(out.trajectory),

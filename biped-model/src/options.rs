@@ -5,7 +5,7 @@
 use crate::robot::Robot;
 use optimizer::SolverOptions;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum KneeConstraint {
     /// Knees bend the human way (stance q₂ ≥ 0, swing q₅ ≤ 0 in the five-link coordinates).
     Human,
@@ -14,7 +14,7 @@ pub enum KneeConstraint {
 
 /// What the verification (`verification.rs`) accepts. Forces are checked against a floor of
 /// `force` × body weight, impulses against `force` × body mass × 1 m/s.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Tolerances {
     /// Largest one-segment error of the independent re-integration (relative to 1 + |x|).
     pub segment_error: f64,
@@ -52,7 +52,7 @@ impl Default for Tolerances {
 }
 
 /// How each naive start reaches the problem (`solve.rs`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum StartStrategy {
     /// Solve the full problem from the naive gait.
     Direct,
@@ -62,7 +62,7 @@ pub enum StartStrategy {
     Both,
 }
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct GaitOptions {
     /// Distance the body advances in one half step = feet separation at the collision [m].
     pub step_length: f64,
@@ -84,6 +84,7 @@ pub struct GaitOptions {
     /// Bound on every joint speed |q̇ᵢ| [rad/s].
     pub max_joint_speed: f64,
     /// Bound on the landing foot's speed just before touch-down [m/s] (∞: none).
+    #[serde(with = "extended_real")]
     pub max_touchdown_speed: f64,
     /// Least downward speed of the landing foot just before touch-down [m/s]. The optimum
     /// without it lands grazing (v_y⁻ = 0): the touch-down time is then infinitely sensitive
@@ -244,4 +245,35 @@ pub fn actuated_joints(robot: &dyn Robot, o: &GaitOptions) -> Vec<usize> {
     (0..robot.nq())
         .filter(|&j| act[j] || (j == 0 && o.ankle_actuated))
         .collect()
+}
+
+/// An f64 that may be ±∞, in JSON (which has no infinities) as a number or "inf" / "-inf".
+mod extended_real {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            f64::INFINITY => s.serialize_str("inf"),
+            f64::NEG_INFINITY => s.serialize_str("-inf"),
+            v => s.serialize_f64(v),
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Value {
+        Number(f64),
+        Text(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Value::deserialize(d)? {
+            Value::Number(v) => Ok(v),
+            Value::Text(t) if t == "inf" => Ok(f64::INFINITY),
+            Value::Text(t) if t == "-inf" => Ok(f64::NEG_INFINITY),
+            Value::Text(t) => Err(serde::de::Error::custom(format!(
+                "`{t}` is not a number, \"inf\" or \"-inf\""
+            ))),
+        }
+    }
 }

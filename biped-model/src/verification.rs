@@ -18,10 +18,10 @@
 use crate::collision::{Impact, Touchdown};
 use crate::double_support::{com_velocity, ground_force, DoubleSupport};
 use crate::gait::Ends;
-use crate::reduced_dynamics::ReducedDoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::options::{GaitOptions, KneeConstraint, Tolerances};
+use crate::reduced_dynamics::ReducedDoubleSupport;
 use crate::robot::{Foot, Robot};
 use crate::single_support::SingleSupport;
 use optimizer::collocation::verification::{check_segments, open_loop_drift};
@@ -233,8 +233,7 @@ pub fn verify_for(
             "touch-down approach",
             format!(
                 "the landing foot descends at {:.3e} m/s when it reaches the ground (least {})",
-                -touchdown_velocity[1],
-                o.min_touchdown_descent
+                -touchdown_velocity[1], o.min_touchdown_descent
             ),
             at_impact.clone(),
         );
@@ -325,7 +324,10 @@ pub fn verify_for(
     if let (Ends::OffOrbit(ends), Some(p2)) = (ends, p2) {
         // The given start, and the orbit's state at the end.
         let xe = ReducedDoubleSupport::reduce(p2.states.last().unwrap(), nq);
-        let pairs = [(&p1.states[0][..], &ends.start[..]), (&xe[..], &ends.end[..])];
+        let pairs = [
+            (&p1.states[0][..], &ends.start[..]),
+            (&xe[..], &ends.end[..]),
+        ];
         for (a, b) in pairs {
             for (x, y) in a.iter().zip(b) {
                 periodicity_error = periodicity_error.max((x - y).abs());
@@ -352,9 +354,9 @@ pub fn verify_for(
         v.fail(
             "periodicity",
             match ends {
-                Ends::Periodic => format!(
-                    "the relabelled end differs from the start by {periodicity_error:.2e}"
-                ),
+                Ends::Periodic => {
+                    format!("the relabelled end differs from the start by {periodicity_error:.2e}")
+                }
                 Ends::OffOrbit(_) => format!(
                     "the step's start or its end on the orbit is missed by {periodicity_error:.2e}"
                 ),

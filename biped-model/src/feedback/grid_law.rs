@@ -1,0 +1,127 @@
+//! The grid law (paper §4): the off-orbit optimal controls interpolated over the table, as a
+//! function of the deviation δz = z − z* measured at the step's lift-off and of the phase.
+//!
+//! u(k) = u*(k) + Σ_d [U(δz_d e_d)(k) − U(0)(k)], each axis's term interpolated linearly between
+//! its neighbouring grid points (held beyond the last, failed points skipped). At δz = 0 it is
+//! the orbit's control exactly. Within a step it is a plan, open loop; optionally an LQR
+//! (`lqr.rs`) tracks the planned states X(δz) = x* + Σ_d [X_d − X(0)] with the orbit's gains.
+
+use super::grid::FeedbackTable;
+use super::lqr::TvLqr;
+use super::{Clock, FeedbackLaw, LawContext, Sampled};
+
+struct Axis {
+    dim: usize,
+    /// Offsets along the axis (ascending, the centre among them) with their samples.
+    points: Vec<(f64, Sampled)>,
+}
+
+pub struct GridLaw<'a> {
+    name: String,
+    orbit: Sampled,
+    section: Vec<f64>,
+    centre: Sampled,
+    axes: Vec<Axis>,
+    tracking: Option<&'a TvLqr>,
+}
+
+impl<'a> GridLaw<'a> {
+    pub fn new(
+        table: &FeedbackTable,
+        clock: &Clock,
+        tracking: Option<&'a TvLqr>,
+    ) -> Result<Self, String> {
+        let sampled = |index: usize| {
+            table
+                .point(index)
+                .filter(|p| p.step.verified)
+                .and_then(|p| p.step.trajectory.as_ref())
+                .map(|t| Sampled::new(&t.phases, clock))
+        };
+        let centre = sampled(0).ok_or("the table's centre point has no verified solution")?;
+        let offsets = table.grid.offsets();
+        let mut axes = vec![];
+        for &dim in &table.grid.dims {
+            let mut points: Vec<(f64, Sampled)> = offsets
+                .iter()
+                .enumerate()
+                .skip(1)
+                .filter(|(_, o)| o[dim] != 0.0)
+                .filter_map(|(k, o)| sampled(k).map(|s| (o[dim], s)))
+                .collect();
+            points.push((0.0, centre.clone()));
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            axes.push(Axis { dim, points });
+        }
+        Ok(Self {
+            name: if tracking.is_some() {
+                "grid + LQR".into()
+            } else {
+                "grid".into()
+            },
+            orbit: Sampled::new(&table.orbit.trajectory.phases, clock),
+            section: table.orbit.section.clone(),
+            centre,
+            axes,
+            tracking,
+        })
+    }
+
+    /// Σ_d [V_d(δ_d) − V(0)] of the samples `pick` chooses (a control or a state at the tick).
+    fn correction(&self, delta: &[f64], pick: &dyn Fn(&Sampled) -> Vec<f64>) -> Vec<f64> {
+        let base = pick(&self.centre);
+        let mut out = vec![0.0; base.len()];
+        for axis in &self.axes {
+            let d = delta[axis.dim];
+            let pts = &axis.points;
+            let j = pts
+                .partition_point(|p| p.0 <= d)
+                .clamp(1, pts.len().max(2) - 1);
+            if pts.len() < 2 {
+                continue;
+            }
+            let (a, b) = (&pts[j - 1], &pts[j]);
+            let w = ((d - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+            let (va, vb) = (pick(&a.1), pick(&b.1));
+            for i in 0..out.len() {
+                out[i] += (1.0 - w) * va[i] + w * vb[i] - base[i];
+            }
+        }
+        out
+    }
+}
+
+impl FeedbackLaw for GridLaw<'_> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64> {
+        let delta: Vec<f64> = ctx
+            .z_step
+            .iter()
+            .zip(&self.section)
+            .map(|(a, b)| a - b)
+            .collect();
+        let (ph, k) = (ctx.phase, ctx.tick);
+        let du = self.correction(&delta, &|s| s.control(ph, k).to_vec());
+        let mut u: Vec<f64> = self
+            .orbit
+            .control(ph, k)
+            .iter()
+            .zip(&du)
+            .map(|(a, b)| a + b)
+            .collect();
+        if let Some(lqr) = self.tracking {
+            let dx = self.correction(&delta, &|s| s.state(ph, k).to_vec());
+            let gains = &lqr.gains[ph];
+            let gain = &gains[k.min(gains.len() - 1)];
+            let xs = self.orbit.state(ph, k);
+            for (r, ur) in u.iter_mut().enumerate() {
+                for c in 0..x.len() {
+                    *ur -= gain[(r, c)] * (x[c] - xs[c] - dx[c]);
+                }
+            }
+        }
+        u
+    }
+}

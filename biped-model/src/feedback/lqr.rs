@@ -96,7 +96,10 @@ fn tick_map(
     let k3 = f(&am, &bm, &(&y0 + &k2 * (0.5 * h)));
     let k4 = f(&a1, &b1, &(&y0 + &k3 * h));
     let y = y0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-    Ok((y.columns(0, nx).into_owned(), y.columns(nx, nu).into_owned()))
+    Ok((
+        y.columns(0, nx).into_owned(),
+        y.columns(nx, nu).into_owned(),
+    ))
 }
 
 /// The touch-down's saltation matrix at the orbit's impact.
@@ -205,8 +208,7 @@ impl TvLqr {
                     .ok_or("the Riccati recursion lost positive definiteness")?
                     .solve(&(pg.transpose() * phi));
                 let closed = phi - gamma * &gain;
-                p = &q + closed.transpose() * &p * &closed
-                    + gain.transpose() * &r * &gain;
+                p = &q + closed.transpose() * &p * &closed + gain.transpose() * &r * &gain;
                 p = (&p + p.transpose()) * 0.5;
                 gains[i] = gain;
             }
@@ -225,7 +227,9 @@ impl TvLqr {
                 .is_some_and(|prev| (&p_ss0 - prev).norm() <= 1e-9 * p_ss0.norm());
             if settled || periods == 200 {
                 if !settled {
-                    return Err("the periodic Riccati recursion did not settle in 200 periods".into());
+                    return Err(
+                        "the periodic Riccati recursion did not settle in 200 periods".into(),
+                    );
                 }
                 break [g_ss, g_ds];
             }

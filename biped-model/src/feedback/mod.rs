@@ -23,7 +23,27 @@ pub mod poincare;
 pub mod simulation;
 
 use crate::off_orbit::Orbit;
+use crate::options::GaitOptions;
+use crate::robot::Robot;
 use optimizer::collocation::PhaseTrajectory;
+
+/// The gait a law is built about: the paper's problem with the margins a perturbed robot needs.
+/// The minimum-energy optimum sits on its constraints — the swing foot grazes the ground at
+/// mid-swing and at touch-down, the landed foot unloads to nothing before lift-off, the
+/// friction cones are active — and a perturbation then breaks one of them at once. The design
+/// plans with a friction coefficient 7/8 of the plant's, 2 cm of mid-swing clearance, a
+/// landing at ≥ 0.1 m/s downwards and ≥ 10 % of body weight on the front foot.
+pub fn design_options(robot: &dyn Robot, plant: &GaitOptions) -> GaitOptions {
+    GaitOptions {
+        friction: 0.875 * plant.friction,
+        clearance: plant.clearance.max(0.02),
+        min_touchdown_descent: plant.min_touchdown_descent.max(0.1),
+        min_front_force: plant
+            .min_front_force
+            .max(0.1 * robot.total_mass() * robot.gravity()),
+        ..plant.clone()
+    }
+}
 
 /// Where the controller is: single (0) or double (1) support, the tick since the phase began,
 /// and the section coordinates of the lift-off that began the step.

@@ -65,7 +65,11 @@ pub struct StepRecord {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Outcome {
     Walked,
-    Fell { step: usize, time: f64, reason: String },
+    Fell {
+        step: usize,
+        time: f64,
+        reason: String,
+    },
 }
 
 /// A tick's record: time since the start, step, phase, full state (stance foot at the origin)
@@ -143,7 +147,9 @@ impl Plant<'_> {
             for (i, p) in line.iter().enumerate() {
                 let foot = l == 0 && (i == 0 || i + 1 == line.len());
                 if !foot && p[1] < 0.0 {
-                    return Some(format!("the body touches the ground (point {i} of line {l})"));
+                    return Some(format!(
+                        "the body touches the ground (point {i} of line {l})"
+                    ));
                 }
             }
         }
@@ -152,7 +158,13 @@ impl Plant<'_> {
 
     /// Single support over one tick: the touch-down if it happens within it (located by
     /// bisection), or a fall.
-    fn single_support_tick(&self, x: &[f64], u: &[f64], h: f64, armed: bool) -> Result<(Vec<f64>, Event), String> {
+    fn single_support_tick(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        h: f64,
+        armed: bool,
+    ) -> Result<(Vec<f64>, Event), String> {
         match self.ss.stance_reaction(x, u) {
             Ok(f) if self.in_cone(f, self.force_floor) => {}
             Ok(f) => {
@@ -197,7 +209,10 @@ impl Plant<'_> {
     fn relabelled(&self, x: &[f64]) -> Vec<f64> {
         let nq = self.nq();
         let a = self.robot.leg_swap();
-        apply(&a, &x[..nq]).into_iter().chain(apply(&a, &x[nq..])).collect()
+        apply(&a, &x[..nq])
+            .into_iter()
+            .chain(apply(&a, &x[nq..]))
+            .collect()
     }
 
     /// The push's velocity change: Δq̇ = M⁻¹ J_comᵀ (P, 0).
@@ -222,7 +237,10 @@ impl Plant<'_> {
             let d = self.robot.center_of_mass(&qp)[0] - self.robot.center_of_mass(&qm)[0];
             jt[j] = d / (2.0 * h) * impulse;
         }
-        let dqd = m.cholesky().map(|c| c.solve(&jt)).unwrap_or(DVector::zeros(nq));
+        let dqd = m
+            .cholesky()
+            .map(|c| c.solve(&jt))
+            .unwrap_or(DVector::zeros(nq));
         let mut out = x.to_vec();
         for i in 0..nq {
             out[nq + i] += dqd[i];
@@ -250,11 +268,16 @@ pub fn simulate(
         r.outcome = Outcome::Fell { step, time, reason };
     };
     if orbit.trajectory.phases[0].states[0].len() != 2 * plant.nq() {
-        fall(&mut result, 0, 0.0, format!(
-            "the plant has {} joints, the law's model {}",
-            plant.nq(),
-            orbit.trajectory.phases[0].states[0].len() / 2
-        ));
+        fall(
+            &mut result,
+            0,
+            0.0,
+            format!(
+                "the plant has {} joints, the law's model {}",
+                plant.nq(),
+                orbit.trajectory.phases[0].states[0].len() / 2
+            ),
+        );
         return result;
     }
     let weight = plant.total_mass() * plant.gravity();
@@ -334,7 +357,10 @@ pub fn simulate(
                 Event::Touchdown(dt) => {
                     cost += u_sq(&u) * dt;
                     t += dt;
-                    break (tick as f64 * h + dt, plant.foot_position(&x[..nq], Foot::Swing)[0]);
+                    break (
+                        tick as f64 * h + dt,
+                        plant.foot_position(&x[..nq], Foot::Swing)[0],
+                    );
                 }
                 Event::Fall(why) => {
                     fall(&mut result, step, t, why);
@@ -346,7 +372,12 @@ pub fn simulate(
             t += h;
             tick += 1;
             if tick > 2 * clock.ticks[0] {
-                fall(&mut result, step, t, "the swing foot never reaches the ground".into());
+                fall(
+                    &mut result,
+                    step,
+                    t,
+                    "the swing foot never reaches the ground".into(),
+                );
                 break 'steps;
             }
         };
@@ -355,7 +386,10 @@ pub fn simulate(
                 &mut result,
                 step,
                 t,
-                format!("the swing foot scuffs the ground {:.3} m behind the stance foot", -step_length),
+                format!(
+                    "the swing foot scuffs the ground {:.3} m behind the stance foot",
+                    -step_length
+                ),
             );
             break;
         }
@@ -390,13 +424,23 @@ pub fn simulate(
                 }
             };
             if free.rear_velocity[1] < 0.0 || !p.in_cone(free.front, p.impulse_floor) {
-                fall(&mut result, step, t, "the impact drives the rear foot into the ground".into());
+                fall(
+                    &mut result,
+                    step,
+                    t,
+                    "the impact drives the rear foot into the ground".into(),
+                );
                 break;
             }
             x[nq..].copy_from_slice(&free.qd_plus);
         } else {
             if !p.in_cone(imp.rear, p.impulse_floor) {
-                fall(&mut result, step, t, "the rear foot's impulse leaves the friction cone".into());
+                fall(
+                    &mut result,
+                    step,
+                    t,
+                    "the rear foot's impulse leaves the friction cone".into(),
+                );
                 break;
             }
             x[nq..].copy_from_slice(&imp.qd_plus);
@@ -424,7 +468,9 @@ pub fn simulate(
                     ));
                     break 'steps;
                 }
-                let rear_leaves = rear[1] <= 0.0;
+                // A rear foot unloaded below 1 % of body weight is leaving (its last newtons
+                // may not hold friction: it lifts rather than slides).
+                let rear_leaves = rear[1] <= 0.01 * weight;
                 if !rear_leaves && !p.in_cone(rear, p.force_floor) {
                     fall(&mut result, step, t, format!(
                         "in double support the rear foot's reaction ({:.1}, {:.1}) N leaves the cone",
@@ -452,7 +498,12 @@ pub fn simulate(
                         break;
                     }
                     if tick >= limit {
-                        fall(&mut result, step, t, "the rear foot cannot leave the ground".into());
+                        fall(
+                            &mut result,
+                            step,
+                            t,
+                            "the rear foot cannot leave the ground".into(),
+                        );
                         break 'steps;
                     }
                 }
