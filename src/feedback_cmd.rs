@@ -7,9 +7,8 @@ use biped_model::feedback::grid::{self, FeedbackTable, GridSpec};
 use biped_model::feedback::grid_law::GridLaw;
 use biped_model::feedback::lqr::{LqrWeights, TvLqr};
 use biped_model::feedback::simulation::{simulate, Outcome, Push, SimOptions};
-use biped_model::feedback::{design_options, poincare, Clock, FeedbackLaw, OpenLoop, Sampled};
-use biped_model::off_orbit::{section_names, Orbit};
-use biped_model::solve::solve_gait;
+use biped_model::feedback::{design_orbit, poincare, Clock, FeedbackLaw, OpenLoop, Sampled};
+use biped_model::off_orbit::section_names;
 use biped_model::{GaitOptions, Robot};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -89,17 +88,6 @@ pub struct SimulateArgs {
 fn robot(name: &str, flag: &str) -> Result<GeneratedBiped, String> {
     let m = crate::find_model(name).ok_or_else(|| format!("{flag}: unknown model `{name}`"))?;
     GeneratedBiped::new(m).map_err(|e| format!("{flag} {name}: {e}"))
-}
-
-/// The design orbit: the gait solved with the margins of [`design_options`].
-fn design_orbit(r: &GeneratedBiped, plant: &GaitOptions) -> Result<(GaitOptions, Orbit), String> {
-    let mut design = design_options(r, plant);
-    design.solver.print_level = 0;
-    let sol = solve_gait(r, &design)?;
-    if !sol.verified() {
-        return Err(format!("the design gait is not verified: {}", sol.status()));
-    }
-    Ok((design.clone(), Orbit::new(r, &design, &sol)?))
 }
 
 pub fn run(cmd: FeedbackCommand) -> Result<u8, String> {
@@ -183,10 +171,10 @@ fn build(a: BuildArgs) -> Result<u8, String> {
             p.step.iterations,
             p.step.seconds
         );
-        if a.quiet {
-        } else if bar.is_hidden() {
+        // A hidden bar (no terminal) prints nothing of its own.
+        if !a.quiet && bar.is_hidden() {
             println!("{line}");
-        } else {
+        } else if !a.quiet {
             bar.println(line);
         }
         bar.inc(1);
@@ -313,13 +301,7 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
         let deviations: Vec<f64> = res
             .steps
             .iter()
-            .map(|s| {
-                s.z_end
-                    .iter()
-                    .zip(&orbit.section)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max)
-            })
+            .map(|s| orbit.deviation(&s.z_end))
             .collect();
         let mean = res.steps.iter().map(|s| s.cost).sum::<f64>() / res.steps.len() as f64;
         let energy = if res.steps.is_empty() {

@@ -6,9 +6,8 @@ use biped::robot_adapter::GeneratedBiped;
 use biped_model::feedback::grid::{self, GridSpec};
 use biped_model::feedback::lqr::{LqrWeights, TvLqr};
 use biped_model::feedback::simulation::{simulate, SimOptions, SimResult};
-use biped_model::feedback::{design_options, poincare, Clock, FeedbackLaw, OpenLoop, Sampled};
+use biped_model::feedback::{design_orbit, poincare, Clock, FeedbackLaw, OpenLoop, Sampled};
 use biped_model::off_orbit::Orbit;
-use biped_model::solve::solve_gait;
 use biped_model::GaitOptions;
 use std::sync::OnceLock;
 
@@ -26,13 +25,8 @@ struct Fixture {
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let r = robot();
         let plant = GaitOptions::default();
-        let mut design = design_options(&r, &plant);
-        design.solver.print_level = 0;
-        let sol = solve_gait(&r, &design).unwrap();
-        assert!(sol.verified(), "{}", sol.status());
-        let orbit = Orbit::new(&r, &design, &sol).unwrap();
+        let (design, orbit) = design_orbit(&robot(), &plant).unwrap();
         let clock = Clock::new(&orbit, 1000.0);
         Fixture {
             plant: GaitOptions {
@@ -66,13 +60,6 @@ fn run(f: &Fixture, law: &dyn FeedbackLaw, start: Vec<f64>, steps: usize) -> Sim
         record: false,
     };
     simulate(&robot(), &f.plant, &f.orbit, &f.clock, law, &sim)
-}
-
-fn deviation(f: &Fixture, z: &[f64]) -> f64 {
-    z.iter()
-        .zip(&f.orbit.section)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -110,9 +97,12 @@ fn from_a_perturbed_start_the_open_loop_falls_and_the_lqr_walks_back_to_the_orbi
     let devs: Vec<f64> = closed
         .steps
         .iter()
-        .map(|s| deviation(f, &s.z_end))
+        .map(|s| f.orbit.deviation(&s.z_end))
         .collect();
-    assert!(devs[9] < 0.2 * deviation(f, &start), "deviations {devs:?}");
+    assert!(
+        devs[9] < 0.2 * f.orbit.deviation(&start),
+        "deviations {devs:?}"
+    );
     for s in &closed.steps[1..] {
         assert!(
             (s.cost / f.orbit.cost - 1.0).abs() < 0.01,
@@ -135,7 +125,7 @@ fn at_zero_perturbation_the_lqr_reproduces_the_orbit_and_its_cost() {
             s.cost,
             f.orbit.cost
         );
-        assert!(deviation(f, &s.z_end) < 1e-2);
+        assert!(f.orbit.deviation(&s.z_end) < 1e-2);
         assert!((s.step_length - f.design.step_length).abs() < 1e-3);
     }
 }

@@ -47,6 +47,12 @@ pub(crate) fn friction_cone(f: [f64; 2], mu: f64) -> [f64; 3] {
     [f[1], mu * f[1] - f[0], mu * f[1] + f[0]]
 }
 
+/// A force (or impulse) against the cone with a relative slack and an absolute `floor`:
+/// F_y ≥ −floor and |F_x| ≤ μ F_y (1 + slack) + floor.
+pub(crate) fn in_friction_cone(f: [f64; 2], mu: f64, slack: f64, floor: f64) -> bool {
+    f[1] >= -floor && f[0].abs() <= mu * f[1].max(0.0) * (1.0 + slack) + floor
+}
+
 /// The impact's outcome.
 #[derive(Debug, Clone)]
 pub struct Impact {

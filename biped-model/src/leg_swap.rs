@@ -9,6 +9,14 @@ pub fn apply(m: &[f64], x: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The state x = (q, q̇) relabelled: (A q, A q̇).
+pub fn relabel_state(a: &[f64], x: &[f64]) -> Vec<f64> {
+    let nq = x.len() / 2;
+    let mut out = apply(a, &x[..nq]);
+    out.extend(apply(a, &x[nq..]));
+    out
+}
+
 /// A⁻ᵀ by Gauss–Jordan elimination with partial pivoting (A is a small signed permutation-like
 /// matrix; any invertible A works).
 pub fn inverse_transpose(a: &[f64], n: usize) -> Vec<f64> {

@@ -15,7 +15,7 @@
 
 use crate::double_support::DoubleSupport;
 use crate::gait::{solve_stage_for, warm_start, Ends, Stage};
-use crate::leg_swap::apply;
+use crate::leg_swap::relabel_state;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::reduced_dynamics::ReducedDoubleSupport;
 use crate::robot::{Foot, Robot};
@@ -151,26 +151,18 @@ impl<'r> Section<'r> {
 
     /// The single-support state that starts the next half step from z (legs relabelled).
     pub fn step_start(&self, z: &[f64]) -> Result<Vec<f64>, String> {
-        let x = self.state(z)?;
-        let nq = self.robot.nq();
-        let swap = self.robot.leg_swap();
-        Ok(apply(&swap, &x[..nq])
-            .into_iter()
-            .chain(apply(&swap, &x[nq..]))
-            .collect())
+        Ok(relabel_state(&self.robot.leg_swap(), &self.state(z)?))
     }
 }
 
 /// The periodic orbit a feedback law is built about.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Orbit {
     pub trajectory: Trajectory,
     pub cost: f64,
     pub actuated: Vec<usize>,
     /// z* (the section's coordinates of the end of double support).
     pub section: Vec<f64>,
-    /// u(T) at the end of double support.
-    pub end_control: Vec<f64>,
 }
 
 impl Orbit {
@@ -188,8 +180,17 @@ impl Orbit {
             cost: sol.cost,
             actuated: sol.actuated.clone(),
             section: Section::new(robot, o).coordinates(ds.states.last().unwrap()),
-            end_control: ds.controls.last().unwrap().clone(),
         })
+    }
+
+    /// z − z*.
+    pub fn offset(&self, z: &[f64]) -> Vec<f64> {
+        z.iter().zip(&self.section).map(|(a, b)| a - b).collect()
+    }
+
+    /// max |z − z*|.
+    pub fn deviation(&self, z: &[f64]) -> f64 {
+        self.offset(z).iter().fold(0.0, |m, v| m.max(v.abs()))
     }
 
     /// Segment boundaries of each phase in normalised time.
@@ -242,7 +243,7 @@ pub fn solve_off_orbit(
         end: orbit.section[..6].to_vec(),
     };
     let mut quiet = o.clone();
-    quiet.solver.print_level = std::env::var("PL").map(|v| v.parse().unwrap()).unwrap_or(0);
+    quiet.solver.print_level = 0;
     let mut iterations = 0;
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
         let stage = Stage {

@@ -15,7 +15,7 @@
 //! A failed check names itself, its value and limit, and where it fails, so that the mesh can be
 //! refined there (`solve.rs`).
 
-use crate::collision::{Impact, Touchdown};
+use crate::collision::{in_friction_cone, Impact, Touchdown};
 use crate::double_support::{com_velocity, ground_force, DoubleSupport};
 use crate::gait::Ends;
 use crate::leg_swap::{apply, inverse_transpose};
@@ -110,10 +110,9 @@ impl Checks<'_> {
             at,
         });
     }
-    /// A force (or impulse) against the cone, with an absolute `floor`: F_y ≥ −floor and
-    /// |F_x| ≤ μ F_y (1 + cone) + floor. Returns whether it holds.
+    /// [`in_friction_cone`] with the tolerances' slack.
     fn in_cone(&self, f: [f64; 2], mu: f64, floor: f64) -> bool {
-        f[1] >= -floor && f[0].abs() <= mu * f[1].max(0.0) * (1.0 + self.tol.cone) + floor
+        in_friction_cone(f, mu, self.tol.cone, floor)
     }
 }
 

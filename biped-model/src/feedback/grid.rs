@@ -193,7 +193,7 @@ pub fn merge(shards: Vec<(String, FeedbackTable)>) -> Result<FeedbackTable, Stri
         let same = t.model == out.model
             && t.design == out.design
             && t.grid == out.grid
-            && serde_json::to_value(&t.orbit).ok() == serde_json::to_value(&out.orbit).ok();
+            && t.orbit == out.orbit;
         if !same {
             return Err(format!(
                 "{name}: not a shard of the same problem as {first_name} (model, design options, grid or orbit differ)"

@@ -9,6 +9,7 @@
 use super::grid::FeedbackTable;
 use super::lqr::TvLqr;
 use super::{Clock, FeedbackLaw, LawContext, Sampled};
+use crate::off_orbit::Orbit;
 
 struct Axis {
     dim: usize,
@@ -18,8 +19,8 @@ struct Axis {
 
 pub struct GridLaw<'a> {
     name: String,
-    orbit: Sampled,
-    section: Vec<f64>,
+    orbit: &'a Orbit,
+    nominal: Sampled,
     centre: Sampled,
     axes: Vec<Axis>,
     tracking: Option<&'a TvLqr>,
@@ -27,7 +28,7 @@ pub struct GridLaw<'a> {
 
 impl<'a> GridLaw<'a> {
     pub fn new(
-        table: &FeedbackTable,
+        table: &'a FeedbackTable,
         clock: &Clock,
         tracking: Option<&'a TvLqr>,
     ) -> Result<Self, String> {
@@ -59,8 +60,8 @@ impl<'a> GridLaw<'a> {
             } else {
                 "grid".into()
             },
-            orbit: Sampled::new(&table.orbit.trajectory.phases, clock),
-            section: table.orbit.section.clone(),
+            orbit: &table.orbit,
+            nominal: Sampled::new(&table.orbit.trajectory.phases, clock),
             centre,
             axes,
             tracking,
@@ -71,15 +72,10 @@ impl<'a> GridLaw<'a> {
     fn correction(&self, delta: &[f64], pick: &dyn Fn(&Sampled) -> Vec<f64>) -> Vec<f64> {
         let base = pick(&self.centre);
         let mut out = vec![0.0; base.len()];
-        for axis in &self.axes {
-            let d = delta[axis.dim];
-            let pts = &axis.points;
-            let j = pts
-                .partition_point(|p| p.0 <= d)
-                .clamp(1, pts.len().max(2) - 1);
-            if pts.len() < 2 {
-                continue;
-            }
+        // An axis whose every offset failed holds only the centre: no correction.
+        for axis in self.axes.iter().filter(|a| a.points.len() >= 2) {
+            let (d, pts) = (delta[axis.dim], &axis.points);
+            let j = pts.partition_point(|p| p.0 <= d).clamp(1, pts.len() - 1);
             let (a, b) = (&pts[j - 1], &pts[j]);
             let w = ((d - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
             let (va, vb) = (pick(&a.1), pick(&b.1));
@@ -96,16 +92,11 @@ impl FeedbackLaw for GridLaw<'_> {
         &self.name
     }
     fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64> {
-        let delta: Vec<f64> = ctx
-            .z_step
-            .iter()
-            .zip(&self.section)
-            .map(|(a, b)| a - b)
-            .collect();
+        let delta = self.orbit.offset(ctx.z_step);
         let (ph, k) = (ctx.phase, ctx.tick);
         let du = self.correction(&delta, &|s| s.control(ph, k).to_vec());
         let mut u: Vec<f64> = self
-            .orbit
+            .nominal
             .control(ph, k)
             .iter()
             .zip(&du)
@@ -113,14 +104,7 @@ impl FeedbackLaw for GridLaw<'_> {
             .collect();
         if let Some(lqr) = self.tracking {
             let dx = self.correction(&delta, &|s| s.state(ph, k).to_vec());
-            let gains = &lqr.gains[ph];
-            let gain = &gains[k.min(gains.len() - 1)];
-            let xs = self.orbit.state(ph, k);
-            for (r, ur) in u.iter_mut().enumerate() {
-                for c in 0..x.len() {
-                    *ur -= gain[(r, c)] * (x[c] - xs[c] - dx[c]);
-                }
-            }
+            lqr.feedback(ctx, x, Some(&dx), &mut u);
         }
         u
     }

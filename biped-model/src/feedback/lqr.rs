@@ -264,6 +264,20 @@ impl TvLqr {
         &self.relabel * m
     }
 
+    /// u −= K_k (x − x_ref) at a tick (the last gain past the phase's end), x_ref the orbit's
+    /// state shifted by `shift` when given.
+    pub fn feedback(&self, ctx: &LawContext, x: &[f64], shift: Option<&[f64]>, u: &mut [f64]) {
+        let gains = &self.gains[ctx.phase];
+        let k = &gains[ctx.tick.min(gains.len() - 1)];
+        let xs = self.nominal.state(ctx.phase, ctx.tick);
+        for c in 0..x.len() {
+            let e = x[c] - xs[c] - shift.map_or(0.0, |s| s[c]);
+            for (r, ur) in u.iter_mut().enumerate() {
+                *ur -= k[(r, c)] * e;
+            }
+        }
+    }
+
     /// Eigenvalues of [`TvLqr::monodromy`], largest modulus first.
     pub fn multipliers(&self, closed: bool) -> Vec<Complex<f64>> {
         sorted_eigenvalues(self.monodromy(closed))
@@ -282,15 +296,8 @@ impl FeedbackLaw for TvLqr {
         "time-varying LQR"
     }
     fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64> {
-        let gains = &self.gains[ctx.phase];
-        let k = &gains[ctx.tick.min(gains.len() - 1)];
-        let xs = self.nominal.state(ctx.phase, ctx.tick);
         let mut u = self.nominal.control(ctx.phase, ctx.tick).to_vec();
-        for (r, ur) in u.iter_mut().enumerate() {
-            for c in 0..x.len() {
-                *ur -= k[(r, c)] * (x[c] - xs[c]);
-            }
-        }
+        self.feedback(ctx, x, None, &mut u);
         u
     }
 }

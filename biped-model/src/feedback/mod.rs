@@ -61,6 +61,21 @@ pub trait FeedbackLaw: Sync {
     fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64>;
 }
 
+/// The design gait ([`design_options`] of the plant's options) solved, verified, as an orbit.
+pub fn design_orbit(
+    robot: &dyn Robot,
+    plant: &GaitOptions,
+) -> Result<(GaitOptions, Orbit), String> {
+    let mut design = design_options(robot, plant);
+    design.solver.print_level = 0;
+    let sol = crate::solve::solve_gait(robot, &design)?;
+    if !sol.verified() {
+        return Err(format!("the design gait is not verified: {}", sol.status()));
+    }
+    let orbit = Orbit::new(robot, &design, &sol)?;
+    Ok((design, orbit))
+}
+
 /// The controller's clock: ticks per phase and their length, from the orbit's durations.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Clock {

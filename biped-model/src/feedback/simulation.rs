@@ -14,9 +14,9 @@
 //! stance foot, no touch-down comes, or the rear foot cannot leave.
 
 use super::{Clock, FeedbackLaw, LawContext};
-use crate::collision::Touchdown;
+use crate::collision::{in_friction_cone, Touchdown};
 use crate::double_support::{ground_force, DoubleSupport};
-use crate::leg_swap::apply;
+use crate::leg_swap::relabel_state;
 use crate::liftoff::Liftoff;
 use crate::off_orbit::{Orbit, Section};
 use crate::options::GaitOptions;
@@ -98,14 +98,6 @@ impl SimResult {
     }
 }
 
-/// Where the phase stands after a tick.
-enum Event {
-    None,
-    /// After this much of the tick.
-    Touchdown(f64),
-    Fall(String),
-}
-
 struct Plant<'a> {
     robot: &'a dyn Robot,
     ss: SingleSupport<'a>,
@@ -115,6 +107,8 @@ struct Plant<'a> {
     release: Touchdown<'a>,
     liftoff: Liftoff<'a>,
     mu: f64,
+    /// Relative slack of the cones (the verification's).
+    cone: f64,
     force_floor: f64,
     impulse_floor: f64,
     tol: f64,
@@ -138,7 +132,7 @@ impl Plant<'_> {
     }
 
     fn in_cone(&self, f: [f64; 2], floor: f64) -> bool {
-        f[1] >= -floor && f[0].abs() <= self.mu * f[1].max(0.0) * 1.01 + floor
+        in_friction_cone(f, self.mu, self.cone, floor)
     }
 
     /// The body (every skeleton point but the feet) above the ground.
@@ -156,27 +150,21 @@ impl Plant<'_> {
         None
     }
 
-    /// Single support over one tick: the touch-down if it happens within it (located by
-    /// bisection), or a fall.
+    /// Single support over one tick: the state after it, and the time into it of the
+    /// touch-down if it happens within it (located by bisection). Err: the robot falls.
     fn single_support_tick(
         &self,
         x: &[f64],
         u: &[f64],
         h: f64,
         armed: bool,
-    ) -> Result<(Vec<f64>, Event), String> {
-        match self.ss.stance_reaction(x, u) {
-            Ok(f) if self.in_cone(f, self.force_floor) => {}
-            Ok(f) => {
-                return Ok((
-                    x.to_vec(),
-                    Event::Fall(format!(
-                        "the stance foot's reaction ({:.1}, {:.1}) N leaves the friction cone",
-                        f[0], f[1]
-                    )),
-                ))
-            }
-            Err(e) => return Err(e.to_string()),
+    ) -> Result<(Vec<f64>, Option<f64>), String> {
+        let f = self.ss.stance_reaction(x, u).map_err(|e| e.to_string())?;
+        if !self.in_cone(f, self.force_floor) {
+            return Err(format!(
+                "the stance foot's reaction ({:.1}, {:.1}) N leaves the friction cone",
+                f[0], f[1]
+            ));
         }
         let next = self.flow(0, x, u, h)?;
         if armed && self.swing_height(&next) <= 0.0 {
@@ -189,12 +177,12 @@ impl Plant<'_> {
                     hi = mid;
                 }
             }
-            return Ok((self.flow(0, x, u, hi)?, Event::Touchdown(hi)));
+            return Ok((self.flow(0, x, u, hi)?, Some(hi)));
         }
-        if let Some(why) = self.body_down(&next) {
-            return Ok((next, Event::Fall(why)));
+        match self.body_down(&next) {
+            Some(why) => Err(why),
+            None => Ok((next, None)),
         }
-        Ok((next, Event::None))
     }
 
     /// Both feet's reactions in double support: (front, rear).
@@ -203,16 +191,6 @@ impl Plant<'_> {
         let (qdd, front) = self.ds.front_contact(x, u).map_err(|e| e.to_string())?;
         let total = ground_force(self.robot, &x[..nq], &x[nq..], &qdd);
         Ok((front, [total[0] - front[0], total[1] - front[1]]))
-    }
-
-    /// (A q, A q̇).
-    fn relabelled(&self, x: &[f64]) -> Vec<f64> {
-        let nq = self.nq();
-        let a = self.robot.leg_swap();
-        apply(&a, &x[..nq])
-            .into_iter()
-            .chain(apply(&a, &x[nq..]))
-            .collect()
     }
 
     /// The push's velocity change: Δq̇ = M⁻¹ J_comᵀ (P, 0).
@@ -249,6 +227,187 @@ impl Plant<'_> {
     }
 }
 
+/// The walk in progress: the state (stance foot at the origin), the section coordinates of
+/// the last lift-off, the time, and where the stance foot stands.
+struct Walk<'a> {
+    p: Plant<'a>,
+    law: &'a dyn FeedbackLaw,
+    clock: &'a Clock,
+    sim: &'a SimOptions,
+    kinematic: f64,
+    x: Vec<f64>,
+    z: Vec<f64>,
+    t: f64,
+    origin: f64,
+    samples: Vec<Sample>,
+}
+
+impl Walk<'_> {
+    fn control(&self, phase: usize, tick: usize) -> Vec<f64> {
+        let ctx = LawContext {
+            phase,
+            tick,
+            z_step: &self.z,
+        };
+        self.law.control(&ctx, &self.x)
+    }
+
+    fn record(&mut self, step: usize, phase: usize, u: &[f64]) {
+        if self.sim.record {
+            self.samples.push(Sample {
+                t: self.t,
+                step,
+                phase,
+                x: self.x.clone(),
+                u: u.to_vec(),
+                origin: self.origin,
+            });
+        }
+    }
+
+    /// Single support until touch-down: its duration, the step length and ∫‖u‖² dt.
+    fn single_support(&mut self, step: usize) -> Result<(f64, f64, f64), String> {
+        let (clock, nq) = (self.clock, self.p.nq());
+        let push = self.sim.push.filter(|push| push.step == step);
+        let push_tick = push.map(|push| (push.phase * clock.ticks[0] as f64).round() as usize);
+        let (h, mut cost, mut armed) = (clock.dt[0], 0.0, false);
+        for tick in 0..=2 * clock.ticks[0] {
+            if Some(tick) == push_tick {
+                self.x = self.p.push(&self.x, push.unwrap().impulse);
+            }
+            let u = self.control(0, tick);
+            self.record(step, 0, &u);
+            let (next, touchdown) = self.p.single_support_tick(&self.x, &u, h, armed)?;
+            self.x = next;
+            armed = armed || self.p.swing_height(&self.x) > 1e-3;
+            let dt = touchdown.unwrap_or(h);
+            cost += u_sq(&u) * dt;
+            self.t += dt;
+            if touchdown.is_some() {
+                let length = self.p.robot.foot_position(&self.x[..nq], Foot::Swing)[0];
+                return Ok((tick as f64 * h + dt, length, cost));
+            }
+        }
+        Err("the swing foot never reaches the ground".into())
+    }
+
+    /// The touch-down's impact (paper eq. 6) on the state; whether double support follows
+    /// (the rear foot held) or the rear foot left with the impact.
+    fn impact(&mut self) -> Result<bool, String> {
+        let (p, nq) = (&self.p, self.p.nq());
+        let (q, qd) = (&self.x[..nq], &self.x[nq..]);
+        let imp = p.touchdown.apply(q, qd).map_err(|e| e.to_string())?;
+        if !p.in_cone(imp.front, p.impulse_floor) {
+            return Err(format!(
+                "the landing foot's impulse ({:.3}, {:.3}) N s leaves the friction cone",
+                imp.front[0], imp.front[1]
+            ));
+        }
+        if imp.rear[1] < -p.impulse_floor {
+            // The ground cannot pull the rear foot down: it leaves with the impact.
+            let free = p.release.apply(q, qd).map_err(|e| e.to_string())?;
+            if free.rear_velocity[1] < 0.0 || !p.in_cone(free.front, p.impulse_floor) {
+                return Err("the impact drives the rear foot into the ground".into());
+            }
+            self.x[nq..].copy_from_slice(&free.qd_plus);
+            return Ok(false);
+        }
+        if !p.in_cone(imp.rear, p.impulse_floor) {
+            return Err("the rear foot's impulse leaves the friction cone".into());
+        }
+        self.x[nq..].copy_from_slice(&imp.qd_plus);
+        Ok(true)
+    }
+
+    /// Double support until the rear foot can leave: its duration and ∫‖u‖² dt.
+    fn double_support(&mut self, step: usize) -> Result<(f64, f64), String> {
+        let (clock, nq) = (self.clock, self.p.nq());
+        let weight = self.p.robot.total_mass() * self.p.robot.gravity();
+        let (h, mut cost, mut duration) = (clock.dt[1], 0.0, 0.0);
+        let limit = clock.ticks[1] + clock.ticks[1] / 2 + 1;
+        for tick in 0.. {
+            let u = self.control(1, tick);
+            let p = &self.p;
+            let (front, rear) = p.reactions(&self.x, &u)?;
+            if !p.in_cone(front, p.force_floor) {
+                return Err(format!(
+                    "in double support the front foot's reaction ({:.1}, {:.1}) N leaves the cone",
+                    front[0], front[1]
+                ));
+            }
+            // A rear foot unloaded below 1 % of body weight is leaving (its last newtons may
+            // not hold friction: it lifts rather than slides).
+            let rear_leaves = rear[1] <= 0.01 * weight;
+            if !rear_leaves && !p.in_cone(rear, p.force_floor) {
+                return Err(format!(
+                    "in double support the rear foot's reaction ({:.1}, {:.1}) N leaves the cone",
+                    rear[0], rear[1]
+                ));
+            }
+            if tick >= clock.ticks[1] || rear_leaves {
+                let zn = p.section.coordinates(&self.x);
+                let xn = relabel_state(&p.robot.leg_swap(), &self.x);
+                let ctx = LawContext {
+                    phase: 0,
+                    tick: 0,
+                    z_step: &zn,
+                };
+                let un = self.law.control(&ctx, &xn);
+                let up = p
+                    .liftoff
+                    .foot_acceleration(&xn[..nq], &xn[nq..], &un)
+                    .is_ok_and(|(a, _)| a[1] >= -self.kinematic);
+                if up || rear_leaves {
+                    break;
+                }
+                if tick >= limit {
+                    return Err("the rear foot cannot leave the ground".into());
+                }
+            }
+            self.record(step, 1, &u);
+            self.x = self.p.flow(1, &self.x, &u, h)?;
+            if let Some(why) = self.p.body_down(&self.x) {
+                return Err(why);
+            }
+            cost += u_sq(&u) * h;
+            self.t += h;
+            duration += h;
+        }
+        Ok((duration, cost))
+    }
+
+    /// One step, from lift-off to lift-off; the legs relabelled at its end.
+    fn step(&mut self, step: usize) -> Result<StepRecord, String> {
+        let (single_support, step_length, mut cost) = self.single_support(step)?;
+        if step_length <= 0.0 {
+            return Err(format!(
+                "the swing foot scuffs the ground {:.3} m behind the stance foot",
+                -step_length
+            ));
+        }
+        let mut double_support = 0.0;
+        if self.impact()? {
+            let (d, c) = self.double_support(step)?;
+            double_support = d;
+            cost += c;
+        }
+        self.z = self.p.section.coordinates(&self.x);
+        self.x = relabel_state(&self.p.robot.leg_swap(), &self.x);
+        self.origin += step_length;
+        Ok(StepRecord {
+            single_support,
+            double_support,
+            cost,
+            step_length,
+            z_end: self.z.clone(),
+        })
+    }
+}
+
+fn u_sq(u: &[f64]) -> f64 {
+    u.iter().map(|v| v * v).sum()
+}
+
 /// Simulates `sim.steps` steps of `plant` under `law` (the gait options give friction and the
 /// contact tolerances).
 pub fn simulate(
@@ -259,292 +418,83 @@ pub fn simulate(
     law: &dyn FeedbackLaw,
     sim: &SimOptions,
 ) -> SimResult {
-    let mut result = SimResult {
+    let fell = |time: f64, reason: String| SimResult {
         steps: vec![],
-        outcome: Outcome::Walked,
+        outcome: Outcome::Fell {
+            step: 0,
+            time,
+            reason,
+        },
         samples: vec![],
     };
-    let fall = |r: &mut SimResult, step: usize, time: f64, reason: String| {
-        r.outcome = Outcome::Fell { step, time, reason };
-    };
-    if orbit.trajectory.phases[0].states[0].len() != 2 * plant.nq() {
-        fall(
-            &mut result,
-            0,
+    let nx = orbit.trajectory.phases[0].states[0].len();
+    if nx != 2 * plant.nq() {
+        return fell(
             0.0,
             format!(
                 "the plant has {} joints, the law's model {}",
                 plant.nq(),
-                orbit.trajectory.phases[0].states[0].len() / 2
+                nx / 2
             ),
         );
-        return result;
     }
+    let all_joints: Vec<usize> = (0..plant.nq()).collect();
     let weight = plant.total_mass() * plant.gravity();
-    let mut touchdown = Touchdown::for_gait(plant, o, (0..plant.nq()).collect());
-    touchdown.relaxed = false;
-    let release = Touchdown {
-        rear_held: false,
-        ..Touchdown::for_gait(plant, o, (0..plant.nq()).collect())
-    };
     let p = Plant {
         robot: plant,
         ss: SingleSupport::new(plant, orbit.actuated.clone(), o.friction),
         ds: DoubleSupport::new(plant, orbit.actuated.clone(), o.friction),
         section: Section::new(plant, o),
-        touchdown,
-        release,
+        touchdown: Touchdown::for_gait(plant, o, all_joints.clone()),
+        release: Touchdown {
+            rear_held: false,
+            ..Touchdown::for_gait(plant, o, all_joints)
+        },
         liftoff: Liftoff {
             robot: plant,
             actuated: orbit.actuated.clone(),
             phase: 0,
         },
         mu: o.friction,
+        cone: o.tolerances.cone,
         force_floor: o.tolerances.force * weight,
         impulse_floor: o.tolerances.force * plant.total_mass(),
         tol: sim.tolerance,
     };
-    let nq = plant.nq();
-    let mut z = sim.start.clone();
-    let mut x = match p.section.step_start(&z) {
+    let x = match p.section.step_start(&sim.start) {
         Ok(x) => x,
-        Err(e) => {
-            fall(&mut result, 0, 0.0, format!("no consistent start: {e}"));
-            return result;
-        }
+        Err(e) => return fell(0.0, format!("no consistent start: {e}")),
     };
-    let (mut t, mut origin) = (0.0, 0.0);
-    let u_sq = |u: &[f64]| u.iter().map(|v| v * v).sum::<f64>();
-    'steps: for step in 0..sim.steps {
-        let mut cost = 0.0;
-        // Single support.
-        let (mut armed, mut tick) = (false, 0usize);
-        let push_tick = sim
-            .push
-            .filter(|push| push.step == step)
-            .map(|push| (push.phase * clock.ticks[0] as f64).round() as usize);
-        let (t_single, step_length) = loop {
-            if Some(tick) == push_tick {
-                x = p.push(&x, sim.push.unwrap().impulse);
-            }
-            let ctx = LawContext {
-                phase: 0,
-                tick,
-                z_step: &z,
-            };
-            let u = law.control(&ctx, &x);
-            let h = clock.dt[0];
-            if sim.record {
-                result.samples.push(Sample {
-                    t,
+    let mut walk = Walk {
+        p,
+        law,
+        clock,
+        sim,
+        kinematic: o.tolerances.kinematic,
+        x,
+        z: sim.start.clone(),
+        t: 0.0,
+        origin: 0.0,
+        samples: vec![],
+    };
+    let mut steps = vec![];
+    let mut outcome = Outcome::Walked;
+    for step in 0..sim.steps {
+        match walk.step(step) {
+            Ok(record) => steps.push(record),
+            Err(reason) => {
+                outcome = Outcome::Fell {
                     step,
-                    phase: 0,
-                    x: x.clone(),
-                    u: u.clone(),
-                    origin,
-                });
-            }
-            let (next, event) = match p.single_support_tick(&x, &u, h, armed) {
-                Ok(r) => r,
-                Err(e) => {
-                    fall(&mut result, step, t, e);
-                    break 'steps;
-                }
-            };
-            x = next;
-            armed = armed || p.swing_height(&x) > 1e-3;
-            match event {
-                Event::Touchdown(dt) => {
-                    cost += u_sq(&u) * dt;
-                    t += dt;
-                    break (
-                        tick as f64 * h + dt,
-                        plant.foot_position(&x[..nq], Foot::Swing)[0],
-                    );
-                }
-                Event::Fall(why) => {
-                    fall(&mut result, step, t, why);
-                    break 'steps;
-                }
-                Event::None => {}
-            }
-            cost += u_sq(&u) * h;
-            t += h;
-            tick += 1;
-            if tick > 2 * clock.ticks[0] {
-                fall(
-                    &mut result,
-                    step,
-                    t,
-                    "the swing foot never reaches the ground".into(),
-                );
-                break 'steps;
-            }
-        };
-        if step_length <= 0.0 {
-            fall(
-                &mut result,
-                step,
-                t,
-                format!(
-                    "the swing foot scuffs the ground {:.3} m behind the stance foot",
-                    -step_length
-                ),
-            );
-            break;
-        }
-        // The impact.
-        let imp = match p.touchdown.apply(&x[..nq], &x[nq..]) {
-            Ok(i) => i,
-            Err(e) => {
-                fall(&mut result, step, t, e.to_string());
+                    time: walk.t,
+                    reason,
+                };
                 break;
             }
-        };
-        if !p.in_cone(imp.front, p.impulse_floor) {
-            fall(
-                &mut result,
-                step,
-                t,
-                format!(
-                    "the landing foot's impulse ({:.3}, {:.3}) N s leaves the friction cone",
-                    imp.front[0], imp.front[1]
-                ),
-            );
-            break;
         }
-        let mut t_double = 0.0;
-        if imp.rear[1] < -p.impulse_floor {
-            // The ground cannot pull the rear foot down: it leaves with the impact.
-            let free = match p.release.apply(&x[..nq], &x[nq..]) {
-                Ok(i) => i,
-                Err(e) => {
-                    fall(&mut result, step, t, e.to_string());
-                    break;
-                }
-            };
-            if free.rear_velocity[1] < 0.0 || !p.in_cone(free.front, p.impulse_floor) {
-                fall(
-                    &mut result,
-                    step,
-                    t,
-                    "the impact drives the rear foot into the ground".into(),
-                );
-                break;
-            }
-            x[nq..].copy_from_slice(&free.qd_plus);
-        } else {
-            if !p.in_cone(imp.rear, p.impulse_floor) {
-                fall(
-                    &mut result,
-                    step,
-                    t,
-                    "the rear foot's impulse leaves the friction cone".into(),
-                );
-                break;
-            }
-            x[nq..].copy_from_slice(&imp.qd_plus);
-            // Double support until the rear foot can leave.
-            let mut tick = 0usize;
-            let limit = clock.ticks[1] + clock.ticks[1] / 2 + 1;
-            loop {
-                let ctx = LawContext {
-                    phase: 1,
-                    tick,
-                    z_step: &z,
-                };
-                let u = law.control(&ctx, &x);
-                let (front, rear) = match p.reactions(&x, &u) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        fall(&mut result, step, t, e);
-                        break 'steps;
-                    }
-                };
-                if front[1] < -p.force_floor || !p.in_cone(front, p.force_floor) {
-                    fall(&mut result, step, t, format!(
-                        "in double support the front foot's reaction ({:.1}, {:.1}) N leaves the cone",
-                        front[0], front[1]
-                    ));
-                    break 'steps;
-                }
-                // A rear foot unloaded below 1 % of body weight is leaving (its last newtons
-                // may not hold friction: it lifts rather than slides).
-                let rear_leaves = rear[1] <= 0.01 * weight;
-                if !rear_leaves && !p.in_cone(rear, p.force_floor) {
-                    fall(&mut result, step, t, format!(
-                        "in double support the rear foot's reaction ({:.1}, {:.1}) N leaves the cone",
-                        rear[0], rear[1]
-                    ));
-                    break 'steps;
-                }
-                if tick >= clock.ticks[1] || rear_leaves {
-                    let zn = p.section.coordinates(&x);
-                    let xn = p.relabelled(&x);
-                    let un = law.control(
-                        &LawContext {
-                            phase: 0,
-                            tick: 0,
-                            z_step: &zn,
-                        },
-                        &xn,
-                    );
-                    let up = p
-                        .liftoff
-                        .foot_acceleration(&xn[..nq], &xn[nq..], &un)
-                        .map(|(a, _)| a[1] >= -o.tolerances.kinematic)
-                        .unwrap_or(false);
-                    if up || rear_leaves {
-                        break;
-                    }
-                    if tick >= limit {
-                        fall(
-                            &mut result,
-                            step,
-                            t,
-                            "the rear foot cannot leave the ground".into(),
-                        );
-                        break 'steps;
-                    }
-                }
-                if sim.record {
-                    result.samples.push(Sample {
-                        t,
-                        step,
-                        phase: 1,
-                        x: x.clone(),
-                        u: u.clone(),
-                        origin,
-                    });
-                }
-                let h = clock.dt[1];
-                x = match p.flow(1, &x, &u, h) {
-                    Ok(x) => x,
-                    Err(e) => {
-                        fall(&mut result, step, t, e);
-                        break 'steps;
-                    }
-                };
-                if let Some(why) = p.body_down(&x) {
-                    fall(&mut result, step, t, why);
-                    break 'steps;
-                }
-                cost += u_sq(&u) * h;
-                t += h;
-                t_double += h;
-                tick += 1;
-            }
-        }
-        z = p.section.coordinates(&x);
-        x = p.relabelled(&x);
-        origin += step_length;
-        result.steps.push(StepRecord {
-            single_support: t_single,
-            double_support: t_double,
-            cost,
-            step_length,
-            z_end: z.clone(),
-        });
     }
-    result
+    SimResult {
+        steps,
+        outcome,
+        samples: walk.samples,
+    }
 }
