@@ -3,6 +3,7 @@
 
 use crate::cli_values;
 use crate::robot_adapter::GeneratedBiped;
+use biped_model::feedback::contact_projection::ContactProjection;
 use biped_model::feedback::grid::{self, FeedbackTable, GridSpec};
 use biped_model::feedback::grid_law::GridLaw;
 use biped_model::feedback::lqr::{LqrWeights, TvLqr};
@@ -263,7 +264,8 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
         ],
         None => vec![],
     };
-    let mut laws: Vec<&dyn FeedbackLaw> = vec![&open, &lqr];
+    let lqr_cones = ContactProjection::for_design(&lqr, &r, &design, &orbit, &clock);
+    let mut laws: Vec<&dyn FeedbackLaw> = vec![&open, &lqr, &lqr_cones];
     laws.extend(grid_laws.iter().map(|l| l as &dyn FeedbackLaw));
     let mut start = orbit.section.clone();
     for &(k, v) in &a.perturb {
@@ -313,7 +315,7 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
             )
         };
         println!(
-            "{:<18} {:>4} of {} steps  {}  energy/step {energy}  |λ|max {}",
+            "{:<26} {:>4} of {} steps  {}  energy/step {energy}  |λ|max {}",
             law.name(),
             res.steps.len(),
             a.steps,

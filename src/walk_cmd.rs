@@ -661,7 +661,7 @@ const TORSO: RGBColor = RGBColor(40, 40, 40);
 /// The stick figure at configuration q, shifted by `dx`: leg A, leg B, the torso, always in this
 /// order and colour (the legs exchange the stance and swing roles every half step, so in the
 /// second of two half steps leg A is the swing leg).
-fn frame(robot: &GeneratedBiped, q: &[f64], dx: f64, swapped: bool) -> Frame {
+pub(crate) fn frame(robot: &GeneratedBiped, q: &[f64], dx: f64, swapped: bool) -> Frame {
     let sk = robot.skeleton(q);
     let shift = |p: &[f64; 2]| (p[0] + dx, p[1]);
     let chain: Vec<(f64, f64)> = sk[0].iter().map(shift).collect();

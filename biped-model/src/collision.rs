@@ -37,6 +37,8 @@ pub struct Touchdown<'r> {
     pub max_foot_speed: f64,
     /// Least downward speed of the landing foot just before impact [m/s] (0: it may graze).
     pub min_descent: f64,
+    /// Least normal impulse of the held rear foot [N s].
+    pub min_rear_impulse: f64,
     /// The approach and rear-foot rows left free (a continuation's relaxed first stage).
     pub relaxed: bool,
 }
@@ -81,6 +83,7 @@ impl<'r> Touchdown<'r> {
             relabel: instant.then(|| robot.leg_swap()),
             max_foot_speed: o.max_touchdown_speed,
             min_descent: o.min_touchdown_descent,
+            min_rear_impulse: o.min_rear_impulse,
             relaxed: o.relaxed_contacts,
         }
     }
@@ -150,8 +153,12 @@ impl Boundary for Touchdown<'_> {
         if self.limits_speed() {
             (lower[k + 4], upper[k + 4]) = (f64::NEG_INFINITY, self.max_foot_speed.powi(2));
         }
+        let rear = k + 4 + usize::from(self.limits_speed());
+        if self.rear_held {
+            // Λ_y ≥ Λ_min, the cone's first row.
+            lower[rear] = self.min_rear_impulse;
+        }
         if self.relaxed {
-            let rear = k + 4 + usize::from(self.limits_speed());
             upper[k + 3] = f64::INFINITY;
             lower[rear..]
                 .iter_mut()

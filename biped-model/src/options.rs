@@ -94,6 +94,10 @@ pub struct GaitOptions {
     /// without it unloads that foot to nothing for an instant before lift-off: no margin for a
     /// perturbed robot.
     pub min_front_force: f64,
+    /// Least normal impulse on the rear foot at touch-down [N s], when it stays on the ground.
+    /// The optimum loads it barely (its impulse sits on the cone with Λ_y ≈ 0.5 N s): a
+    /// perturbation of millimetres then asks it for more friction than the ground has.
+    pub min_rear_impulse: f64,
     /// The starting grid: collocation segments of single and double support.
     pub single_support_segments: usize,
     pub double_support_segments: usize,
@@ -152,6 +156,7 @@ impl Default for GaitOptions {
             max_touchdown_speed: f64::INFINITY,
             min_touchdown_descent: 0.0,
             min_front_force: 0.0,
+            min_rear_impulse: 0.0,
             single_support_segments: 20,
             double_support_segments: 5,
             refinements: 4,
@@ -228,6 +233,12 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
         return Err(format!(
             "least front-foot force must lie in [0, body weight) N (got {})",
             o.min_front_force
+        ));
+    }
+    if !(o.min_rear_impulse >= 0.0 && o.min_rear_impulse.is_finite()) {
+        return Err(format!(
+            "least rear-foot impulse must be finite and ≥ 0 N s (got {})",
+            o.min_rear_impulse
         ));
     }
     if let Some(t) = o.torque_limit {

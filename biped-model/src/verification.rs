@@ -280,13 +280,16 @@ pub fn verify_for(
             com_velocity(robot, &p2.states[0][..nq], &p2.states[0][nq..]),
         );
         rear_impulse = [0, 1].map(|k| m * (after[k] - before[k]) - imp.front[k]);
-        if !v.in_cone(rear_impulse, mu, impulse_floor) {
+        if !v.in_cone(rear_impulse, mu, impulse_floor)
+            || rear_impulse[1] < o.min_rear_impulse - impulse_floor
+        {
             v.fail(
                 "rear impulse",
                 format!(
                     "at touch-down the ground would have to exert ({:.4}, {:.4}) N s on the rear \
-                     foot (momentum balance): not compressive inside the cone μ = {mu}",
-                    rear_impulse[0], rear_impulse[1]
+                     foot (momentum balance): not compressive inside the cone μ = {mu}, or \
+                     below the least normal impulse {} N s",
+                    rear_impulse[0], rear_impulse[1], o.min_rear_impulse
                 ),
                 at_impact.clone(),
             );

@@ -23,7 +23,10 @@ use crate::single_support::SingleSupport;
 use nalgebra::{Complex, DMatrix, DVector};
 use optimizer::collocation::Phase;
 
-/// Bryson's rule: each entry's acceptable size. Q = diag(1/σ²), R = diag(1/σ_u²).
+/// Bryson's rule: each entry's acceptable size. Q = diag(1/σ²), R = diag(1/σ_u²). The
+/// defaults were chosen on the perturbed starts of `examples/region_of_attraction.rs`: stiffer
+/// weights (0.01 rad, 0.1 rad/s) contract faster on paper (|λ| 4e-3) but ask for torques the
+/// feet's cones cannot carry; these (|λ| 1.6e-2) walk from 14 of 14 starts.
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct LqrWeights {
     /// Joint angle [rad].
@@ -37,8 +40,8 @@ pub struct LqrWeights {
 impl Default for LqrWeights {
     fn default() -> Self {
         Self {
-            angle: 0.01,
-            rate: 0.1,
+            angle: 0.05,
+            rate: 1.0,
             torque: 20.0,
         }
     }

@@ -1,6 +1,8 @@
 //! Closed-loop walking (paper §4): laws that return the robot to the periodic orbit after a
 //! perturbation, the hybrid system they drive, and their stability.
 //!
+//! - [`contact_projection`]: a law's torques projected onto the feet's friction cones (a QP
+//!   per tick);
 //! - [`grid`]: off-orbit optimal steps over a grid around the orbit's lift-off state, in
 //!   parallel, sharded and merged (the table a law is built from);
 //! - [`grid_law`]: the optimal control interpolated over that grid, re-planned at each
@@ -16,6 +18,7 @@
 //! it; a law sees the phase, the tick, the state, and the section coordinates z of the last
 //! lift-off.
 
+pub mod contact_projection;
 pub mod grid;
 pub mod grid_law;
 pub mod lqr;
@@ -27,12 +30,18 @@ use crate::options::GaitOptions;
 use crate::robot::Robot;
 use optimizer::collocation::PhaseTrajectory;
 
+/// The design's least rear-foot impulse at touch-down, as the momentum of the whole body at
+/// this speed [m/s]: the optimum's rear impulse (0.39, 0.55) N s sits on the cone, and 2 mm of
+/// step length push it out.
+pub const REAR_IMPULSE_SPEED: f64 = 0.05;
+
 /// The gait a law is built about: the paper's problem with the margins a perturbed robot needs.
 /// The minimum-energy optimum sits on its constraints — the swing foot grazes the ground at
 /// mid-swing and at touch-down, the landed foot unloads to nothing before lift-off, the
 /// friction cones are active — and a perturbation then breaks one of them at once. The design
 /// plans with a friction coefficient 7/8 of the plant's, 2 cm of mid-swing clearance, a
-/// landing at ≥ 0.1 m/s downwards and ≥ 10 % of body weight on the front foot.
+/// landing at ≥ 0.1 m/s downwards, ≥ 10 % of body weight on the front foot and a rear-foot
+/// impulse at touch-down of at least [`REAR_IMPULSE_SPEED`] × body mass.
 pub fn design_options(robot: &dyn Robot, plant: &GaitOptions) -> GaitOptions {
     GaitOptions {
         friction: 0.875 * plant.friction,
@@ -41,6 +50,9 @@ pub fn design_options(robot: &dyn Robot, plant: &GaitOptions) -> GaitOptions {
         min_front_force: plant
             .min_front_force
             .max(0.1 * robot.total_mass() * robot.gravity()),
+        min_rear_impulse: plant
+            .min_rear_impulse
+            .max(REAR_IMPULSE_SPEED * robot.total_mass()),
         ..plant.clone()
     }
 }

@@ -313,7 +313,10 @@ impl Walk<'_> {
             return Ok(false);
         }
         if !p.in_cone(imp.rear, p.impulse_floor) {
-            return Err("the rear foot's impulse leaves the friction cone".into());
+            return Err(format!(
+                "the rear foot's impulse ({:.3}, {:.3}) N s leaves the friction cone",
+                imp.rear[0], imp.rear[1]
+            ));
         }
         self.x[nq..].copy_from_slice(&imp.qd_plus);
         Ok(true)
@@ -497,4 +500,70 @@ pub fn simulate(
         outcome,
         samples: walk.samples,
     }
+}
+
+/// How [`largest_push`] searches: the push's direction (±1), the scan's step and end, and the
+/// bisection's resolution [N s].
+#[derive(Debug, Clone, Copy)]
+pub struct PushSearch {
+    pub sign: f64,
+    pub step: f64,
+    pub max: f64,
+    pub resolution: f64,
+}
+
+/// The largest push (in the direction of `s.sign`, at `sim.push`'s step and phase, or step 1 at
+/// 30 % of single support) after which `law` still walks every step of `sim`: pushes of
+/// `step`, 2 `step`, … up to `max` until the first fall, then bisection between the last
+/// recovered and the first fallen to `resolution`. Returns the largest recovered and the
+/// smallest fallen (∞ when none up to `max` fell; (NaN, 0) when even no push falls). The
+/// recovered set need not be an interval: this is its first boundary from zero.
+pub fn largest_push(
+    plant: &dyn Robot,
+    o: &GaitOptions,
+    orbit: &Orbit,
+    clock: &Clock,
+    law: &dyn FeedbackLaw,
+    sim: &SimOptions,
+    s: &PushSearch,
+) -> (f64, f64) {
+    let template = sim.push.unwrap_or(Push {
+        step: 1,
+        phase: 0.3,
+        impulse: 0.0,
+    });
+    let recovers = |p: f64| {
+        let sim = SimOptions {
+            push: Some(Push {
+                impulse: s.sign * p,
+                ..template
+            }),
+            record: false,
+            ..sim.clone()
+        };
+        !simulate(plant, o, orbit, clock, law, &sim).fell()
+    };
+    if !recovers(0.0) {
+        return (f64::NAN, 0.0);
+    }
+    let (mut lo, mut hi) = (0.0, f64::INFINITY);
+    let mut p = s.step;
+    while p <= s.max + 1e-12 {
+        if recovers(p) {
+            lo = p;
+        } else {
+            hi = p;
+            break;
+        }
+        p += s.step;
+    }
+    while hi.is_finite() && hi - lo > s.resolution {
+        let mid = 0.5 * (lo + hi);
+        if recovers(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo, hi)
 }

@@ -1,0 +1,217 @@
+//! A law's torques projected onto the contact conditions: a small QP per tick.
+//!
+//! A tracking law (the LQR) knows the dynamics but not that the ground only pushes and holds
+//! only so much friction; far enough from the orbit its torques ask the feet for forces the
+//! ground cannot give, and the robot slips. The reactions are affine in the torques at a given
+//! state (f = f₀ + G u), so the conditions are linear inequalities c(u) = a + C u ≥ 0 (the
+//! cone rows [F_y, μF_y − F_x, μF_y + F_x] of each loaded foot, with the design's friction), and
+//!
+//! - in double support the chain is closed and the torques are redundant (nu − (nq − 2)
+//!   directions move no joint, only the internal force between the feet): the law's motion is
+//!   kept and the internal force chosen inside both cones, min ‖u − u₀‖ over u₀ + N s;
+//! - otherwise (single support, or no internal force satisfies both cones) the least change
+//!   of the torques that satisfies the conditions, min ‖u − u₀‖² s.t. c(u) ≥ 0.
+//!
+//! Both QPs have a handful of variables and rows: solved exactly by enumerating active sets
+//! (the KKT point of a strictly convex QP is unique). When no torque satisfies the rows the
+//! law's own torques are returned and the plant decides.
+
+use super::{Clock, FeedbackLaw, LawContext};
+use crate::collision::friction_cone;
+use crate::double_support::DoubleSupport;
+use crate::off_orbit::Orbit;
+use crate::options::GaitOptions;
+use crate::robot::Robot;
+use crate::single_support::SingleSupport;
+use nalgebra::{DMatrix, DVector};
+
+/// The rear foot's least normal force at the start of double support, as a fraction of body
+/// weight. Without it a correction unloads the rear foot early, the robot lifts it 120 ms
+/// before the orbit does and starts the next step far from it.
+pub const REAR_FLOOR: f64 = 0.05;
+
+pub struct ContactProjection<'a> {
+    name: String,
+    inner: &'a dyn FeedbackLaw,
+    ss: SingleSupport<'a>,
+    ds: DoubleSupport<'a>,
+    /// Least normal force on the rear foot at the start of double support [N], ramped down to
+    /// 0 at the orbit's lift-off (`ds_ticks`): the rear foot is kept on the ground until the
+    /// law lifts it, not unloaded early by a correction.
+    pub rear_floor: f64,
+    pub ds_ticks: usize,
+}
+
+impl<'a> ContactProjection<'a> {
+    /// `ss` and `ds` are the law's model of the phases, their friction the one to keep within.
+    pub fn new(inner: &'a dyn FeedbackLaw, ss: SingleSupport<'a>, ds: DoubleSupport<'a>) -> Self {
+        Self {
+            name: format!("{} + cones", inner.name()),
+            inner,
+            ss,
+            ds,
+            rear_floor: 0.0,
+            ds_ticks: 1,
+        }
+    }
+
+    /// The projection with the model and friction the law was designed with.
+    pub fn for_design(
+        inner: &'a dyn FeedbackLaw,
+        robot: &'a dyn Robot,
+        design: &GaitOptions,
+        orbit: &Orbit,
+        clock: &Clock,
+    ) -> Self {
+        let ss = SingleSupport::new(robot, orbit.actuated.clone(), design.friction);
+        let ds = DoubleSupport::new(robot, orbit.actuated.clone(), design.friction);
+        Self {
+            rear_floor: REAR_FLOOR * robot.total_mass() * robot.gravity(),
+            ds_ticks: clock.ticks[1],
+            ..Self::new(inner, ss, ds)
+        }
+    }
+
+    /// The cone rows a + C u at the state x (C by unit steps: the rows are affine in u).
+    fn rows(&self, ctx: &LawContext, x: &[f64], u: &[f64]) -> Option<(DVector<f64>, DMatrix<f64>)> {
+        let phase = ctx.phase;
+        let ramp = 1.0 - ctx.tick as f64 / self.ds_ticks as f64;
+        let rear_floor = self.rear_floor * ramp.max(0.0);
+        let eval = |u: &[f64]| -> Option<Vec<f64>> {
+            let mu = self.ss.friction;
+            if phase == 0 {
+                let f = self.ss.stance_reaction(x, u).ok()?;
+                Some(friction_cone(f, mu).to_vec())
+            } else {
+                let (front, rear) = self.ds.reactions(x, u).ok()?;
+                let mut c = friction_cone(front, self.ds.friction).to_vec();
+                c.extend(friction_cone(rear, self.ds.friction));
+                c[3] -= rear_floor;
+                Some(c)
+            }
+        };
+        let c0 = eval(u)?;
+        let mut cm = DMatrix::zeros(c0.len(), u.len());
+        for j in 0..u.len() {
+            let mut e = u.to_vec();
+            e[j] += 1.0;
+            let cj = eval(&e)?;
+            for i in 0..c0.len() {
+                cm[(i, j)] = cj[i] - c0[i];
+            }
+        }
+        Some((DVector::from_vec(c0), cm))
+    }
+
+    /// The directions of u that move no joint in double support (orthonormal columns).
+    fn internal_forces(&self, x: &[f64], u: &[f64]) -> Option<DMatrix<f64>> {
+        let qdd0 = self.ds.front_contact(x, u).ok()?.0;
+        let mut d = DMatrix::zeros(qdd0.len(), u.len());
+        for j in 0..u.len() {
+            let mut e = u.to_vec();
+            e[j] += 1.0;
+            let qdd = self.ds.front_contact(x, &e).ok()?.0;
+            for i in 0..qdd0.len() {
+                d[(i, j)] = qdd[i] - qdd0[i];
+            }
+        }
+        let svd = d.svd(false, true);
+        let vt = svd.v_t?;
+        let scale = svd.singular_values.max();
+        let null: Vec<usize> = (0..u.len())
+            .filter(|&k| k >= svd.singular_values.len() || svd.singular_values[k] <= 1e-9 * scale)
+            .collect();
+        if null.is_empty() {
+            return None;
+        }
+        Some(DMatrix::from_fn(u.len(), null.len(), |i, c| {
+            vt[(null[c], i)]
+        }))
+    }
+}
+
+/// min ½‖s‖² s.t. a + C s ≥ 0, by enumerating the active sets (at most as many rows as
+/// variables, linearly independent); None when no s satisfies the rows.
+pub fn least_norm_feasible(a: &DVector<f64>, c: &DMatrix<f64>) -> Option<DVector<f64>> {
+    let (m, n) = c.shape();
+    let tol = 1e-9 * (1.0 + a.amax());
+    let feasible = |s: &DVector<f64>| (a + c * s).iter().all(|&v| v >= -tol);
+    let zero = DVector::zeros(n);
+    if feasible(&zero) {
+        return Some(zero);
+    }
+    let mut best: Option<DVector<f64>> = None;
+    for mask in 1u32..(1 << m) {
+        let set: Vec<usize> = (0..m).filter(|i| mask & (1 << i) != 0).collect();
+        if set.len() > n {
+            continue;
+        }
+        // Active rows at zero: s = C_Sᵀ ν with C_S C_Sᵀ ν = −a_S, ν ≥ 0 (KKT of the QP).
+        let cs = DMatrix::from_fn(set.len(), n, |i, j| c[(set[i], j)]);
+        let rhs = DVector::from_fn(set.len(), |i, _| -a[set[i]]);
+        let Some(nu) = (&cs * cs.transpose()).cholesky().map(|ch| ch.solve(&rhs)) else {
+            continue;
+        };
+        if nu.iter().any(|&v| v < -1e-12) {
+            continue;
+        }
+        let s = cs.transpose() * nu;
+        if feasible(&s) && best.as_ref().is_none_or(|b| s.norm() < b.norm()) {
+            best = Some(s);
+        }
+    }
+    best
+}
+
+impl FeedbackLaw for ContactProjection<'_> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64> {
+        let u0 = self.inner.control(ctx, x);
+        let Some((a, c)) = self.rows(ctx, x, &u0) else {
+            return u0;
+        };
+        let shift = |du: DVector<f64>| u0.iter().zip(du.iter()).map(|(u, d)| u + d).collect();
+        if ctx.phase == 1 {
+            if let Some(n) = self.internal_forces(x, &u0) {
+                if let Some(s) = least_norm_feasible(&a, &(&c * &n)) {
+                    return shift(n * s);
+                }
+            }
+        }
+        match least_norm_feasible(&a, &c) {
+            Some(du) => shift(du),
+            None => u0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_norm_feasible_is_the_projection_onto_the_rows() {
+        // s ≥ (1, 2) from 0: the corner; then one row s₀ + s₁ ≥ 2: (1, 1).
+        let a = DVector::from_vec(vec![-1.0, -2.0]);
+        let c = DMatrix::identity(2, 2);
+        let s = least_norm_feasible(&a, &c).unwrap();
+        assert!((s - DVector::from_vec(vec![1.0, 2.0])).norm() < 1e-12);
+        let s = least_norm_feasible(
+            &DVector::from_vec(vec![-2.0]),
+            &DMatrix::from_row_slice(1, 2, &[1.0, 1.0]),
+        )
+        .unwrap();
+        assert!((s - DVector::from_vec(vec![1.0, 1.0])).norm() < 1e-12);
+        // Already feasible: no change. Contradictory rows (s ≥ 1, −s ≥ 0): none.
+        let s = least_norm_feasible(&DVector::from_vec(vec![1.0]), &DMatrix::identity(1, 1));
+        assert_eq!(s.unwrap()[0], 0.0);
+        let none = least_norm_feasible(
+            &DVector::from_vec(vec![-1.0, 0.0]),
+            &DMatrix::from_row_slice(2, 1, &[1.0, -1.0]),
+        );
+        assert!(none.is_none());
+    }
+}
