@@ -2,14 +2,17 @@
 //! merge shards of it, and simulate many steps under each law with the stability certificate.
 
 use crate::cli_values;
+use crate::plots::{write_charts, write_filmstrip, Chart, Series};
 use crate::robot_adapter::GeneratedBiped;
 use biped_model::feedback::contact_projection::ContactProjection;
 use biped_model::feedback::grid::{self, FeedbackTable, GridSpec};
 use biped_model::feedback::grid_law::GridLaw;
 use biped_model::feedback::lqr::{LqrWeights, TvLqr};
-use biped_model::feedback::simulation::{simulate, Outcome, Push, SimOptions};
+use biped_model::feedback::simulation::{
+    largest_push, simulate, Outcome, Push, PushSearch, SimOptions, SimResult,
+};
 use biped_model::feedback::{design_orbit, poincare, Clock, FeedbackLaw, OpenLoop, Sampled};
-use biped_model::off_orbit::section_names;
+use biped_model::off_orbit::{section_names, Orbit};
 use biped_model::{GaitOptions, Robot};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -81,6 +84,14 @@ pub struct SimulateArgs {
     /// The plant's friction coefficient (the law plans with 7/8 of it).
     #[arg(long, default_value_t = 0.8, value_parser = cli_values::positive)]
     friction: f64,
+    /// Search each closed-loop law's largest recovered push, forwards and backwards, up to
+    /// this many N s (at --push-step and --push-phase).
+    #[arg(long, value_parser = cli_values::positive)]
+    largest_push: Option<f64>,
+    /// Write the plots here (PNG and SVG): the deviation from the orbit step by step, and a
+    /// filmstrip of the walk under the last law that walked every step.
+    #[arg(long)]
+    plots: Option<PathBuf>,
     /// Write the report as JSON here.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -212,10 +223,21 @@ struct LawReport {
     outcome: Outcome,
     /// ∫‖u‖² dt per completed step.
     costs: Vec<f64>,
+    /// Single- and double-support durations of each completed step [s].
+    durations: Vec<(f64, f64)>,
     /// max |z − z*| after each step.
     deviations: Vec<f64>,
     /// Eigenvalue moduli of the simulated step map's Jacobian (or why it could not be formed).
     step_map_multipliers: Result<Vec<f64>, String>,
+    /// With --largest-push: the largest recovered push [N s] forwards and backwards (and the
+    /// smallest that fell).
+    largest_push: Option<PushReport>,
+}
+
+#[derive(serde::Serialize, Clone, Copy)]
+struct PushReport {
+    forwards: (f64, f64),
+    backwards: (f64, f64),
 }
 
 fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
@@ -289,15 +311,39 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
         lqr.multipliers(false)[0].norm()
     );
     let mut reports = vec![];
+    let mut walks = vec![];
     for law in laws {
         let sim = SimOptions {
             steps: a.steps,
             start: start.clone(),
             push,
             tolerance: 1e-9,
-            record: false,
+            record: a.plots.is_some(),
         };
         let res = simulate(&plant_model, &sim_options, &orbit, &clock, law, &sim);
+        let closed_loop = !std::ptr::addr_eq(law, &open as &dyn FeedbackLaw);
+        let largest_push = a.largest_push.filter(|_| closed_loop).map(|max| {
+            let search = |sign: f64| {
+                let s = PushSearch {
+                    sign,
+                    step: (max / 20.0).max(0.05),
+                    max,
+                    resolution: 0.02,
+                };
+                largest_push(&plant_model, &sim_options, &orbit, &clock, law, &sim, &s)
+            };
+            let (forwards, backwards) = std::thread::scope(|scope| {
+                let back = scope.spawn(|| search(-1.0));
+                (
+                    search(1.0),
+                    back.join().expect("the backwards push search panicked"),
+                )
+            });
+            PushReport {
+                forwards,
+                backwards,
+            }
+        });
         let multipliers = poincare::multipliers(&plant_model, &sim_options, &orbit, &clock, law)
             .map(|v| v.iter().map(|c| c.norm()).collect::<Vec<f64>>());
         let deviations: Vec<f64> = res
@@ -329,14 +375,44 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
                 Err(e) => format!("n/a ({e})"),
             }
         );
+        if let Some(p) = &largest_push {
+            let show = |(lo, hi): (f64, f64)| {
+                if hi.is_infinite() {
+                    format!(
+                        "≥ {lo:.2} N s (none up to {:.2} fell)",
+                        a.largest_push.unwrap()
+                    )
+                } else {
+                    format!("{lo:.2} N s (falls at {hi:.2})")
+                }
+            };
+            println!(
+                "{:<26} largest push recovered: forwards {}, backwards {}",
+                "",
+                show(p.forwards),
+                show(p.backwards)
+            );
+        }
         reports.push(LawReport {
             law: law.name().to_string(),
             steps_walked: res.steps.len(),
-            outcome: res.outcome,
+            outcome: res.outcome.clone(),
             costs: res.steps.iter().map(|s| s.cost).collect(),
+            durations: res
+                .steps
+                .iter()
+                .map(|s| (s.single_support, s.double_support))
+                .collect(),
             deviations,
             step_map_multipliers: multipliers,
+            largest_push,
         });
+        walks.push((law.name().to_string(), closed_loop, res));
+    }
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let files = pictures(dir, &plant_model, &orbit, &walks, &start, push)?;
+        println!("plots in {}: {}", dir.display(), files.join(", "));
     }
     if let Some(path) = &a.report {
         let v = serde_json::json!({
@@ -347,5 +423,83 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
         });
         write_json(path, &v)?;
     }
-    Ok(0)
+    if walks.iter().any(|(_, closed, res)| *closed && !res.fell()) {
+        Ok(0)
+    } else {
+        println!("no closed-loop law walked {} steps", a.steps);
+        Ok(1)
+    }
+}
+
+/// The deviation from the orbit after each step, per law (log scale), and a filmstrip of the
+/// last closed-loop law that walked every step.
+fn pictures(
+    dir: &std::path::Path,
+    robot: &GeneratedBiped,
+    orbit: &Orbit,
+    walks: &[(String, bool, SimResult)],
+    start: &[f64],
+    push: Option<Push>,
+) -> Result<Vec<String>, String> {
+    let series = walks
+        .iter()
+        .filter(|(_, _, res)| !res.steps.is_empty())
+        .map(|(name, _, res)| {
+            let start = orbit.deviation(start);
+            let points = std::iter::once(start)
+                .chain(res.steps.iter().map(|s| orbit.deviation(&s.z_end)))
+                .enumerate()
+                .map(|(k, d)| (k as f64, d.max(1e-16).log10()))
+                .collect();
+            Series {
+                name: name.clone(),
+                points,
+            }
+        })
+        .collect();
+    let mut files = write_charts(
+        dir,
+        &[Chart {
+            file: "deviation",
+            // The 1 kHz sampled-data loop settles ~2e-3 from the continuous orbit (its own
+            // fixed point; an unperturbed run shows the same level).
+            title: "deviation from the orbit at each lift-off".into(),
+            x_label: "step",
+            y_label: "log10 max |z - z*|",
+            series,
+            markers: vec![],
+        }],
+    )?;
+    let Some((name, _, res)) = walks.iter().rev().find(|(_, c, res)| *c && !res.fell()) else {
+        return Ok(files);
+    };
+    // Every 0.15 s of three steps: the first, or the one before the push's and two after.
+    let first = push.map_or(0, |p| p.step.saturating_sub(1));
+    let mut frames = vec![];
+    let mut next = f64::NEG_INFINITY;
+    for s in res
+        .samples
+        .iter()
+        .filter(|s| s.step >= first && s.step < first + 3)
+    {
+        if s.t >= next {
+            let q = &s.x[..robot.nq()];
+            frames.push(crate::walk_cmd::frame(robot, q, s.origin, s.step % 2 == 1));
+            next = s.t + 0.15;
+        }
+    }
+    let what = match push {
+        Some(p) => format!("a push of {:+.2} N s in step {}", p.impulse, p.step),
+        None => "the start".to_string(),
+    };
+    files.extend(write_filmstrip(
+        dir,
+        "filmstrip",
+        &format!(
+            "{name}: steps {first}–{} with {what}, every 0.15 s",
+            first + 2
+        ),
+        &frames,
+    )?);
+    Ok(files)
 }

@@ -3,12 +3,17 @@
 //! orbit, and sharded tables merged against the unsharded build.
 
 use biped::robot_adapter::GeneratedBiped;
+use biped_model::feedback::contact_projection::ContactProjection;
 use biped_model::feedback::grid::{self, GridSpec};
 use biped_model::feedback::lqr::{LqrWeights, TvLqr};
-use biped_model::feedback::simulation::{simulate, SimOptions, SimResult};
-use biped_model::feedback::{design_orbit, poincare, Clock, FeedbackLaw, OpenLoop, Sampled};
+use biped_model::feedback::simulation::{
+    largest_push, simulate, Push, PushSearch, SimOptions, SimResult,
+};
+use biped_model::feedback::{
+    design_orbit, poincare, Clock, FeedbackLaw, OpenLoop, Sampled, REAR_IMPULSE_SPEED,
+};
 use biped_model::off_orbit::Orbit;
-use biped_model::GaitOptions;
+use biped_model::{GaitOptions, Robot};
 use std::sync::OnceLock;
 
 fn robot() -> GeneratedBiped {
@@ -113,20 +118,26 @@ fn from_a_perturbed_start_the_open_loop_falls_and_the_lqr_walks_back_to_the_orbi
 }
 
 #[test]
-fn at_zero_perturbation_the_lqr_reproduces_the_orbit_and_its_cost() {
+fn at_zero_perturbation_each_law_reproduces_the_orbit_and_its_cost() {
     let f = fixture();
     let k = lqr(f);
-    let r = run(f, &k, f.orbit.section.clone(), 5);
-    assert!(!r.fell(), "{:?}", r.outcome);
-    for s in &r.steps {
-        assert!(
-            (s.cost / f.orbit.cost - 1.0).abs() < 2e-3,
-            "{} vs {}",
-            s.cost,
-            f.orbit.cost
-        );
-        assert!(f.orbit.deviation(&s.z_end) < 1e-2);
-        assert!((s.step_length - f.design.step_length).abs() < 1e-3);
+    let robot = robot();
+    let cones = ContactProjection::for_design(&k, &robot, &f.design, &f.orbit, &f.clock);
+    for law in [&k as &dyn FeedbackLaw, &cones] {
+        let r = run(f, law, f.orbit.section.clone(), 5);
+        assert!(!r.fell(), "{}: {:?}", law.name(), r.outcome);
+        for s in &r.steps {
+            assert!(
+                (s.cost / f.orbit.cost - 1.0).abs() < 2e-3,
+                "{}: {} vs {}",
+                law.name(),
+                s.cost,
+                f.orbit.cost
+            );
+            assert!(f.orbit.deviation(&s.z_end) < 1e-2);
+            assert!((s.step_length - f.design.step_length).abs() < 1e-3);
+            assert!((s.double_support - f.orbit.trajectory.phases[1].duration).abs() < 1e-9);
+        }
     }
 }
 
@@ -194,4 +205,192 @@ fn bad_feedback_arguments_are_located_errors() {
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
         assert!(err.contains(expect), "{args:?}: {err}");
     }
+}
+
+/// Offsets of the 7 section coordinates for a star of perturbed starts (twice the sizes at
+/// which the plain LQR first failed: 0.004 rad, 0.02 rad, …, 0.2 rad/s, 4 mm).
+const STAR: [f64; 7] = [0.004, 0.02, 0.02, 0.2, 0.1, 0.1, 0.004];
+
+fn star_starts(f: &Fixture) -> Vec<Vec<f64>> {
+    (0..7)
+        .flat_map(|k| [1.0, -1.0].map(|s| (k, s)))
+        .map(|(k, s)| {
+            let mut z = f.orbit.section.clone();
+            z[k] += s * STAR[k];
+            z
+        })
+        .collect()
+}
+
+/// Runs `law` from each start on two threads: the steps walked from each.
+fn walked_from(f: &Fixture, law: &dyn FeedbackLaw, starts: &[Vec<f64>]) -> Vec<usize> {
+    let half = starts.len().div_ceil(2);
+    std::thread::scope(|s| {
+        let jobs: Vec<_> = starts
+            .chunks(half)
+            .map(|chunk| {
+                s.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|z| run(f, law, z.clone(), 10).steps.len())
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    })
+}
+
+#[test]
+fn the_cone_projection_recovers_from_starts_where_the_lqr_alone_falls() {
+    let f = fixture();
+    let r = robot();
+    let k = lqr(f);
+    let cones = ContactProjection::for_design(&k, &r, &f.design, &f.orbit, &f.clock);
+    let starts = star_starts(f);
+    let projected = walked_from(f, &cones, &starts);
+    assert!(
+        projected.iter().all(|&n| n == 10),
+        "LQR + cones: {projected:?}"
+    );
+    let plain = walked_from(f, &k, &starts);
+    let fell = plain.iter().filter(|&&n| n < 10).count();
+    assert!(fell >= 5, "the plain LQR walks from too many: {plain:?}");
+}
+
+#[test]
+fn a_push_that_fells_the_lqr_is_recovered_with_its_torques_in_the_cones() {
+    let f = fixture();
+    let r = robot();
+    let k = lqr(f);
+    let cones = ContactProjection::for_design(&k, &r, &f.design, &f.orbit, &f.clock);
+    let sim = SimOptions {
+        steps: 8,
+        start: f.orbit.section.clone(),
+        push: Some(Push {
+            step: 1,
+            phase: 0.3,
+            impulse: 1.0,
+        }),
+        tolerance: 1e-9,
+        record: false,
+    };
+    let plain = simulate(&r, &f.plant, &f.orbit, &f.clock, &k, &sim);
+    assert!(plain.fell(), "{:?}", plain.outcome);
+    let projected = simulate(&r, &f.plant, &f.orbit, &f.clock, &cones, &sim);
+    assert!(!projected.fell(), "{:?}", projected.outcome);
+    // It walks back: the last lift-off within 1e-2 of the orbit (the 1 kHz loop's own fixed
+    // point is 2e-3 from it), the last step's cost within 1 % of the orbit's.
+    let last = projected.steps.last().unwrap();
+    assert!(f.orbit.deviation(&last.z_end) < 1e-2);
+    assert!(
+        (last.cost / f.orbit.cost - 1.0).abs() < 0.01,
+        "{}",
+        last.cost
+    );
+    // The search brackets the first push it cannot recover: recovered below, fallen above.
+    let search = PushSearch {
+        sign: 1.0,
+        step: 1.0,
+        max: 6.0,
+        resolution: 0.25,
+    };
+    let (lo, hi) = largest_push(&r, &f.plant, &f.orbit, &f.clock, &cones, &sim, &search);
+    assert!(
+        lo >= 2.0 && hi.is_finite() && hi - lo <= 0.25,
+        "({lo}, {hi})"
+    );
+    let at = |p: f64| {
+        let sim = SimOptions {
+            push: Some(Push {
+                impulse: p,
+                ..sim.push.unwrap()
+            }),
+            ..sim.clone()
+        };
+        simulate(&r, &f.plant, &f.orbit, &f.clock, &cones, &sim).fell()
+    };
+    assert!(!at(lo) && at(hi));
+}
+
+#[test]
+fn a_law_built_on_the_heavier_torso_copy_recovers() {
+    // The 30 kg torso's design gait comes by continuation from its plain optimum (its naive
+    // starts do not converge with the margins).
+    let heavy = GeneratedBiped::new(biped::find_model("five_link_heavy_torso").unwrap()).unwrap();
+    let plant = GaitOptions::default();
+    let (design, orbit) = design_orbit(&heavy, &plant).unwrap();
+    let clock = Clock::new(&orbit, 1000.0);
+    let k = TvLqr::new(&heavy, &design, &orbit, &clock, LqrWeights::default()).unwrap();
+    assert!(k.multipliers(true)[0].norm() < 0.1);
+    let cones = ContactProjection::for_design(&k, &heavy, &design, &orbit, &clock);
+    let plant = GaitOptions {
+        friction: plant.friction,
+        ..design.clone()
+    };
+    let mut start = orbit.section.clone();
+    start[3] += 0.2;
+    let sim = SimOptions {
+        steps: 10,
+        start,
+        push: None,
+        tolerance: 1e-9,
+        record: false,
+    };
+    let open = OpenLoop {
+        nominal: Sampled::new(&orbit.trajectory.phases, &clock),
+    };
+    let fell = simulate(&heavy, &plant, &orbit, &clock, &open, &sim);
+    assert!(fell.fell());
+    let walked = simulate(&heavy, &plant, &orbit, &clock, &cones, &sim);
+    assert!(!walked.fell(), "{:?}", walked.outcome);
+    let devs: Vec<f64> = walked
+        .steps
+        .iter()
+        .map(|s| orbit.deviation(&s.z_end))
+        .collect();
+    assert!(devs[9] < 0.1 * 0.2, "deviations {devs:?}");
+}
+
+#[test]
+fn the_design_margin_rejects_the_optimums_barely_loaded_rear_impulse() {
+    // The defect: the minimum-energy gait lands with the rear foot's impulse on its cone at
+    // Λ_y ≈ 0.5 N s, and a start 2 mm off the orbit asked the ground to pull. With the
+    // margin the verification names the rear impulse; the design gait meets it.
+    let r = robot();
+    let mut o = GaitOptions::default();
+    o.solver.print_level = 0;
+    let plain = biped_model::solve::solve_gait(&r, &o).unwrap();
+    assert!(plain.verified());
+    let least = REAR_IMPULSE_SPEED * r.total_mass();
+    assert!(plain.verification.rear_impulse[1] < least);
+    let strict = GaitOptions {
+        min_rear_impulse: least,
+        ..o.clone()
+    };
+    let v = biped_model::verification::verify(
+        &r,
+        &strict,
+        &plain.trajectory,
+        &plain.actuated,
+        biped_model::solve::FINE_GRID,
+    )
+    .unwrap();
+    assert!(!v.passed);
+    assert!(
+        v.failures.iter().any(|f| f.check == "rear impulse"),
+        "{}",
+        v.summary()
+    );
+    let f = fixture();
+    let again = biped_model::verification::verify(
+        &r,
+        &f.design,
+        &f.orbit.trajectory,
+        &f.orbit.actuated,
+        biped_model::solve::FINE_GRID,
+    )
+    .unwrap();
+    assert!(again.passed, "{}", again.summary());
+    assert!(again.rear_impulse[1] >= least - 1e-6);
 }

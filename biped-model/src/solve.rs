@@ -375,6 +375,62 @@ pub fn solve_gait_observed(
     })
 }
 
+/// The gait of options `o` by continuation from another gait `from` of the same robot (other
+/// margins, another friction): one solve warm-started from it on its meshes, then verified
+/// and refined like [`solve_gait`]. For problems whose naive starts do not converge but whose
+/// neighbour does.
+pub fn solve_gait_from(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    from: &GaitSolution,
+) -> Result<GaitSolution, String> {
+    let started = std::time::Instant::now();
+    validate(robot, o)?;
+    let actuated = actuated_joints(robot, o);
+    if actuated != from.actuated || o.phase_durations() != from.phase_durations {
+        return Err("continuation between gaits of different actuation or phases".into());
+    }
+    let mut stages = vec![];
+    let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
+        let stage = Stage {
+            name,
+            meshes,
+            guesses: warm_start(from),
+            trust_radius: 0.01,
+        };
+        let out = solve_stage(robot, o, stage, &|_| true)?;
+        stages.push(out.report.clone());
+        Ok::<_, String>(out)
+    };
+    let meshes = from
+        .trajectory
+        .phases
+        .iter()
+        .map(|p| p.mesh.iter().map(|t| t / p.duration).collect())
+        .collect();
+    let first = run("continuation".into(), meshes, &from.trajectory)?;
+    if !first.result.status.is_success() {
+        return Err(format!(
+            "the continuation did not converge: {}",
+            first.result.message
+        ));
+    }
+    let (current, verification, verdict) =
+        verify_and_refine(robot, o, Ends::Periodic, &actuated, first, &mut run)?;
+    Ok(GaitSolution {
+        cost: current.result.objective,
+        result: current.result,
+        trajectory: current.trajectory,
+        actuated,
+        phase_durations: o.phase_durations(),
+        stages,
+        winner: 0,
+        seconds: started.elapsed().as_secs_f64(),
+        verification,
+        verdict,
+    })
+}
+
 /// A stage's solve on the given meshes, warm-started from a trajectory.
 pub(crate) type StageRun<'a> =
     dyn FnMut(String, Vec<Vec<f64>>, &Trajectory) -> Result<StageOutcome, String> + 'a;

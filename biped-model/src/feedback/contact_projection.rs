@@ -9,6 +9,8 @@
 //! - in double support the chain is closed and the torques are redundant (nu − (nq − 2)
 //!   directions move no joint, only the internal force between the feet): the law's motion is
 //!   kept and the internal force chosen inside both cones, min ‖u − u₀‖ over u₀ + N s;
+//! - just after lift-off the released foot may not be pressed back into the ground (its
+//!   vertical acceleration, affine in u too, is a row while it is below [`LIFTOFF_HEIGHT`]);
 //! - otherwise (single support, or no internal force satisfies both cones) the least change
 //!   of the torques that satisfies the conditions, min ‖u − u₀‖² s.t. c(u) ≥ 0.
 //!
@@ -19,9 +21,10 @@
 use super::{Clock, FeedbackLaw, LawContext};
 use crate::collision::friction_cone;
 use crate::double_support::DoubleSupport;
+use crate::liftoff::Liftoff;
 use crate::off_orbit::Orbit;
 use crate::options::GaitOptions;
-use crate::robot::Robot;
+use crate::robot::{Foot, Robot};
 use crate::single_support::SingleSupport;
 use nalgebra::{DMatrix, DVector};
 
@@ -30,15 +33,27 @@ use nalgebra::{DMatrix, DVector};
 /// before the orbit does and starts the next step far from it.
 pub const REAR_FLOOR: f64 = 0.05;
 
+/// ... and at the orbit's lift-off: above the 1 % at which the simulated foot leaves by itself
+/// (`simulation.rs`), so that a perturbed robot does not lift it a tick early and settle on a
+/// neighbouring orbit with a shorter double support.
+pub const REAR_HOLD: f64 = 0.02;
+
+/// Below this height [m] the swing foot counts as just released: its vertical acceleration is
+/// a row (≥ 0). Otherwise the LQR's correction at lift-off can press it back, the robot stays
+/// a tick longer in double support, and the closed loop settles on a neighbouring orbit.
+pub const LIFTOFF_HEIGHT: f64 = 1e-3;
+
 pub struct ContactProjection<'a> {
     name: String,
     inner: &'a dyn FeedbackLaw,
     ss: SingleSupport<'a>,
     ds: DoubleSupport<'a>,
-    /// Least normal force on the rear foot at the start of double support [N], ramped down to
-    /// 0 at the orbit's lift-off (`ds_ticks`): the rear foot is kept on the ground until the
-    /// law lifts it, not unloaded early by a correction.
+    liftoff: Liftoff<'a>,
+    /// Least normal force on the rear foot [N] at the start of double support, ramped down to
+    /// `rear_hold` at the orbit's lift-off (`ds_ticks`), none after: the rear foot is kept on
+    /// the ground until the law lifts it, not unloaded early by a correction.
     pub rear_floor: f64,
+    pub rear_hold: f64,
     pub ds_ticks: usize,
 }
 
@@ -48,9 +63,15 @@ impl<'a> ContactProjection<'a> {
         Self {
             name: format!("{} + cones", inner.name()),
             inner,
+            liftoff: Liftoff {
+                robot: ss.robot,
+                actuated: ss.actuated.clone(),
+                phase: 0,
+            },
             ss,
             ds,
             rear_floor: 0.0,
+            rear_hold: 0.0,
             ds_ticks: 1,
         }
     }
@@ -67,6 +88,7 @@ impl<'a> ContactProjection<'a> {
         let ds = DoubleSupport::new(robot, orbit.actuated.clone(), design.friction);
         Self {
             rear_floor: REAR_FLOOR * robot.total_mass() * robot.gravity(),
+            rear_hold: REAR_HOLD * robot.total_mass() * robot.gravity(),
             ds_ticks: clock.ticks[1],
             ..Self::new(inner, ss, ds)
         }
@@ -75,13 +97,25 @@ impl<'a> ContactProjection<'a> {
     /// The cone rows a + C u at the state x (C by unit steps: the rows are affine in u).
     fn rows(&self, ctx: &LawContext, x: &[f64], u: &[f64]) -> Option<(DVector<f64>, DMatrix<f64>)> {
         let phase = ctx.phase;
-        let ramp = 1.0 - ctx.tick as f64 / self.ds_ticks as f64;
-        let rear_floor = self.rear_floor * ramp.max(0.0);
+        let s = ctx.tick as f64 / self.ds_ticks as f64;
+        let rear_floor = if s < 1.0 {
+            self.rear_floor + (self.rear_hold - self.rear_floor) * s
+        } else {
+            0.0
+        };
+        let nq = self.ss.robot.nq();
+        let (q, qd) = (&x[..nq], &x[nq..]);
+        // The released foot still at the ground: it may not be driven into it.
+        let leaving = phase == 0 && self.ss.robot.foot_position(q, Foot::Swing)[1] < LIFTOFF_HEIGHT;
         let eval = |u: &[f64]| -> Option<Vec<f64>> {
             let mu = self.ss.friction;
             if phase == 0 {
                 let f = self.ss.stance_reaction(x, u).ok()?;
-                Some(friction_cone(f, mu).to_vec())
+                let mut c = friction_cone(f, mu).to_vec();
+                if leaving {
+                    c.push(self.liftoff.foot_acceleration(q, qd, u).ok()?.0[1]);
+                }
+                Some(c)
             } else {
                 let (front, rear) = self.ds.reactions(x, u).ok()?;
                 let mut c = friction_cone(front, self.ds.friction).to_vec();

@@ -80,10 +80,35 @@ pub fn design_orbit(
 ) -> Result<(GaitOptions, Orbit), String> {
     let mut design = design_options(robot, plant);
     design.solver.print_level = 0;
-    let sol = crate::solve::solve_gait(robot, &design)?;
-    if !sol.verified() {
-        return Err(format!("the design gait is not verified: {}", sol.status()));
-    }
+    // The margins' problem from the naive starts; failing that, by continuation from the
+    // plant's own optimum (the naive starts do not converge with the margins on the 30 kg
+    // torso, the plain problem does).
+    let direct = crate::solve::solve_gait(robot, &design);
+    let sol = match direct {
+        Ok(sol) if sol.verified() => sol,
+        direct => {
+            let mut quiet = plant.clone();
+            quiet.solver.print_level = 0;
+            let plain = crate::solve::solve_gait(robot, &quiet)
+                .map_err(|e| format!("the design gait: {e}"))?;
+            let from = crate::solve::solve_gait_from(robot, &design, &plain);
+            match from {
+                Ok(sol) if sol.verified() => sol,
+                from => {
+                    let why = |r: Result<crate::solve::GaitSolution, String>| match r {
+                        Ok(sol) => sol.status(),
+                        Err(e) => e,
+                    };
+                    return Err(format!(
+                        "the design gait is not verified: from the naive starts: {}; by \
+                         continuation from the plain optimum: {}",
+                        why(direct),
+                        why(from)
+                    ));
+                }
+            }
+        }
+    };
     let orbit = Orbit::new(robot, &design, &sol)?;
     Ok((design, orbit))
 }
