@@ -19,7 +19,6 @@
 //! law's own torques are returned and the plant decides.
 
 use super::{Clock, FeedbackLaw, LawContext};
-use crate::collision::friction_cone;
 use crate::double_support::DoubleSupport;
 use crate::liftoff::Liftoff;
 use crate::off_orbit::Orbit;
@@ -27,6 +26,7 @@ use crate::options::GaitOptions;
 use crate::robot::{Foot, Robot};
 use crate::single_support::SingleSupport;
 use nalgebra::{DMatrix, DVector};
+use optimizer::collocation::{Phase, PointEval};
 
 /// The rear foot's least normal force at the start of double support, as a fraction of body
 /// weight. Without it a correction unloads the rear foot early, the robot lifts it 120 ms
@@ -94,74 +94,67 @@ impl<'a> ContactProjection<'a> {
         }
     }
 
-    /// The cone rows a + C u at the state x (C by unit steps: the rows are affine in u).
-    fn rows(&self, ctx: &LawContext, x: &[f64], u: &[f64]) -> Option<(DVector<f64>, DMatrix<f64>)> {
-        let phase = ctx.phase;
-        let s = ctx.tick as f64 / self.ds_ticks as f64;
-        let rear_floor = if s < 1.0 {
-            self.rear_floor + (self.rear_hold - self.rear_floor) * s
-        } else {
-            0.0
-        };
+    /// The rows a + C u at the state x, and in double support D = ∂q̈/∂u: the phase's exact
+    /// derivatives at the law's torques (the rows are affine in u, so C is exact everywhere).
+    fn rows(&self, ctx: &LawContext, x: &[f64], u: &[f64]) -> Option<Rows> {
         let nq = self.ss.robot.nq();
+        let nu = u.len();
         let (q, qd) = (&x[..nq], &x[nq..]);
-        // The released foot still at the ground: it may not be driven into it.
-        let leaving = phase == 0 && self.ss.robot.foot_position(q, Foot::Swing)[1] < LIFTOFF_HEIGHT;
-        let eval = |u: &[f64]| -> Option<Vec<f64>> {
-            let mu = self.ss.friction;
-            if phase == 0 {
-                let f = self.ss.stance_reaction(x, u).ok()?;
-                let mut c = friction_cone(f, mu).to_vec();
-                if leaving {
-                    c.push(self.liftoff.foot_acceleration(q, qd, u).ok()?.0[1]);
+        let phase: &dyn Phase = if ctx.phase == 0 { &self.ss } else { &self.ds };
+        let mut e = PointEval::for_phase(phase);
+        phase.evaluate(0.0, x, u, true, &mut e).ok()?;
+        // Single support: rows 1–3 are the stance foot's cone (row 0 the swing height);
+        // double support: both feet's cones.
+        let first = if ctx.phase == 0 { 1 } else { 0 };
+        let m = e.g.len() - first;
+        let mut a = DVector::from_fn(m, |i, _| e.g[first + i]);
+        let mut c = DMatrix::from_fn(m, nu, |i, j| e.gu[(first + i) * nu + j]);
+        if ctx.phase == 0 {
+            // The released foot still at the ground may not be driven into it.
+            if self.ss.robot.foot_position(q, Foot::Swing)[1] < LIFTOFF_HEIGHT {
+                let (acc, d) = self.liftoff.foot_acceleration(q, qd, u).ok()?;
+                a = a.push(acc[1]);
+                c = c.insert_row(m, 0.0);
+                for j in 0..nu {
+                    c[(m, j)] = d[2][nu + j];
                 }
-                Some(c)
-            } else {
-                let (front, rear) = self.ds.reactions(x, u).ok()?;
-                let mut c = friction_cone(front, self.ds.friction).to_vec();
-                c.extend(friction_cone(rear, self.ds.friction));
-                c[3] -= rear_floor;
-                Some(c)
             }
-        };
-        let c0 = eval(u)?;
-        let mut cm = DMatrix::zeros(c0.len(), u.len());
-        for j in 0..u.len() {
-            let mut e = u.to_vec();
-            e[j] += 1.0;
-            let cj = eval(&e)?;
-            for i in 0..c0.len() {
-                cm[(i, j)] = cj[i] - c0[i];
-            }
+            return Some(Rows { a, c, qdd: None });
         }
-        Some((DVector::from_vec(c0), cm))
+        let s = ctx.tick as f64 / self.ds_ticks as f64;
+        if s < 1.0 {
+            // The rear foot's normal force (row 3) above its floor.
+            a[3] -= self.rear_floor + (self.rear_hold - self.rear_floor) * s;
+        }
+        let qdd = DMatrix::from_fn(nq, nu, |i, j| e.fu[(nq + i) * nu + j]);
+        Some(Rows {
+            a,
+            c,
+            qdd: Some(qdd),
+        })
     }
+}
 
-    /// The directions of u that move no joint in double support (orthonormal columns).
-    fn internal_forces(&self, x: &[f64], u: &[f64]) -> Option<DMatrix<f64>> {
-        let qdd0 = self.ds.front_contact(x, u).ok()?.0;
-        let mut d = DMatrix::zeros(qdd0.len(), u.len());
-        for j in 0..u.len() {
-            let mut e = u.to_vec();
-            e[j] += 1.0;
-            let qdd = self.ds.front_contact(x, &e).ok()?.0;
-            for i in 0..qdd0.len() {
-                d[(i, j)] = qdd[i] - qdd0[i];
-            }
-        }
-        let svd = d.svd(false, true);
-        let vt = svd.v_t?;
-        let scale = svd.singular_values.max();
-        let null: Vec<usize> = (0..u.len())
-            .filter(|&k| k >= svd.singular_values.len() || svd.singular_values[k] <= 1e-9 * scale)
-            .collect();
-        if null.is_empty() {
-            return None;
-        }
-        Some(DMatrix::from_fn(u.len(), null.len(), |i, c| {
-            vt[(null[c], i)]
-        }))
+/// The conditions a + C u ≥ 0 at the law's torques, and ∂q̈/∂u where the torques are redundant.
+struct Rows {
+    a: DVector<f64>,
+    c: DMatrix<f64>,
+    qdd: Option<DMatrix<f64>>,
+}
+
+/// The directions of u that move no joint (orthonormal columns): the null space of ∂q̈/∂u.
+fn internal_forces(d: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let nu = d.ncols();
+    let svd = d.clone().svd(false, true);
+    let vt = svd.v_t?;
+    let scale = svd.singular_values.max();
+    let null: Vec<usize> = (0..nu)
+        .filter(|&k| k >= svd.singular_values.len() || svd.singular_values[k] <= 1e-9 * scale)
+        .collect();
+    if null.is_empty() {
+        return None;
     }
+    Some(DMatrix::from_fn(nu, null.len(), |i, c| vt[(null[c], i)]))
 }
 
 /// min ½‖s‖² s.t. a + C s ≥ 0, by enumerating the active sets (at most as many rows as
@@ -204,15 +197,13 @@ impl FeedbackLaw for ContactProjection<'_> {
 
     fn control(&self, ctx: &LawContext, x: &[f64]) -> Vec<f64> {
         let u0 = self.inner.control(ctx, x);
-        let Some((a, c)) = self.rows(ctx, x, &u0) else {
+        let Some(Rows { a, c, qdd }) = self.rows(ctx, x, &u0) else {
             return u0;
         };
         let shift = |du: DVector<f64>| u0.iter().zip(du.iter()).map(|(u, d)| u + d).collect();
-        if ctx.phase == 1 {
-            if let Some(n) = self.internal_forces(x, &u0) {
-                if let Some(s) = least_norm_feasible(&a, &(&c * &n)) {
-                    return shift(n * s);
-                }
+        if let Some(n) = qdd.as_ref().and_then(internal_forces) {
+            if let Some(s) = least_norm_feasible(&a, &(&c * &n)) {
+                return shift(n * s);
             }
         }
         match least_norm_feasible(&a, &c) {
