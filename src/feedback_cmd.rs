@@ -287,8 +287,14 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
         None => vec![],
     };
     let lqr_cones = ContactProjection::for_design(&lqr, &r, &design, &orbit, &clock);
+    let grid_cones: Vec<ContactProjection> = grid_laws
+        .iter()
+        .skip(1)
+        .map(|l| ContactProjection::for_design(l, &r, &design, &orbit, &clock))
+        .collect();
     let mut laws: Vec<&dyn FeedbackLaw> = vec![&open, &lqr, &lqr_cones];
     laws.extend(grid_laws.iter().map(|l| l as &dyn FeedbackLaw));
+    laws.extend(grid_cones.iter().map(|l| l as &dyn FeedbackLaw));
     let mut start = orbit.section.clone();
     for &(k, v) in &a.perturb {
         if k >= start.len() {
@@ -377,7 +383,9 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
         );
         if let Some(p) = &largest_push {
             let show = |(lo, hi): (f64, f64)| {
-                if hi.is_infinite() {
+                if lo.is_nan() {
+                    "none (falls without a push)".to_string()
+                } else if hi.is_infinite() {
                     format!(
                         "≥ {lo:.2} N s (none up to {:.2} fell)",
                         a.largest_push.unwrap()
