@@ -5,6 +5,7 @@
 use biped::robot_adapter::GeneratedBiped;
 use biped_model::feedback::contact_projection::ContactProjection;
 use biped_model::feedback::grid::{self, GridSpec};
+use biped_model::feedback::grid_law::GridLaw;
 use biped_model::feedback::lqr::{LqrWeights, TvLqr};
 use biped_model::feedback::simulation::{
     largest_push, simulate, Push, PushSearch, SimOptions, SimResult,
@@ -145,9 +146,11 @@ fn at_zero_perturbation_each_law_reproduces_the_orbit_and_its_cost() {
 fn sharded_tables_merge_to_the_unsharded_one_and_the_centre_relaxes_the_orbit() {
     let f = fixture();
     let r = robot();
+    // One coordinate (a joint rate), two offsets a side. (Tables on some other subsets of
+    // the coordinates make grid + LQR unstable — docs/feedback.md; its certificate says so.)
     let spec = GridSpec {
-        dims: vec![3, 6],
-        points: 1,
+        dims: vec![3],
+        points: 2,
         ..GridSpec::default()
     };
     let whole = grid::build(&r, &f.design, &f.orbit, &spec, None, &|_| {}).unwrap();
@@ -176,6 +179,16 @@ fn sharded_tables_merge_to_the_unsharded_one_and_the_centre_relaxes_the_orbit() 
     let centre = whole.point(0).unwrap();
     assert!(centre.step.verified, "{}", centre.step.status);
     assert!(centre.step.cost.unwrap() <= f.orbit.cost * (1.0 + 1e-6));
+    // At δz = 0 the grid law tracked by the LQR is the orbit again, and the loop's own small
+    // offset from it (2e-3) does not grow: the interpolation is smooth at the centre.
+    let k = lqr(f);
+    let law = GridLaw::new(&whole, &f.clock, Some(&k)).unwrap();
+    let walk = run(f, &law, f.orbit.section.clone(), 8);
+    assert!(!walk.fell(), "{:?}", walk.outcome);
+    for s in &walk.steps {
+        assert!((s.cost / f.orbit.cost - 1.0).abs() < 2e-3, "{}", s.cost);
+        assert!(f.orbit.deviation(&s.z_end) < 1e-2);
+    }
     // The table survives its file format.
     let text = serde_json::to_string(&merged).unwrap();
     let back = grid::FeedbackTable::from_json(&text, "table").unwrap();

@@ -1,8 +1,9 @@
 //! The grid law (paper §4): the off-orbit optimal controls interpolated over the table, as a
 //! function of the deviation δz = z − z* measured at the step's lift-off and of the phase.
 //!
-//! u(k) = u*(k) + Σ_d [U(δz_d e_d)(k) − U(0)(k)], each axis's term interpolated linearly between
-//! its neighbouring grid points (held beyond the last, failed points skipped). At δz = 0 it is
+//! u(k) = u*(k) + Σ_d [U(δz_d e_d)(k) − U(0)(k)], each axis's term interpolated through its grid
+//! points: the parabola through the centre and its two neighbours between them, linear beyond
+//! (held past the last point, failed points skipped). At δz = 0 it is
 //! the orbit's control exactly. Within a step it is a plan, open loop; optionally an LQR
 //! (`lqr.rs`) tracks the planned states X(δz) = x* + Σ_d [X_d − X(0)] with the orbit's gains.
 
@@ -75,6 +76,21 @@ impl<'a> GridLaw<'a> {
         // An axis whose every offset failed holds only the centre: no correction.
         for axis in self.axes.iter().filter(|a| a.points.len() >= 2) {
             let (d, pts) = (delta[axis.dim], &axis.points);
+            // Between the centre's two neighbours: the parabola through the three, smooth at
+            // δ = 0. A kink there (piecewise-linear, as first built) made the sampled-data
+            // loop's own 2e-3 offset grow step after step: grid + LQR fell in step 5.
+            let c = pts.iter().position(|p| p.0 == 0.0).unwrap_or(0);
+            if c >= 1 && c + 1 < pts.len() && d >= pts[c - 1].0 && d <= pts[c + 1].0 {
+                let (x0, x2) = (pts[c - 1].0, pts[c + 1].0);
+                let l0 = d * (d - x2) / (x0 * (x0 - x2));
+                let l2 = d * (d - x0) / (x2 * (x2 - x0));
+                let (v0, v2) = (pick(&pts[c - 1].1), pick(&pts[c + 1].1));
+                for i in 0..out.len() {
+                    out[i] += l0 * (v0[i] - base[i]) + l2 * (v2[i] - base[i]);
+                }
+                continue;
+            }
+            // Beyond them (or with a neighbour missing): linear between neighbouring points.
             let j = pts.partition_point(|p| p.0 <= d).clamp(1, pts.len() - 1);
             let (a, b) = (&pts[j - 1], &pts[j]);
             let w = ((d - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
