@@ -44,7 +44,9 @@ fn sigkill_at_random_moments_leaves_a_complete_directory() {
     let dir = root.join("out");
     let t = Instant::now();
     assert!(walk(&dir).status().unwrap().success());
-    let full = t.elapsed();
+    // The run's length, shortened whenever a run ends before its kill: the reference run may
+    // have been slowed by a loaded machine (other tests in parallel), the later ones not.
+    let mut full = t.elapsed();
     let complete = names(&dir);
     assert!(
         complete.contains("gait.json") && complete.len() >= 13,
@@ -67,6 +69,8 @@ fn sigkill_at_random_moments_leaves_a_complete_directory() {
         std::thread::sleep(full.mul_f64(at));
         if child.try_wait().unwrap().is_none() {
             killed += 1;
+        } else {
+            full = full.mul_f64(0.8);
         }
         let _ = child.kill(); // SIGKILL
         child.wait().unwrap();
