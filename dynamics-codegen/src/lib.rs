@@ -37,6 +37,7 @@ pub mod runtime;
 pub mod scalar;
 pub mod spatial;
 pub mod testing;
+pub mod urdf;
 
 pub use error::{Error, ModelError};
 pub use generate::{generate_module, generate_module_with, Options, GENERATOR};
@@ -67,17 +68,36 @@ pub fn compile_file(path: &Path, module: Option<&str>) -> Result<(Model, String)
     compile_file_with(path, module, Options::default())
 }
 
-/// [`compile_file`] with generator [`Options`].
+/// [`compile_file`] with generator [`Options`]. A file named `*.urdf` is read as URDF
+/// ([`urdf`]).
 pub fn compile_file_with(
     path: &Path,
     module: Option<&str>,
     options: Options,
 ) -> Result<(Model, String), Error> {
+    compile_file_welding(path, module, options, &[])
+}
+
+/// [`compile_file_with`], a URDF's joints in `weld` welded at their zero.
+pub fn compile_file_welding(
+    path: &Path,
+    module: Option<&str>,
+    options: Options,
+    weld: &[String],
+) -> Result<(Model, String), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
         path: path.display().to_string(),
         source: e,
     })?;
-    let mut model = Model::from_yaml(&text, &path.display().to_string())?;
+    let file = path.display().to_string();
+    let mut model = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+    {
+        urdf::model(&text, &file, weld)?
+    } else {
+        Model::from_yaml(&text, &file)?
+    };
     if options.floating_base {
         model = model.with_floating_base()?;
     }

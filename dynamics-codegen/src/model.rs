@@ -194,13 +194,29 @@ impl Model {
         self.links.iter().map(|l| l.inertia.mass).sum()
     }
 
-    /// Reads and checks a model file.
+    /// Reads and checks a model file: YAML, or URDF when the name ends in `.urdf`.
     pub fn from_file(path: &std::path::Path) -> Result<Model, crate::Error> {
+        Model::from_file_welding(path, &[])
+    }
+
+    /// [`Model::from_file`], a URDF's joints in `weld` welded at their zero (mimic joints, a
+    /// gripper's fingers).
+    pub fn from_file_welding(
+        path: &std::path::Path,
+        weld: &[String],
+    ) -> Result<Model, crate::Error> {
         let text = std::fs::read_to_string(path).map_err(|e| crate::Error::Io {
             path: path.display().to_string(),
             source: e,
         })?;
-        Ok(Model::from_yaml(&text, &path.display().to_string())?)
+        let file = path.display().to_string();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+        {
+            return Ok(crate::urdf::model(&text, &file, weld)?);
+        }
+        Ok(Model::from_yaml(&text, &file)?)
     }
 
     /// Parses and checks a model; `file` names the source in error messages.

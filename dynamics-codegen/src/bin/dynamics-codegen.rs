@@ -1,4 +1,5 @@
-//! `dynamics-codegen MODEL.yaml -o OUT.rs`: compile a model to a Rust module.
+//! `dynamics-codegen MODEL.yaml -o OUT.rs`: compile a model (YAML, or URDF) to a Rust module;
+//! `dynamics-codegen convert ROBOT.urdf -o ROBOT.yaml`: a URDF as this generator's YAML.
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -10,7 +11,7 @@ use std::process::ExitCode;
     about = "Compile a YAML link description to straight-line Rust dynamics"
 )]
 struct Cli {
-    /// The model file (YAML, see docs/model-format.md).
+    /// The model file (YAML, see docs/model-format.md; or `*.urdf`).
     model: PathBuf,
     /// Where to write the generated module ("-" for standard output).
     #[arg(short, long, default_value = "-")]
@@ -27,9 +28,57 @@ struct Cli {
     /// Leave out the derivative functions (for models beyond 40 joints, or a faster build).
     #[arg(long)]
     no_derivatives: bool,
+    /// URDF only: weld these joints at their zero (mimic joints, a gripper's fingers).
+    #[arg(long, value_delimiter = ',')]
+    weld: Vec<String>,
+}
+
+#[derive(Parser)]
+#[command(about = "Convert a URDF to the generator's YAML model format")]
+struct ConvertCli {
+    /// The URDF file.
+    urdf: PathBuf,
+    /// Where to write the YAML ("-" for standard output).
+    #[arg(short, long, default_value = "-")]
+    output: PathBuf,
+    /// Weld these joints at their zero (mimic joints, a gripper's fingers).
+    #[arg(long, value_delimiter = ',')]
+    weld: Vec<String>,
+}
+
+/// `convert`: the YAML is checked as a model before it is written.
+fn convert(cli: ConvertCli) -> ExitCode {
+    let file = cli.urdf.display().to_string();
+    let result = std::fs::read_to_string(&cli.urdf)
+        .map_err(|e| format!("{file}: {e}"))
+        .and_then(|text| {
+            let c = dynamics_codegen::urdf::to_yaml(&text, &file, &cli.weld)
+                .map_err(|e| e.to_string())?;
+            dynamics_codegen::urdf::model(&text, &file, &cli.weld).map_err(|e| e.to_string())?;
+            if cli.output.as_os_str() == "-" {
+                print!("{}", c.yaml);
+                Ok(())
+            } else {
+                dynamics_codegen::write_if_changed(&cli.output, &c.yaml).map_err(|e| e.to_string())
+            }
+        });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn main() -> ExitCode {
+    if std::env::args_os().nth(1).is_some_and(|a| a == "convert") {
+        let args = std::env::args_os()
+            .enumerate()
+            .filter(|(k, _)| *k != 1)
+            .map(|(_, a)| a);
+        return convert(ConvertCli::parse_from(args));
+    }
     let cli = Cli::parse();
     if let Some(m) = &cli.module {
         if let Some(why) = dynamics_codegen::identifier::problem(m) {
@@ -42,7 +91,7 @@ fn main() -> ExitCode {
         derivatives: !cli.no_derivatives,
     };
     let result = if cli.check {
-        dynamics_codegen::Model::from_file(&cli.model)
+        dynamics_codegen::Model::from_file_welding(&cli.model, &cli.weld)
             .and_then(|m| {
                 let m = if cli.floating {
                     m.with_floating_base()?
@@ -64,16 +113,20 @@ fn main() -> ExitCode {
                 );
             })
     } else {
-        dynamics_codegen::compile_file_with(&cli.model, cli.module.as_deref(), options).and_then(
-            |(_, code)| {
-                if cli.output.as_os_str() == "-" {
-                    print!("{code}");
-                    Ok(())
-                } else {
-                    dynamics_codegen::write_if_changed(&cli.output, &code)
-                }
-            },
+        dynamics_codegen::compile_file_welding(
+            &cli.model,
+            cli.module.as_deref(),
+            options,
+            &cli.weld,
         )
+        .and_then(|(_, code)| {
+            if cli.output.as_os_str() == "-" {
+                print!("{code}");
+                Ok(())
+            } else {
+                dynamics_codegen::write_if_changed(&cli.output, &code)
+            }
+        })
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

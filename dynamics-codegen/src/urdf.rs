@@ -1,0 +1,424 @@
+//! URDF in: a robot description as ROS, Pinocchio, Drake and RBDL read it, converted to this
+//! generator's YAML model (docs/model-format.md) and checked by the same code.
+//!
+//! - `<link>`: `<inertial>` (mass, the inertia tensor about the centre of mass in the frame
+//!   `<origin xyz rpy>`, rotated here into the link frame: I = R I' Rᵀ); visual and collision
+//!   elements are ignored. A link without `<inertial>` is massless.
+//! - `<joint>`: `revolute` and `continuous` (turning about `<axis>`, default x), `prismatic`,
+//!   `fixed` (welded, as in the YAML); `<origin xyz rpy>` is the child frame in the parent's, as
+//!   in the YAML. `<limit>` is carried as a comment (the format has no limits yet). `floating`,
+//!   `planar` and `<mimic>` are errors naming the element, unless the joint is listed in `weld`
+//!   (welded at its zero, as Pinocchio's reduced models lock joints).
+//! - The root link (a child of no joint) is fixed to the world; a link named `world` is the
+//!   world itself (the convention of URDFs that attach their base by a `world_joint`).
+//! - Names that are not identifiers (`base_link-base_fixed_joint`) have every other character
+//!   replaced by `_`; two names that then collide are an error.
+//!
+//! Every error names the URDF file, the line and column, and the element; an error the YAML
+//! check finds in the converted model is reported at the URDF element it came from.
+
+use crate::error::ModelError;
+use std::collections::{HashMap, HashSet};
+
+/// The YAML model converted from a URDF, and for each of its lines the URDF line it came from.
+pub struct Converted {
+    pub yaml: String,
+    pub source_lines: Vec<usize>,
+}
+
+struct Out {
+    yaml: String,
+    lines: Vec<usize>,
+}
+
+impl Out {
+    fn line(&mut self, at: usize, text: String) {
+        self.yaml.push_str(&text);
+        self.yaml.push('\n');
+        self.lines.push(at);
+    }
+}
+
+fn fmt(v: f64) -> String {
+    // Shortest round-trip form, always with a decimal point or exponent (a YAML float).
+    let s = format!("{v:?}");
+    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn list(v: &[f64]) -> String {
+    format!(
+        "[{}]",
+        v.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(", ")
+    )
+}
+
+/// An identifier from a URDF name (see the module documentation).
+fn identifier(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) || s == "_" {
+        s.insert(0, 'j');
+    }
+    s
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    doc: &'a roxmltree::Document<'a>,
+}
+
+impl Ctx<'_> {
+    fn err(&self, node: roxmltree::Node, what: &str, message: impl Into<String>) -> ModelError {
+        let pos = self.doc.text_pos_at(node.range().start);
+        ModelError {
+            file: self.file.to_string(),
+            line: pos.row as usize,
+            column: pos.col as usize,
+            field: what.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn line(&self, node: roxmltree::Node) -> usize {
+        self.doc.text_pos_at(node.range().start).row as usize
+    }
+
+    fn numbers(
+        &self,
+        node: roxmltree::Node,
+        attr: &str,
+        n: usize,
+        what: &str,
+    ) -> Result<Option<Vec<f64>>, ModelError> {
+        let Some(text) = node.attribute(attr) else {
+            return Ok(None);
+        };
+        let v: Result<Vec<f64>, _> = text.split_whitespace().map(str::parse::<f64>).collect();
+        match v {
+            Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(Some(v)),
+            _ => Err(self.err(
+                node,
+                what,
+                format!(
+                    "`{attr}=\"{text}\"`: expected {n} finite number{}",
+                    if n == 1 { "" } else { "s" }
+                ),
+            )),
+        }
+    }
+
+    fn number(
+        &self,
+        node: roxmltree::Node,
+        attr: &str,
+        what: &str,
+    ) -> Result<Option<f64>, ModelError> {
+        Ok(self.numbers(node, attr, 1, what)?.map(|v| v[0]))
+    }
+
+    /// `<origin xyz rpy>` of `parent` (identity when absent).
+    fn origin(
+        &self,
+        parent: roxmltree::Node,
+        what: &str,
+    ) -> Result<([f64; 3], [f64; 3]), ModelError> {
+        let Some(o) = child(parent, "origin") else {
+            return Ok(([0.0; 3], [0.0; 3]));
+        };
+        let xyz = self.numbers(o, "xyz", 3, what)?.unwrap_or(vec![0.0; 3]);
+        let rpy = self.numbers(o, "rpy", 3, what)?.unwrap_or(vec![0.0; 3]);
+        Ok(([xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]]))
+    }
+}
+
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children().find(|c| c.has_tag_name(tag))
+}
+
+/// R = Rz(yaw) Ry(pitch) Rx(roll).
+fn rotation(rpy: [f64; 3]) -> [[f64; 3]; 3] {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+/// Converts a URDF document. `weld`: joints to weld at their zero whatever their type.
+pub fn to_yaml(text: &str, file: &str, weld: &[String]) -> Result<Converted, ModelError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| {
+        let p = e.pos();
+        ModelError {
+            file: file.to_string(),
+            line: p.row as usize,
+            column: p.col as usize,
+            field: "xml".into(),
+            message: e.to_string(),
+        }
+    })?;
+    let ctx = Ctx { file, doc: &doc };
+    let robot = doc.root_element();
+    if !robot.has_tag_name("robot") {
+        return Err(ctx.err(
+            robot,
+            "robot",
+            format!(
+                "the root element is <{}>, not <robot>",
+                robot.tag_name().name()
+            ),
+        ));
+    }
+    let name_of = |n: roxmltree::Node, what: &str| -> Result<String, ModelError> {
+        n.attribute("name")
+            .map(str::to_string)
+            .ok_or_else(|| ctx.err(n, what, "has no `name`"))
+    };
+    let robot_name = identifier(&name_of(robot, "robot")?);
+    let links: Vec<roxmltree::Node> = robot
+        .children()
+        .filter(|n| n.has_tag_name("link"))
+        .collect();
+    let joints: Vec<roxmltree::Node> = robot
+        .children()
+        .filter(|n| n.has_tag_name("joint"))
+        .collect();
+    // Names, their identifiers, and collisions after sanitising.
+    let mut link_ids: HashMap<String, String> = HashMap::new();
+    let mut taken: HashSet<String> = HashSet::new();
+    for &l in &links {
+        let name = name_of(l, "link")?;
+        if name == "world" {
+            continue;
+        }
+        let id = identifier(&name);
+        if !taken.insert(id.clone()) || link_ids.insert(name.clone(), id.clone()).is_some() {
+            return Err(ctx.err(
+                l,
+                &format!("link `{name}`"),
+                format!("a second link named `{id}`"),
+            ));
+        }
+    }
+    let mut joint_taken: HashSet<String> = HashSet::new();
+    // child link → (joint node, parent link name)
+    let mut parent_of: HashMap<String, (roxmltree::Node, String)> = HashMap::new();
+    for &j in &joints {
+        let name = name_of(j, "joint")?;
+        let what = format!("joint `{name}`");
+        let id = identifier(&name);
+        if !joint_taken.insert(id.clone()) {
+            return Err(ctx.err(j, &what, format!("a second joint named `{id}`")));
+        }
+        let link_attr = |tag: &str| -> Result<String, ModelError> {
+            let n = child(j, tag).ok_or_else(|| ctx.err(j, &what, format!("has no <{tag}>")))?;
+            n.attribute("link")
+                .map(str::to_string)
+                .ok_or_else(|| ctx.err(n, &what, format!("<{tag}> has no `link`")))
+        };
+        let (p, c) = (link_attr("parent")?, link_attr("child")?);
+        for l in [&p, &c] {
+            if l != "world" && !link_ids.contains_key(l) {
+                return Err(ctx.err(
+                    j,
+                    &what,
+                    format!("names link `{l}`, which the file does not define"),
+                ));
+            }
+        }
+        if c == "world" {
+            return Err(ctx.err(j, &what, "`world` cannot be a child"));
+        }
+        if parent_of.insert(c.clone(), (j, p)).is_some() {
+            return Err(ctx.err(
+                j,
+                &what,
+                format!("link `{c}` is the child of a second joint"),
+            ));
+        }
+    }
+    let mut out = Out {
+        yaml: String::new(),
+        lines: Vec::new(),
+    };
+    let top = ctx.line(robot);
+    out.line(
+        top,
+        format!("# Converted from {file} by {}.", crate::GENERATOR),
+    );
+    out.line(top, format!("name: {robot_name}"));
+    out.line(top, "gravity: [0.0, 0.0, -9.81]".into());
+    out.line(top, "links:".into());
+    for &l in &links {
+        let name = name_of(l, "link")?;
+        if name == "world" {
+            continue;
+        }
+        let id = &link_ids[&name];
+        let at = ctx.line(l);
+        out.line(at, format!("  - name: {id}"));
+        match parent_of.get(&name) {
+            None => {
+                out.line(at, "    parent: world".into());
+                out.line(
+                    at,
+                    format!("    joint: {{ name: {id}_to_world, type: fixed }}"),
+                );
+            }
+            Some((j, p)) => {
+                let jname = name_of(*j, "joint")?;
+                let what = format!("joint `{jname}`");
+                let jat = ctx.line(*j);
+                let parent = if p == "world" {
+                    "world".to_string()
+                } else {
+                    link_ids[p].clone()
+                };
+                out.line(jat, format!("    parent: {parent}"));
+                let kind = j.attribute("type").unwrap_or("");
+                let welded = weld.iter().any(|w| w == &jname);
+                if !welded {
+                    if let Some(m) = child(*j, "mimic") {
+                        return Err(ctx.err(m, &what, format!(
+                            "mimics `{}`: mimic joints are not supported (weld it: `--weld {jname}`)",
+                            m.attribute("joint").unwrap_or("?")
+                        )));
+                    }
+                }
+                let kind = match (kind, welded) {
+                    (_, true) | ("fixed", _) => "fixed",
+                    ("revolute" | "continuous", _) => "revolute",
+                    ("prismatic", _) => "prismatic",
+                    ("floating" | "planar", _) => {
+                        return Err(ctx.err(*j, &what, format!(
+                            "type `{kind}` is not supported (a floating base is an option of the model, not a joint)"
+                        )))
+                    }
+                    (other, _) => {
+                        return Err(ctx.err(*j, &what, format!(
+                            "type `{other}`: expected revolute, continuous, prismatic or fixed"
+                        )))
+                    }
+                };
+                let (xyz, rpy) = ctx.origin(*j, &what)?;
+                let axis = match child(*j, "axis") {
+                    Some(a) => ctx
+                        .numbers(a, "xyz", 3, &what)?
+                        .unwrap_or(vec![1.0, 0.0, 0.0]),
+                    None => vec![1.0, 0.0, 0.0],
+                };
+                let axis = if kind == "fixed" {
+                    String::new()
+                } else {
+                    format!(", axis: {}", list(&axis))
+                };
+                out.line(
+                    jat,
+                    format!(
+                    "    joint: {{ name: {}, type: {kind}, origin: {{ xyz: {}, rpy: {} }}{axis} }}",
+                    identifier(&jname), list(&xyz), list(&rpy)
+                ),
+                );
+                if let Some(lim) = child(*j, "limit") {
+                    let f = |a: &str| lim.attribute(a).unwrap_or("-").to_string();
+                    out.line(ctx.line(lim), format!(
+                        "    # limits (not yet in the model format): lower {}, upper {}, velocity {}, effort {}",
+                        f("lower"), f("upper"), f("velocity"), f("effort")
+                    ));
+                }
+            }
+        }
+        let what = format!("link `{name}`");
+        match child(l, "inertial") {
+            None => out.line(at, "    mass: 0.0".into()),
+            Some(inertial) => {
+                let iat = ctx.line(inertial);
+                let mass = child(inertial, "mass")
+                    .map(|m| ctx.number(m, "value", &what))
+                    .transpose()?
+                    .flatten()
+                    .unwrap_or(0.0);
+                let (xyz, rpy) = ctx.origin(inertial, &what)?;
+                let i = match child(inertial, "inertia") {
+                    None => [0.0; 6],
+                    Some(n) => {
+                        let mut v = [0.0; 6];
+                        for (k, a) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]
+                            .iter()
+                            .enumerate()
+                        {
+                            v[k] = ctx.number(n, a, &what)?.unwrap_or(0.0);
+                        }
+                        v
+                    }
+                };
+                // I' in the inertial frame, I = R I' Rᵀ in the link's.
+                let ip = [[i[0], i[1], i[2]], [i[1], i[3], i[4]], [i[2], i[4], i[5]]];
+                let r = rotation(rpy);
+                let mut m = [[0.0; 3]; 3];
+                for (a, row) in m.iter_mut().enumerate() {
+                    for (b, e) in row.iter_mut().enumerate() {
+                        *e = (0..3)
+                            .flat_map(|k| (0..3).map(move |l| (k, l)))
+                            .map(|(k, l)| r[a][k] * ip[k][l] * r[b][l])
+                            .sum();
+                    }
+                }
+                out.line(iat, format!("    mass: {}", fmt(mass)));
+                out.line(iat, format!("    com: {}", list(&xyz)));
+                // A zero tensor (a point mass) is the format's default; given explicitly it
+                // would read as a degenerate body.
+                if m.iter().flatten().any(|v| *v != 0.0) {
+                    out.line(
+                        iat,
+                        format!(
+                            "    inertia: {}",
+                            list(&[m[0][0], m[1][1], m[2][2], m[0][1], m[0][2], m[1][2]])
+                        ),
+                    );
+                }
+            }
+        }
+    }
+    for w in weld {
+        if !joints
+            .iter()
+            .any(|j| j.attribute("name") == Some(w.as_str()))
+        {
+            return Err(ctx.err(robot, "weld", format!("`{w}` is no joint of the file")));
+        }
+    }
+    Ok(Converted {
+        yaml: out.yaml,
+        source_lines: out.lines,
+    })
+}
+
+/// A URDF file as a checked model: converted, then checked as a YAML model would be; an error
+/// of the check is reported at the URDF line the offending YAML line came from.
+pub fn model(text: &str, file: &str, weld: &[String]) -> Result<crate::Model, ModelError> {
+    let c = to_yaml(text, file, weld)?;
+    crate::Model::from_yaml(&c.yaml, file).map_err(|mut e| {
+        e.line = c
+            .source_lines
+            .get(e.line.saturating_sub(1))
+            .copied()
+            .unwrap_or(0);
+        e.column = 1;
+        e
+    })
+}

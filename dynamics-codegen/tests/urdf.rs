@@ -1,0 +1,238 @@
+//! URDF in (issue 18, first part): the conversion's conventions checked against hand
+//! calculations, the real robots of `models/urdf/` (from `scripts/fetch_urdf.sh`) checked for
+//! physics with the runtime recursive algorithms, and every malformed file a located error.
+
+use dynamics_codegen::{runtime, urdf, Model};
+use nalgebra::DVector;
+
+fn convert(text: &str) -> Model {
+    urdf::model(text, "test.urdf", &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Two links: the first turns about z with its inertial frame rolled by π/2 (so its I_zz in
+/// the link frame is the URDF's I_yy); the second on a joint pitched by π/2 (its axis z becomes
+/// the world's −x… at q = 0: Ry(π/2) z = x), a point mass at (0, 0.5, 0) of its frame.
+const TWO_LINKS: &str = r#"<?xml version="1.0"?>
+<robot name="two-links">
+  <link name="world"/>
+  <joint name="world_joint" type="fixed"><parent link="world"/><child link="base"/></joint>
+  <link name="base"/>
+  <joint name="j1" type="continuous">
+    <parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+  </joint>
+  <link name="l1">
+    <inertial>
+      <origin xyz="0.5 0 0" rpy="1.5707963267948966 0 0"/>
+      <mass value="2"/>
+      <inertia ixx="1" ixy="0" ixz="0" iyy="2" iyz="0" izz="3"/>
+    </inertial>
+  </link>
+  <joint name="j-2" type="revolute">
+    <parent link="l1"/><child link="l2"/>
+    <origin xyz="1 0 0" rpy="0 1.5707963267948966 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/>
+  </joint>
+  <link name="l2">
+    <inertial><origin xyz="0 0.5 0"/><mass value="1"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
+  </link>
+  <joint name="tool" type="fixed"><parent link="l2"/><child link="tip"/>
+    <origin xyz="0 1 0"/></joint>
+  <link name="tip"><inertial><mass value="0.5"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+</robot>
+"#;
+
+#[test]
+fn origins_axes_and_inertial_frames_follow_urdf() {
+    let m = convert(TWO_LINKS);
+    assert_eq!(m.nq, 2);
+    assert_eq!(m.joint_names, ["j1", "j_2"]);
+    assert!((m.total_mass() - 3.5).abs() < 1e-12);
+    // COM of l2 + tip at q = 0: l2's point mass at (1, 0.5, 0), the tip at (1, 1, 0).
+    let c0 = runtime::center_of_mass(&m, &[0.0, 0.0]);
+    let expect = (2.0 * 0.5 + 1.0 * 1.0 + 0.5 * 1.0) / 3.5;
+    assert!((c0[0] - expect).abs() < 1e-12, "{c0}");
+    // j2 turns about the world's x at q1 = 0 (pitched z): by π/2 it takes (1, 0.5, 0) to
+    // (1, 0, 0.5).
+    let c1 = runtime::center_of_mass(&m, &[0.0, std::f64::consts::FRAC_PI_2]);
+    let z = (1.0 * 0.5 + 0.5 * 1.0) / 3.5;
+    assert!((c1[2] - z).abs() < 1e-12 && c1[1].abs() < 1e-12, "{c1}");
+    // M₁₁ at q = (0, π/2): l1's I_zz in its link frame is the URDF's I_yy = 2 (the inertial
+    // frame is rolled), plus m r² = 2·0.25; l2 at distance 1 from z (at (1, 0, 0.5)), the tip
+    // at (1, 0, 1): 1·1 + 0.5·(1 + 0.01 about its own z: I_zz of the tip in the world = 0.01).
+    let mm = runtime::mass_matrix(&m, &[0.0, std::f64::consts::FRAC_PI_2]);
+    let m11 = 2.0 + 0.5 + 1.0 + 0.5 * 1.0 + 0.01;
+    assert!((mm[(0, 0)] - m11).abs() < 1e-12, "M = {mm}");
+}
+
+#[test]
+fn the_converted_yaml_is_a_model_of_its_own() {
+    let c = urdf::to_yaml(TWO_LINKS, "test.urdf", &[]).unwrap();
+    assert_eq!(c.yaml.lines().count(), c.source_lines.len());
+    assert!(c
+        .yaml
+        .contains("# limits (not yet in the model format): lower -1, upper 1"));
+    let back = Model::from_yaml(&c.yaml, "converted.yaml").unwrap();
+    let direct = convert(TWO_LINKS);
+    let q = [0.3, -0.7];
+    assert_eq!(
+        runtime::mass_matrix(&back, &q),
+        runtime::mass_matrix(&direct, &q)
+    );
+}
+
+/// Physics of a converted robot at random states: M symmetric positive definite, ABA equal to
+/// M⁻¹(τ − h), and energy conserved along a passive motion (RK4, 2 ms steps, 0.2 s).
+fn physics(m: &Model, seed: u64) {
+    let n = m.nq;
+    let mut s = seed;
+    let mut rnd = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for _ in 0..5 {
+        let q: Vec<f64> = (0..n).map(|_| 1.5 * rnd()).collect();
+        let qd: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let tau: Vec<f64> = (0..n).map(|_| 5.0 * rnd()).collect();
+        let mm = runtime::mass_matrix(m, &q);
+        assert!((&mm - mm.transpose()).amax() < 1e-12 * mm.amax());
+        let chol = mm.clone().cholesky().expect("M positive definite");
+        let h = runtime::bias(m, &q, &qd);
+        let qdd = chol.solve(&(DVector::from_vec(tau.clone()) - h));
+        let aba = runtime::aba(m, &q, &qd, &tau);
+        assert!(
+            (&aba - &qdd).amax() < 1e-9 * (1.0 + qdd.amax()),
+            "{aba} vs {qdd}"
+        );
+    }
+    let energy =
+        |q: &[f64], qd: &[f64]| runtime::kinetic_energy(m, q, qd) + runtime::potential_energy(m, q);
+    let mut x: Vec<f64> = (0..2 * n)
+        .map(|i| if i < n { rnd() } else { 0.5 * rnd() })
+        .collect();
+    let e0 = energy(&x[..n], &x[n..]);
+    let f = |x: &[f64]| -> Vec<f64> {
+        let a = runtime::aba(m, &x[..n], &x[n..], &vec![0.0; n]);
+        x[n..].iter().copied().chain(a.iter().copied()).collect()
+    };
+    let h = 2e-3;
+    for _ in 0..100 {
+        let k1 = f(&x);
+        let k2 = f(&x
+            .iter()
+            .zip(&k1)
+            .map(|(a, b)| a + 0.5 * h * b)
+            .collect::<Vec<_>>());
+        let k3 = f(&x
+            .iter()
+            .zip(&k2)
+            .map(|(a, b)| a + 0.5 * h * b)
+            .collect::<Vec<_>>());
+        let k4 = f(&x
+            .iter()
+            .zip(&k3)
+            .map(|(a, b)| a + h * b)
+            .collect::<Vec<_>>());
+        for i in 0..2 * n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    let e1 = energy(&x[..n], &x[n..]);
+    let scale = m.total_mass() * 9.81;
+    assert!((e1 - e0).abs() < 1e-6 * scale, "energy {e0} → {e1}");
+}
+
+fn robot(file: &str, weld: &[&str]) -> Model {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../models/urdf")
+        .join(file);
+    let weld: Vec<String> = weld.iter().map(|s| s.to_string()).collect();
+    Model::from_file_welding(&path, &weld).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn the_panda_and_the_ur5_convert_and_obey_the_physics() {
+    // The Panda's second finger mimics the first: both welded, a 7-joint arm.
+    let panda = robot(
+        "panda.urdf",
+        &["panda_finger_joint1", "panda_finger_joint2"],
+    );
+    assert_eq!(panda.nq, 7);
+    assert_eq!(panda.joint_names[0], "panda_joint1");
+    // Total mass: the URDF's masses summed (link0 and the welded hand and fingers included).
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/urdf/panda.urdf"),
+    )
+    .unwrap();
+    // The base link is welded to the world: it never moves, its mass leaves the model.
+    let all = urdf_masses(&text);
+    let base = urdf_masses(&text[..text.find("</link>").unwrap()]);
+    assert!(base > 0.5);
+    assert!(
+        (panda.total_mass() - (all - base)).abs() < 1e-9,
+        "{} vs {all} − {base}",
+        panda.total_mass()
+    );
+    physics(&panda, 7);
+    let ur5 = robot("ur5_robot.urdf", &[]);
+    assert_eq!(ur5.nq, 6);
+    assert_eq!(ur5.joint_names[0], "shoulder_pan_joint");
+    physics(&ur5, 11);
+}
+
+/// Σ of `<mass value>` in a URDF, read independently of the converter (a plain text scan).
+fn urdf_masses(text: &str) -> f64 {
+    text.split("<mass")
+        .skip(1)
+        .map(|s| {
+            let v = s.split("value=\"").nth(1).unwrap();
+            v[..v.find('"').unwrap()].parse::<f64>().unwrap()
+        })
+        .sum()
+}
+
+#[test]
+fn a_malformed_urdf_is_an_error_at_its_line() {
+    let mimic = r#"<robot name="r">
+  <link name="a"/>
+  <link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <mimic joint="k"/></joint>
+</robot>"#;
+    let plain = mimic.replace("<mimic joint=\"k\"/>", "");
+    let mimic = mimic.to_string();
+    let cases: Vec<(String, &str)> = vec![
+        (mimic.clone(), "test.urdf:5:5: joint `j`: mimics `k`"),
+        (plain.replace("type=\"revolute\"", "type=\"floating\""), "test.urdf:4:3: joint `j`: type `floating`"),
+        (plain.replace("type=\"revolute\"", "type=\"spherical\""), "type `spherical`: expected"),
+        (plain.replace("<child link=\"b\"/>", "<child link=\"c\"/>"), "test.urdf:4:3: joint `j`: names link `c`"),
+        (plain.replace("value=\"1\"", "value=\"heavy\""), "test.urdf:3:28: link `b`: `value=\"heavy\"`"),
+        (plain.replace("xyz=\"0 0 1\"", "xyz=\"0 0\""), "expected 3 finite numbers"),
+        (plain.replace("</robot>", ""), "test.urdf:1:1: xml: the root node was opened but never closed"),
+        (plain.replace("<robot", "<robt").replace("</robot>", "</robt>"), "not <robot>"),
+        // A check of the model (a joint that moves no mass) reported at the URDF's line.
+        (plain.replace("<mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>", ""), "test.urdf:"),
+    ];
+    for (text, expect) in cases {
+        let e = urdf::model(&text, "test.urdf", &[])
+            .expect_err(expect)
+            .to_string();
+        assert!(e.contains(expect), "expected `{expect}` in: {e}");
+    }
+    // Welding the mimic joint makes it a model (the other joint moves the welded link's mass);
+    // welding a joint the file lacks is an error.
+    let two = mimic.replace(
+        "</robot>",
+        r#"<link name="c"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="k" type="revolute"><parent link="b"/><child link="c"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/></joint>
+</robot>"#,
+    );
+    assert!(urdf::model(&two, "test.urdf", &[]).is_err());
+    let welded = urdf::model(&two, "test.urdf", &["j".into()]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(welded.joint_names, ["k"]);
+    let e = urdf::model(TWO_LINKS, "test.urdf", &["nope".into()]).unwrap_err();
+    assert!(e.to_string().contains("`nope` is no joint"), "{e}");
+}

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Copies the URDFs the tests use (models/urdf/) from the Pinocchio ecosystem's robot
+# descriptions, the `example-robot-data` package on the Python registry, with their licences:
+# the Panda (Apache-2.0, its own LICENSE) and the UR5 (BSD, the package's LICENSE; upstream
+# ros-industrial/universal_robot). A script to run by hand, not a build step.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+version="${1:-6.0.0}"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+pip download "example-robot-data==$version" --no-deps -d "$tmp" >/dev/null
+wheel="$(ls "$tmp"/example_robot_data-*.whl)"
+root="cmeel.prefix/share/example-robot-data/robots"
+mkdir -p models/urdf
+unzip -p "$wheel" "$root/panda_description/urdf/panda.urdf" > models/urdf/panda.urdf
+unzip -p "$wheel" "$root/panda_description/LICENSE" > models/urdf/panda.LICENSE
+unzip -p "$wheel" "$root/ur_description/urdf/ur5_robot.urdf" > models/urdf/ur5_robot.urdf
+unzip -p "$wheel" "example_robot_data-$version.dist-info/licenses/LICENSE" > models/urdf/ur5_robot.LICENSE
+echo "models/urdf: panda.urdf, ur5_robot.urdf (example-robot-data $version)"
