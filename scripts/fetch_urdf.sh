@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Copies the URDFs the tests use (models/urdf/) from the Pinocchio ecosystem's robot
 # descriptions, the `example-robot-data` package on the Python registry, with their licences:
-# the Panda (Apache-2.0, its own LICENSE) and the UR5 (BSD, the package's LICENSE; upstream
-# ros-industrial/universal_robot). A script to run by hand, not a build step.
+# the Panda (Apache-2.0, its own LICENSE), the UR5 (BSD, the package's LICENSE; upstream
+# ros-industrial/universal_robot) and Solo-12 (BSD-3-Clause, the package's LICENSE; upstream
+# open-dynamic-robot-initiative/robot_properties_solo). A script to run by hand, not a build step.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 version="${1:-6.0.0}"
@@ -16,4 +17,6 @@ unzip -p "$wheel" "$root/panda_description/urdf/panda.urdf" > models/urdf/panda.
 unzip -p "$wheel" "$root/panda_description/LICENSE" > models/urdf/panda.LICENSE
 unzip -p "$wheel" "$root/ur_description/urdf/ur5_robot.urdf" > models/urdf/ur5_robot.urdf
 unzip -p "$wheel" "example_robot_data-$version.dist-info/licenses/LICENSE" > models/urdf/ur5_robot.LICENSE
-echo "models/urdf: panda.urdf, ur5_robot.urdf (example-robot-data $version)"
+unzip -p "$wheel" "$root/solo_description/robots/solo12.urdf" > models/urdf/solo12.urdf
+unzip -p "$wheel" "example_robot_data-$version.dist-info/licenses/LICENSE" > models/urdf/solo12.LICENSE
+echo "models/urdf: panda.urdf, ur5_robot.urdf, solo12.urdf (example-robot-data $version)"

@@ -75,15 +75,16 @@ pub fn compile_file_with(
     module: Option<&str>,
     options: Options,
 ) -> Result<(Model, String), Error> {
-    compile_file_welding(path, module, options, &[])
+    compile_file_urdf(path, module, options, &urdf::UrdfOptions::default())
 }
 
-/// [`compile_file_with`], a URDF's joints in `weld` welded at their zero.
-pub fn compile_file_welding(
+/// [`compile_file_with`] with the options a URDF is read with ([`urdf::UrdfOptions`]; a YAML
+/// file ignores them).
+pub fn compile_file_urdf(
     path: &Path,
     module: Option<&str>,
     options: Options,
-    weld: &[String],
+    urdf_options: &urdf::UrdfOptions,
 ) -> Result<(Model, String), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
         path: path.display().to_string(),
@@ -94,7 +95,7 @@ pub fn compile_file_welding(
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
     {
-        urdf::model(&text, &file, weld)?
+        urdf::model(&text, &file, urdf_options)?
     } else {
         Model::from_yaml(&text, &file)?
     };
@@ -132,6 +133,7 @@ pub struct Builder {
     cargo_directives: bool,
     floating_variants: bool,
     options: Options,
+    urdf: urdf::UrdfOptions,
 }
 
 impl Builder {
@@ -180,6 +182,12 @@ impl Builder {
         self
     }
 
+    /// How the `*.urdf` models are read: joints to weld, a floating base, contact links.
+    pub fn urdf_options(mut self, o: urdf::UrdfOptions) -> Self {
+        self.urdf = o;
+        self
+    }
+
     /// Whether to generate the derivative functions (default on).
     pub fn derivatives(mut self, on: bool) -> Self {
         self.options.derivatives = on;
@@ -225,7 +233,8 @@ impl Builder {
                     floating_base,
                     ..self.options
                 };
-                let (model, code) = compile_file_with(path, module.as_deref(), options)?;
+                let (model, code) =
+                    compile_file_urdf(path, module.as_deref(), options, &self.urdf)?;
                 let mut module = module.clone().unwrap_or_else(|| model.name.clone());
                 if floating_base && !module.ends_with("_floating") {
                     module.push_str("_floating");

@@ -9,6 +9,8 @@
 //!   in the YAML. `<limit>` is carried as a comment (the format has no limits yet). `floating`,
 //!   `planar` and `<mimic>` are errors naming the element, unless the joint is listed in `weld`
 //!   (welded at its zero, as Pinocchio's reduced models lock joints).
+//! - A floating base is an option ([`UrdfOptions::floating`]): six virtual joints before the
+//!   root.
 //! - The root link (a child of no joint) is fixed to the world; a link named `world` is the
 //!   world itself (the convention of URDFs that attach their base by a `world_joint`).
 //! - Names that are not identifiers (`base_link-base_fixed_joint`) have every other character
@@ -159,8 +161,33 @@ fn rotation(rpy: [f64; 3]) -> [[f64; 3]; 3] {
     ]
 }
 
-/// Converts a URDF document. `weld`: joints to weld at their zero whatever their type.
-pub fn to_yaml(text: &str, file: &str, weld: &[String]) -> Result<Converted, ModelError> {
+/// How a URDF becomes a model.
+#[derive(Clone, Debug, Default)]
+pub struct UrdfOptions {
+    /// Joints to weld at their zero whatever their type (mimic joints, a gripper's fingers).
+    pub weld: Vec<String>,
+    /// Set the root link free (a URDF has no floating base): six massless virtual links before
+    /// it, q = (x, y, z, yaw, pitch, roll, joints…), the orientation R = Rz(yaw) Ry(pitch)
+    /// Rx(roll) of the root in the world (URDF's rpy convention; singular at pitch = ±π/2),
+    /// joints `floating_x` … `floating_roll`.
+    pub floating: bool,
+    /// Contact points at the origins of these links (feet, end effectors), named after them.
+    pub contacts: Vec<String>,
+}
+
+/// The virtual joints of [`UrdfOptions::floating`]: name, type, axis.
+pub const FLOATING_JOINTS: [(&str, &str, [f64; 3]); 6] = [
+    ("floating_x", "prismatic", [1.0, 0.0, 0.0]),
+    ("floating_y", "prismatic", [0.0, 1.0, 0.0]),
+    ("floating_z", "prismatic", [0.0, 0.0, 1.0]),
+    ("floating_yaw", "revolute", [0.0, 0.0, 1.0]),
+    ("floating_pitch", "revolute", [0.0, 1.0, 0.0]),
+    ("floating_roll", "revolute", [1.0, 0.0, 0.0]),
+];
+
+/// Converts a URDF document.
+pub fn to_yaml(text: &str, file: &str, o: &UrdfOptions) -> Result<Converted, ModelError> {
+    let weld = &o.weld;
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let p = e.pos();
         ModelError {
@@ -263,6 +290,52 @@ pub fn to_yaml(text: &str, file: &str, weld: &[String]) -> Result<Converted, Mod
     out.line(top, format!("name: {robot_name}"));
     out.line(top, "gravity: [0.0, 0.0, -9.81]".into());
     out.line(top, "links:".into());
+    if o.floating {
+        let roots = links
+            .iter()
+            .filter(|l| {
+                l.attribute("name")
+                    .is_some_and(|n| n != "world" && !parent_of.contains_key(n))
+            })
+            .count();
+        let attached = parent_of.values().any(|(_, p)| p == "world");
+        if roots != 1 || attached {
+            return Err(ctx.err(
+                robot,
+                "floating",
+                format!(
+                    "a floating base needs exactly one root link and nothing attached to \
+                     `world` (found {roots} root links{})",
+                    if attached {
+                        " and a joint to `world`"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        let mut parent = "world";
+        for (name, kind, axis) in FLOATING_JOINTS {
+            if taken.contains(name) || joint_taken.contains(name) {
+                return Err(ctx.err(
+                    robot,
+                    "floating",
+                    format!("the floating base adds `{name}`, which the file already has"),
+                ));
+            }
+            out.line(top, format!("  - name: {name}"));
+            out.line(top, format!("    parent: {parent}"));
+            out.line(
+                top,
+                format!(
+                    "    joint: {{ name: {name}, type: {kind}, axis: {} }}",
+                    list(&axis)
+                ),
+            );
+            out.line(top, "    mass: 0.0".into());
+            parent = name;
+        }
+    }
     for &l in &links {
         let name = name_of(l, "link")?;
         if name == "world" {
@@ -272,6 +345,13 @@ pub fn to_yaml(text: &str, file: &str, weld: &[String]) -> Result<Converted, Mod
         let at = ctx.line(l);
         out.line(at, format!("  - name: {id}"));
         match parent_of.get(&name) {
+            None if o.floating => {
+                out.line(at, format!("    parent: {}", FLOATING_JOINTS[5].0));
+                out.line(
+                    at,
+                    format!("    joint: {{ name: {id}_to_floating_base, type: fixed }}"),
+                );
+            }
             None => {
                 out.line(at, "    parent: world".into());
                 out.line(
@@ -394,6 +474,18 @@ pub fn to_yaml(text: &str, file: &str, weld: &[String]) -> Result<Converted, Mod
             }
         }
     }
+    if !o.contacts.is_empty() {
+        out.line(top, "contacts:".into());
+    }
+    for c in &o.contacts {
+        let Some(id) = link_ids.get(c) else {
+            return Err(ctx.err(robot, "contacts", format!("`{c}` is no link of the file")));
+        };
+        out.line(
+            top,
+            format!("  - {{ name: {id}, link: {id}, point: [0.0, 0.0, 0.0] }}"),
+        );
+    }
     for w in weld {
         if !joints
             .iter()
@@ -410,8 +502,8 @@ pub fn to_yaml(text: &str, file: &str, weld: &[String]) -> Result<Converted, Mod
 
 /// A URDF file as a checked model: converted, then checked as a YAML model would be; an error
 /// of the check is reported at the URDF line the offending YAML line came from.
-pub fn model(text: &str, file: &str, weld: &[String]) -> Result<crate::Model, ModelError> {
-    let c = to_yaml(text, file, weld)?;
+pub fn model(text: &str, file: &str, o: &UrdfOptions) -> Result<crate::Model, ModelError> {
+    let c = to_yaml(text, file, o)?;
     crate::Model::from_yaml(&c.yaml, file).map_err(|mut e| {
         e.line = c
             .source_lines

@@ -2,11 +2,12 @@
 //! calculations, the real robots of `models/urdf/` (from `scripts/fetch_urdf.sh`) checked for
 //! physics with the runtime recursive algorithms, and every malformed file a located error.
 
+use dynamics_codegen::urdf::UrdfOptions;
 use dynamics_codegen::{runtime, urdf, Model};
 use nalgebra::DVector;
 
 fn convert(text: &str) -> Model {
-    urdf::model(text, "test.urdf", &[]).unwrap_or_else(|e| panic!("{e}"))
+    urdf::model(text, "test.urdf", &UrdfOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Two links: the first turns about z with its inertial frame rolled by π/2 (so its I_zz in
@@ -68,7 +69,7 @@ fn origins_axes_and_inertial_frames_follow_urdf() {
 
 #[test]
 fn the_converted_yaml_is_a_model_of_its_own() {
-    let c = urdf::to_yaml(TWO_LINKS, "test.urdf", &[]).unwrap();
+    let c = urdf::to_yaml(TWO_LINKS, "test.urdf", &UrdfOptions::default()).unwrap();
     assert_eq!(c.yaml.lines().count(), c.source_lines.len());
     assert!(c
         .yaml
@@ -145,12 +146,18 @@ fn physics(m: &Model, seed: u64) {
     assert!((e1 - e0).abs() < 1e-6 * scale, "energy {e0} → {e1}");
 }
 
-fn robot(file: &str, weld: &[&str]) -> Model {
+fn welding(joints: &[&str]) -> UrdfOptions {
+    UrdfOptions {
+        weld: joints.iter().map(|s| s.to_string()).collect(),
+        ..UrdfOptions::default()
+    }
+}
+
+fn robot(file: &str, o: &UrdfOptions) -> Model {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../models/urdf")
         .join(file);
-    let weld: Vec<String> = weld.iter().map(|s| s.to_string()).collect();
-    Model::from_file_welding(&path, &weld).unwrap_or_else(|e| panic!("{e}"))
+    Model::from_file_with(&path, o).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
@@ -158,7 +165,7 @@ fn the_panda_and_the_ur5_convert_and_obey_the_physics() {
     // The Panda's second finger mimics the first: both welded, a 7-joint arm.
     let panda = robot(
         "panda.urdf",
-        &["panda_finger_joint1", "panda_finger_joint2"],
+        &welding(&["panda_finger_joint1", "panda_finger_joint2"]),
     );
     assert_eq!(panda.nq, 7);
     assert_eq!(panda.joint_names[0], "panda_joint1");
@@ -177,7 +184,7 @@ fn the_panda_and_the_ur5_convert_and_obey_the_physics() {
         panda.total_mass()
     );
     physics(&panda, 7);
-    let ur5 = robot("ur5_robot.urdf", &[]);
+    let ur5 = robot("ur5_robot.urdf", &UrdfOptions::default());
     assert_eq!(ur5.nq, 6);
     assert_eq!(ur5.joint_names[0], "shoulder_pan_joint");
     physics(&ur5, 11);
@@ -217,7 +224,7 @@ fn a_malformed_urdf_is_an_error_at_its_line() {
         (plain.replace("<mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>", ""), "test.urdf:"),
     ];
     for (text, expect) in cases {
-        let e = urdf::model(&text, "test.urdf", &[])
+        let e = urdf::model(&text, "test.urdf", &UrdfOptions::default())
             .expect_err(expect)
             .to_string();
         assert!(e.contains(expect), "expected `{expect}` in: {e}");
@@ -230,9 +237,55 @@ fn a_malformed_urdf_is_an_error_at_its_line() {
   <joint name="k" type="revolute"><parent link="b"/><child link="c"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/></joint>
 </robot>"#,
     );
-    assert!(urdf::model(&two, "test.urdf", &[]).is_err());
-    let welded = urdf::model(&two, "test.urdf", &["j".into()]).unwrap_or_else(|e| panic!("{e}"));
+    assert!(urdf::model(&two, "test.urdf", &UrdfOptions::default()).is_err());
+    let welded = urdf::model(&two, "test.urdf", &welding(&["j"])).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(welded.joint_names, ["k"]);
-    let e = urdf::model(TWO_LINKS, "test.urdf", &["nope".into()]).unwrap_err();
+    let e = urdf::model(TWO_LINKS, "test.urdf", &welding(&["nope"])).unwrap_err();
     assert!(e.to_string().contains("`nope` is no joint"), "{e}");
+}
+
+#[test]
+fn solo12_with_a_floating_base_and_four_feet() {
+    let feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+    let o = UrdfOptions {
+        floating: true,
+        contacts: feet.map(String::from).to_vec(),
+        ..UrdfOptions::default()
+    };
+    let solo = robot("solo12.urdf", &o);
+    assert_eq!(solo.nq, 18);
+    assert_eq!(&solo.joint_names[..6], urdf::FLOATING_JOINTS.map(|j| j.0));
+    assert_eq!(solo.contacts.len(), 4);
+    physics(&solo, 5);
+    // Standing with the legs bent, moving: the contact algorithm with all four feet held
+    // (12 rows) gives accelerations that keep every foot still (J q̈ + J̇ q̇ = 0), and the
+    // impulse map of a landing zeroes every foot's velocity and takes energy out.
+    let n = solo.nq;
+    let mut q = vec![0.0; n];
+    q[2] = 0.25;
+    for leg in 0..4 {
+        q[6 + 3 * leg + 1] = if leg < 2 { 0.8 } else { -0.8 };
+        q[6 + 3 * leg + 2] = if leg < 2 { -1.6 } else { 1.6 };
+    }
+    let qd: Vec<f64> = (0..n).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
+    let tau: Vec<f64> = (0..n)
+        .map(|i| if i < 6 { 0.0 } else { (i as f64).cos() })
+        .collect();
+    let all = [true; 4];
+    let (qdd, forces) = runtime::constrained_dynamics(&solo, &q, &qd, &tau, &all).unwrap();
+    assert_eq!(forces.len(), 4);
+    for c in 0..4 {
+        let j = runtime::contact_jacobian(&solo, &q, c);
+        let acc = &j * &qdd + runtime::contact_drift(&solo, &q, &qd, c);
+        assert!(acc.amax() < 1e-9, "foot {c}: {acc}");
+    }
+    let (qd_plus, impulses) = runtime::impulse(&solo, &q, &qd, &all).unwrap();
+    assert_eq!(impulses.len(), 4);
+    for c in 0..4 {
+        let v = runtime::contact_jacobian(&solo, &q, c) * &qd_plus;
+        assert!(v.amax() < 1e-10, "foot {c} after the impact: {v}");
+    }
+    let before = runtime::kinetic_energy(&solo, &q, &qd);
+    let after = runtime::kinetic_energy(&solo, &q, qd_plus.as_slice());
+    assert!(after <= before + 1e-12, "{before} → {after}");
 }

@@ -31,6 +31,9 @@ struct Cli {
     /// URDF only: weld these joints at their zero (mimic joints, a gripper's fingers).
     #[arg(long, value_delimiter = ',')]
     weld: Vec<String>,
+    /// URDF only: contact points at the origins of these links (feet), named after them.
+    #[arg(long, value_delimiter = ',')]
+    contacts: Vec<String>,
 }
 
 #[derive(Parser)]
@@ -44,6 +47,12 @@ struct ConvertCli {
     /// Weld these joints at their zero (mimic joints, a gripper's fingers).
     #[arg(long, value_delimiter = ',')]
     weld: Vec<String>,
+    /// Set the root link free: six virtual joints (x, y, z, yaw, pitch, roll) before it.
+    #[arg(long)]
+    floating: bool,
+    /// Contact points at the origins of these links (feet), named after them.
+    #[arg(long, value_delimiter = ',')]
+    contacts: Vec<String>,
 }
 
 /// `convert`: the YAML is checked as a model before it is written.
@@ -52,9 +61,13 @@ fn convert(cli: ConvertCli) -> ExitCode {
     let result = std::fs::read_to_string(&cli.urdf)
         .map_err(|e| format!("{file}: {e}"))
         .and_then(|text| {
-            let c = dynamics_codegen::urdf::to_yaml(&text, &file, &cli.weld)
-                .map_err(|e| e.to_string())?;
-            dynamics_codegen::urdf::model(&text, &file, &cli.weld).map_err(|e| e.to_string())?;
+            let o = dynamics_codegen::urdf::UrdfOptions {
+                weld: cli.weld.clone(),
+                floating: cli.floating,
+                contacts: cli.contacts.clone(),
+            };
+            let c = dynamics_codegen::urdf::to_yaml(&text, &file, &o).map_err(|e| e.to_string())?;
+            dynamics_codegen::urdf::model(&text, &file, &o).map_err(|e| e.to_string())?;
             if cli.output.as_os_str() == "-" {
                 print!("{}", c.yaml);
                 Ok(())
@@ -86,14 +99,24 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     }
+    // A URDF's floating base is the converter's (six joints); a YAML's, the planar variant.
+    let is_urdf = cli
+        .model
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    let urdf = dynamics_codegen::urdf::UrdfOptions {
+        weld: cli.weld.clone(),
+        floating: cli.floating && is_urdf,
+        contacts: cli.contacts.clone(),
+    };
     let options = dynamics_codegen::Options {
-        floating_base: cli.floating,
+        floating_base: cli.floating && !is_urdf,
         derivatives: !cli.no_derivatives,
     };
     let result = if cli.check {
-        dynamics_codegen::Model::from_file_welding(&cli.model, &cli.weld)
+        dynamics_codegen::Model::from_file_with(&cli.model, &urdf)
             .and_then(|m| {
-                let m = if cli.floating {
+                let m = if options.floating_base {
                     m.with_floating_base()?
                 } else {
                     m
@@ -113,20 +136,15 @@ fn main() -> ExitCode {
                 );
             })
     } else {
-        dynamics_codegen::compile_file_welding(
-            &cli.model,
-            cli.module.as_deref(),
-            options,
-            &cli.weld,
-        )
-        .and_then(|(_, code)| {
-            if cli.output.as_os_str() == "-" {
-                print!("{code}");
-                Ok(())
-            } else {
-                dynamics_codegen::write_if_changed(&cli.output, &code)
-            }
-        })
+        dynamics_codegen::compile_file_urdf(&cli.model, cli.module.as_deref(), options, &urdf)
+            .and_then(|(_, code)| {
+                if cli.output.as_os_str() == "-" {
+                    print!("{code}");
+                    Ok(())
+                } else {
+                    dynamics_codegen::write_if_changed(&cli.output, &code)
+                }
+            })
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
