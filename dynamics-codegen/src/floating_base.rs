@@ -62,6 +62,7 @@ impl Model {
                 axis,
                 actuated: false,
                 index: Some(index),
+                limits: crate::model::Limits::NONE,
             },
             inertia: Inertia::ZERO,
         };

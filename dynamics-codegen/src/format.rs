@@ -58,6 +58,22 @@ pub struct RawJoint {
     pub axis: Option<Vec<f64>>,
     #[serde(default)]
     pub actuated: Option<bool>,
+    /// `{ lower, upper, velocity, effort }`, each optional (URDF's `<limit>`).
+    #[serde(default)]
+    pub limits: Option<RawLimits>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLimits {
+    #[serde(default)]
+    pub lower: Option<f64>,
+    #[serde(default)]
+    pub upper: Option<f64>,
+    #[serde(default)]
+    pub velocity: Option<f64>,
+    #[serde(default)]
+    pub effort: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -485,6 +485,22 @@ pub fn generate_module_with(
     let joint_names = &model.joint_names;
     let contact_names: Vec<&String> = model.contacts.iter().map(|c| &c.name).collect();
     let actuated = model.actuated();
+    let limits = model.limits();
+    let limit_list = |f: &dyn Fn(&crate::model::Limits) -> f64| -> Vec<TokenStream> {
+        limits
+            .iter()
+            .map(|l| match f(l) {
+                v if v == f64::INFINITY => quote! { f64::INFINITY },
+                v if v == f64::NEG_INFINITY => quote! { f64::NEG_INFINITY },
+                v => {
+                    let lit = Literal::f64_unsuffixed(v);
+                    quote! { #lit }
+                }
+            })
+            .collect()
+    };
+    let (lower, upper) = (limit_list(&|l| l.lower), limit_list(&|l| l.upper));
+    let (velocity, effort) = (limit_list(&|l| l.velocity), limit_list(&|l| l.effort));
     let link_names: Vec<&String> = model.links.iter().map(|l| &l.name).collect();
     let nl = link_names.len();
     let contact_consts = model.contacts.iter().enumerate().map(|(i, c)| {
@@ -545,6 +561,12 @@ pub fn generate_module_with(
             /// Joint names in q order.
             pub const JOINT_NAMES: [&str; NQ] = [#(#joint_names),*];
             pub const ACTUATED: [bool; NQ] = [#(#actuated),*];
+            /// Range of each coordinate (the model's `limits`; ±∞ where it gives none).
+            pub const LOWER: [f64; NQ] = [#(#lower),*];
+            pub const UPPER: [f64; NQ] = [#(#upper),*];
+            /// Largest |q̇ᵢ| and |τᵢ| (∞ where the model gives none).
+            pub const VELOCITY_LIMIT: [f64; NQ] = [#(#velocity),*];
+            pub const EFFORT_LIMIT: [f64; NQ] = [#(#effort),*];
             /// Link names in topological order (parent before child).
             pub const LINK_NAMES: [&str; #nl_l] = [#(#link_names),*];
             pub const CONTACT_NAMES: [&str; NC] = [#(#contact_names),*];

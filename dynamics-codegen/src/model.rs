@@ -74,6 +74,34 @@ pub struct Joint {
     pub actuated: bool,
     /// Index into q, q̇, τ (`None` for fixed joints).
     pub index: Option<usize>,
+    pub limits: Limits,
+}
+
+/// A joint's range [lower, upper] of q, largest |q̇| and |τ| (±∞ where the model gives none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    pub lower: f64,
+    pub upper: f64,
+    pub velocity: f64,
+    pub effort: f64,
+}
+
+impl Limits {
+    pub const NONE: Limits = Limits {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: f64::INFINITY,
+        effort: f64::INFINITY,
+    };
+
+    /// The limits of the joint's coordinate negated (a joint reversed by re-rooting).
+    pub fn negated(self) -> Limits {
+        Limits {
+            lower: -self.upper,
+            upper: -self.lower,
+            ..self
+        }
+    }
 }
 
 /// Mass, centre of mass (link frame) and rotational inertia about the centre of mass.
@@ -182,6 +210,17 @@ impl Model {
         a
     }
 
+    /// Each coordinate's limits, in q order.
+    pub fn limits(&self) -> Vec<Limits> {
+        let mut a = vec![Limits::NONE; self.nq];
+        for l in &self.links {
+            if let Some(i) = l.joint.index {
+                a[i] = l.joint.limits;
+            }
+        }
+        a
+    }
+
     /// The link that moves with q index `i`.
     pub fn link_of_dof(&self, i: usize) -> usize {
         self.links
@@ -240,6 +279,48 @@ impl Model {
         check_regular(&model, &ctx)?;
         Ok(model)
     }
+}
+
+/// `limits` of a link's joint: finite numbers, lower ≤ upper, velocity and effort > 0.
+fn joint_limits(ctx: &Ctx, path: &str, l: &crate::format::RawLink) -> Result<Limits, ModelError> {
+    let Some(r) = &l.joint.limits else {
+        return Ok(Limits::NONE);
+    };
+    let field = format!("{path}.joint.limits");
+    for (name, v) in [
+        ("lower", r.lower),
+        ("upper", r.upper),
+        ("velocity", r.velocity),
+        ("effort", r.effort),
+    ] {
+        if let Some(v) = v {
+            finite(ctx, &format!("{field}.{name}"), &[v])?;
+        }
+    }
+    let lim = Limits {
+        lower: r.lower.unwrap_or(f64::NEG_INFINITY),
+        upper: r.upper.unwrap_or(f64::INFINITY),
+        velocity: r.velocity.unwrap_or(f64::INFINITY),
+        effort: r.effort.unwrap_or(f64::INFINITY),
+    };
+    if lim.lower > lim.upper {
+        return Err(ctx.err(
+            &field,
+            format!("lower {} is above upper {}", lim.lower, lim.upper),
+        ));
+    }
+    for (name, v) in [("velocity", lim.velocity), ("effort", lim.effort)] {
+        if v <= 0.0 {
+            return Err(ctx.err(
+                &format!("{field}.{name}"),
+                format!("must be positive, got {v}"),
+            ));
+        }
+    }
+    if matches!(l.joint.kind, crate::format::RawJointType::Fixed) {
+        return Err(ctx.err(&field, "a fixed joint has no limits"));
+    }
+    Ok(lim)
 }
 
 /// Error context: the file name and the positions of its fields.
@@ -740,6 +821,7 @@ fn check(raw: &RawModel, ctx: &Ctx) -> Result<Tree, ModelError> {
                 axis: joint_axis(ctx, &path, l, planar)?,
                 actuated: l.joint.actuated.unwrap_or(true) && kind != JointKind::Fixed,
                 index: None,
+                limits: joint_limits(ctx, &path, l)?,
             },
             inertia,
         });

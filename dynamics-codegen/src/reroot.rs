@@ -176,6 +176,8 @@ pub(crate) fn apply(tree: Tree, base: &serde_yaml::Value, ctx: &Ctx) -> Result<T
         let (child, parent) = (path[i - 1], path[i]);
         let mut j = links[parent].joint.clone();
         j.origin = frames[i].inverse();
+        // Its coordinate is negated: so is its range.
+        j.limits = j.limits.negated();
         if j.kind == JointKind::Fixed {
             j.actuated = false;
         }

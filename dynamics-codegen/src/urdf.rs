@@ -6,7 +6,7 @@
 //!   elements are ignored. A link without `<inertial>` is massless.
 //! - `<joint>`: `revolute` and `continuous` (turning about `<axis>`, default x), `prismatic`,
 //!   `fixed` (welded, as in the YAML); `<origin xyz rpy>` is the child frame in the parent's, as
-//!   in the YAML. `<limit>` is carried as a comment (the format has no limits yet). `floating`,
+//!   in the YAML; `<limit>` becomes the joint's `limits`. `floating`,
 //!   `planar` and `<mimic>` are errors naming the element, unless the joint is listed in `weld`
 //!   (welded at its zero, as Pinocchio's reduced models lock joints).
 //! - A floating base is an option ([`UrdfOptions::floating`]): six virtual joints before the
@@ -406,20 +406,40 @@ pub fn to_yaml(text: &str, file: &str, o: &UrdfOptions) -> Result<Converted, Mod
                 } else {
                     format!(", axis: {}", list(&axis))
                 };
+                // <limit>: the range for revolute and prismatic joints (a continuous joint
+                // has none), |q̇| and |τ| where positive (0 is URDF's "unspecified").
+                let mut limits = vec![];
+                if let (Some(lim), false) = (child(*j, "limit"), kind == "fixed") {
+                    let mut put =
+                        |key: &str, attr: &str, positive: bool| -> Result<(), ModelError> {
+                            if let Some(v) = ctx.number(lim, attr, &what)? {
+                                if !positive || v > 0.0 {
+                                    limits.push(format!("{key}: {}", fmt(v)));
+                                }
+                            }
+                            Ok(())
+                        };
+                    if j.attribute("type") != Some("continuous") {
+                        put("lower", "lower", false)?;
+                        put("upper", "upper", false)?;
+                    }
+                    put("velocity", "velocity", true)?;
+                    put("effort", "effort", true)?;
+                }
+                let limits = if limits.is_empty() {
+                    String::new()
+                } else {
+                    format!(", limits: {{ {} }}", limits.join(", "))
+                };
                 out.line(
                     jat,
                     format!(
-                    "    joint: {{ name: {}, type: {kind}, origin: {{ xyz: {}, rpy: {} }}{axis} }}",
-                    identifier(&jname), list(&xyz), list(&rpy)
-                ),
+                        "    joint: {{ name: {}, type: {kind}, origin: {{ xyz: {}, rpy: {} }}{axis}{limits} }}",
+                        identifier(&jname),
+                        list(&xyz),
+                        list(&rpy)
+                    ),
                 );
-                if let Some(lim) = child(*j, "limit") {
-                    let f = |a: &str| lim.attribute(a).unwrap_or("-").to_string();
-                    out.line(ctx.line(lim), format!(
-                        "    # limits (not yet in the model format): lower {}, upper {}, velocity {}, effort {}",
-                        f("lower"), f("upper"), f("velocity"), f("effort")
-                    ));
-                }
             }
         }
         let what = format!("link `{name}`");

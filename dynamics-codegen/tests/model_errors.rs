@@ -336,3 +336,52 @@ fn mutated_yaml_never_panics() {
         "mutations should mostly break the model ({rejected}/{n})"
     );
 }
+
+#[test]
+fn joint_limits_out_of_order_or_not_positive() {
+    let knee = "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5] }";
+    let with = |limits: &str| {
+        biped_with(
+            knee,
+            &format!("joint: {{ name: stance_knee, type: revolute, origin: [0.0, 0.5], limits: {limits} }}"),
+        )
+    };
+    let y = with("{ lower: 1.0, upper: -1.0 }");
+    check(
+        &err(&y),
+        &y,
+        "limits:",
+        "links[1].joint.limits",
+        "lower 1 is above upper -1",
+    );
+    let y = with("{ velocity: 0.0 }");
+    check(
+        &err(&y),
+        &y,
+        "limits:",
+        "links[1].joint.limits.velocity",
+        "must be positive",
+    );
+    let y = with("{ effort: -3.0 }");
+    check(
+        &err(&y),
+        &y,
+        "limits:",
+        "links[1].joint.limits.effort",
+        "must be positive",
+    );
+    let y = with("{ lower: 0.0, upper: 2.6, torque: 5.0 }");
+    assert!(err(&y).to_string().contains("torque"), "{}", err(&y));
+    // Given, they reach the model in q order; absent, they are infinite.
+    let y = with("{ lower: 0.0, upper: 2.6, velocity: 10.0 }");
+    let m = Model::from_yaml(&y, "ok.yaml").unwrap();
+    let k = m
+        .joint_names
+        .iter()
+        .position(|j| j == "stance_knee")
+        .unwrap();
+    let l = m.limits()[k];
+    assert_eq!((l.lower, l.upper, l.velocity), (0.0, 2.6, 10.0));
+    assert_eq!(l.effort, f64::INFINITY);
+    assert_eq!(m.limits()[0], dynamics_codegen::model::Limits::NONE);
+}

@@ -307,3 +307,34 @@ fn rerooting_a_floating_base_keeps_kinetic_energy_and_contact_accelerations() {
         }
     }
 }
+
+#[test]
+fn a_reversed_joint_keeps_its_range_with_its_coordinate_negated() {
+    // The stance knee bends one way (q ∈ [0, 2.6]); re-rooted at the swing shin the joint is
+    // reversed (its coordinate negated: the leg swap's row −1): its range becomes [−2.6, 0].
+    let knee = "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5] }";
+    let limited = BIPED.replace(
+        knee,
+        "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5], limits: { lower: 0.0, upper: 2.6, effort: 80.0 } }",
+    );
+    assert_ne!(limited, BIPED);
+    let a = Model::from_yaml(&limited, "a.yaml").unwrap();
+    let ka = a
+        .joint_names
+        .iter()
+        .position(|j| j == "stance_knee")
+        .unwrap();
+    assert_eq!((a.limits()[ka].lower, a.limits()[ka].upper), (0.0, 2.6));
+    let y = limited.replace(
+        "base: stance_shin ",
+        "base: { link: swing_shin, at: swing_foot } ",
+    );
+    let b = Model::from_yaml(&y, "b.yaml").unwrap();
+    let kb = b
+        .joint_names
+        .iter()
+        .position(|j| j == "stance_knee")
+        .unwrap();
+    let l = b.limits()[kb];
+    assert_eq!((l.lower, l.upper, l.effort), (-2.6, 0.0, 80.0));
+}

@@ -8,7 +8,7 @@ gravity: [0.0, -9.81]
 links:
   - name: cart
     parent: world
-    joint: { name: slide, type: prismatic, axis: [1.0, 0.0] }
+    joint: { name: slide, type: prismatic, axis: [1.0, 0.0], limits: { lower: -1.0, upper: 1.0, effort: 50.0 } }
     mass: 2.0
   - name: pole
     parent: cart

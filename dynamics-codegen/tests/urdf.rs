@@ -73,7 +73,15 @@ fn the_converted_yaml_is_a_model_of_its_own() {
     assert_eq!(c.yaml.lines().count(), c.source_lines.len());
     assert!(c
         .yaml
-        .contains("# limits (not yet in the model format): lower -1, upper 1"));
+        .contains("limits: { lower: -1.0, upper: 1.0, velocity: 2.0, effort: 10.0 }"));
+    let limits = convert(TWO_LINKS).limits();
+    let j2 = limits[1];
+    assert_eq!(
+        (j2.lower, j2.upper, j2.velocity, j2.effort),
+        (-1.0, 1.0, 2.0, 10.0)
+    );
+    // The continuous joint has no range.
+    assert_eq!(limits[0], dynamics_codegen::model::Limits::NONE);
     let back = Model::from_yaml(&c.yaml, "converted.yaml").unwrap();
     let direct = convert(TWO_LINKS);
     let q = [0.3, -0.7];
