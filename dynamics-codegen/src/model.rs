@@ -477,7 +477,7 @@ fn numbers(ctx: &Ctx, field: &str, v: &serde_yaml::Value) -> Result<Vec<f64>, Mo
     }
 }
 
-fn rpy(r: f64, p: f64, y: f64) -> [[f64; 3]; 3] {
+pub(crate) fn rpy(r: f64, p: f64, y: f64) -> [[f64; 3]; 3] {
     // URDF: R = Rz(yaw) Ry(pitch) Rx(roll)
     let rx = rotation_about([1.0, 0.0, 0.0], r.sin(), r.cos());
     let ry = rotation_about([0.0, 1.0, 0.0], p.sin(), p.cos());

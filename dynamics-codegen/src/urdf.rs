@@ -149,18 +149,6 @@ fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::
     node.children().find(|c| c.has_tag_name(tag))
 }
 
-/// R = Rz(yaw) Ry(pitch) Rx(roll).
-fn rotation(rpy: [f64; 3]) -> [[f64; 3]; 3] {
-    let (sr, cr) = rpy[0].sin_cos();
-    let (sp, cp) = rpy[1].sin_cos();
-    let (sy, cy) = rpy[2].sin_cos();
-    [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
-}
-
 /// How a URDF becomes a model.
 #[derive(Clone, Debug, Default)]
 pub struct UrdfOptions {
@@ -468,7 +456,7 @@ pub fn to_yaml(text: &str, file: &str, o: &UrdfOptions) -> Result<Converted, Mod
                 };
                 // I' in the inertial frame, I = R I' Rᵀ in the link's.
                 let ip = [[i[0], i[1], i[2]], [i[1], i[3], i[4]], [i[2], i[4], i[5]]];
-                let r = rotation(rpy);
+                let r = crate::model::rpy(rpy[0], rpy[1], rpy[2]);
                 let mut m = [[0.0; 3]; 3];
                 for (a, row) in m.iter_mut().enumerate() {
                     for (b, e) in row.iter_mut().enumerate() {
