@@ -18,7 +18,7 @@ links:
     shape: { ellipsoid: { length: 0.5, radius: 0.05 }, along: [0.0, 1.0] }
   - name: stance_thigh
     parent: stance_shin
-    joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5] }
+    joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5], limits: { lower: 0.0 } }   # a human knee bends one way
     mass: 7.0
     shape: { ellipsoid: { length: 0.5, radius: 0.07 }, along: [0.0, 1.0] }
   - name: torso
@@ -33,7 +33,7 @@ links:
     shape: { ellipsoid: { length: 0.5, radius: 0.07 }, along: [0.0, -1.0] }
   - name: swing_shin
     parent: swing_thigh
-    joint: { name: swing_knee, type: revolute, origin: [0.0, -0.5] }
+    joint: { name: swing_knee, type: revolute, origin: [0.0, -0.5], limits: { upper: 0.0 } }
     mass: 4.0
     shape: { ellipsoid: { length: 0.5, radius: 0.05 }, along: [0.0, -1.0] }
 contacts:

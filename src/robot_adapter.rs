@@ -132,6 +132,10 @@ impl Robot for GeneratedBiped {
     fn actuated(&self) -> Vec<bool> {
         self.model.actuated().to_vec()
     }
+    fn joint_limits(&self) -> Vec<[f64; 2]> {
+        let (lo, hi) = (self.model.lower(), self.model.upper());
+        (0..self.nq()).map(|j| [lo[j], hi[j]]).collect()
+    }
     fn total_mass(&self) -> f64 {
         self.model.total_mass()
     }

@@ -398,3 +398,21 @@ fn reduced_dynamics_holds_the_front_foot_and_has_exact_derivatives() {
         }
     }
 }
+
+#[test]
+fn the_joint_ranges_come_from_the_model() {
+    // five_link_biped.yaml: `limits: { lower: 0.0 }` on the stance knee, `{ upper: 0.0 }` on
+    // the swing knee — the human knees the gait keeps (KneeConstraint::Human).
+    let limits = robot().joint_limits();
+    let inf = f64::INFINITY;
+    assert_eq!(
+        limits,
+        vec![
+            [-inf, inf],
+            [0.0, inf],
+            [-inf, inf],
+            [-inf, inf],
+            [-inf, 0.0]
+        ]
+    );
+}

@@ -202,16 +202,20 @@ pub struct StageOutcome {
     pub report: StageReport,
 }
 
-/// State bounds (q, q̇) of the full model: |q| ≤ π, |q̇| ≤ the joint-speed limit, human knees.
-fn state_bounds(nq: usize, o: &GaitOptions) -> (Vec<f64>, Vec<f64>) {
+/// State bounds (q, q̇) of the full model: |q| ≤ π, |q̇| ≤ the joint-speed limit, and with
+/// [`KneeConstraint::Human`] the model's joint ranges (the five-link biped's human knees).
+fn state_bounds(robot: &dyn Robot, o: &GaitOptions) -> (Vec<f64>, Vec<f64>) {
+    let nq = robot.nq();
     let pi = std::f64::consts::PI;
     let mut lo: Vec<f64> = (0..2 * nq)
         .map(|i| if i < nq { -pi } else { -o.max_joint_speed })
         .collect();
     let mut hi: Vec<f64> = lo.iter().map(|v| -v).collect();
-    if o.knees == KneeConstraint::Human && nq == 5 {
-        lo[1] = 0.0;
-        hi[4] = 0.0;
+    if o.knees == KneeConstraint::Human {
+        for (j, [l, u]) in robot.joint_limits().into_iter().enumerate() {
+            lo[j] = lo[j].max(l);
+            hi[j] = hi[j].min(u);
+        }
     }
     (lo, hi)
 }
@@ -271,7 +275,7 @@ pub fn with_transcription_for<R>(
     let instant = o.instantaneous_double_support();
     let reduced = o.reduced_double_support && !instant;
     let [t1, t2] = o.phase_durations();
-    let (lo, hi) = state_bounds(nq, o);
+    let (lo, hi) = state_bounds(robot, o);
     let (clearance, relaxed) = (o.clearance, o.relaxed_contacts);
     let mid = mid_swing(&st.meshes[0]);
     let mut guesses = st.guesses.into_iter();

@@ -229,9 +229,14 @@ pub fn naive_gait_shaped(
             vec![vec![0.0; nq]; samples + 1],
         )
     };
-    if o.knees == KneeConstraint::Human && q1.iter().chain(&q2).any(|q| q[1] < -1e-9 || q[4] > 1e-9)
-    {
-        return Err("naive gait: the knees would bend backwards".into());
+    let limits = robot.joint_limits();
+    let outside = |q: &Vec<f64>| {
+        q.iter()
+            .zip(&limits)
+            .any(|(v, [l, u])| *v < l - 1e-9 || *v > u + 1e-9)
+    };
+    if o.knees == KneeConstraint::Human && q1.iter().chain(&q2).any(outside) {
+        return Err("naive gait: a joint (the knees) would leave the model's range".into());
     }
     let actuated = actuated_joints(robot, o);
     let h1 = t1 / samples as f64;

@@ -7,8 +7,11 @@ use optimizer::SolverOptions;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum KneeConstraint {
-    /// Knees bend the human way (stance q₂ ≥ 0, swing q₅ ≤ 0 in the five-link coordinates).
+    /// The model's joint ranges hold (its `limits`; in `five_link_biped.yaml` the knees bend the
+    /// human way: stance q₂ ≥ 0, swing q₅ ≤ 0) — state bounds, and path rows for the dependent
+    /// joints of the reduced double support.
     Human,
+    /// The joints' ranges are ignored.
     Free,
 }
 

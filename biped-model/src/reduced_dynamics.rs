@@ -29,8 +29,9 @@ pub const INDEPENDENT: [usize; 3] = [2, 3, 4];
 pub struct ReducedDoubleSupport<'r> {
     pub full: DoubleSupport<'r>,
     pub step_length: f64,
-    /// The rear knee q₂ is dependent, so its human-knee bound q₂ ≥ 0 becomes a path row.
-    pub human_knees: bool,
+    /// The dependent joints with a finite range in the model (joint, lower, upper): their
+    /// bounds become path rows (the five-link biped's rear knee, q₂ ≥ 0).
+    pub limited: Vec<(usize, f64, f64)>,
 }
 
 /// The full state from ξ, and ∂x/∂ξ (row-major 2nq × 6).
@@ -55,12 +56,23 @@ impl<'r> ReducedDoubleSupport<'r> {
         Self {
             full,
             step_length,
-            human_knees: false,
+            limited: vec![],
         }
     }
 
+    /// Whether the model's joint ranges hold (`KneeConstraint::Human`): the dependent joints'
+    /// as path rows (the independent ones are state bounds of ξ).
     pub fn human_knees(mut self, on: bool) -> Self {
-        self.human_knees = on;
+        let limits = self.full.robot.joint_limits();
+        self.limited = if on {
+            DEPENDENT
+                .iter()
+                .map(|&j| (j, limits[j][0], limits[j][1]))
+                .filter(|&(_, l, u)| l.is_finite() || u.is_finite())
+                .collect()
+        } else {
+            vec![]
+        };
         self
     }
 
@@ -222,10 +234,10 @@ impl ReducedDoubleSupport<'_> {
         let n = self.full.num_path_constraints();
         chain(&full.gx, &c.jacobian, n, nx, &mut gx[..n * 6]);
         gu[..n * nu].copy_from_slice(&full.gu);
-        if self.human_knees {
-            let r = DEPENDENT[1];
-            gx[n * 6..(n + 1) * 6].copy_from_slice(&c.jacobian[r * 6..(r + 1) * 6]);
-            gu[n * nu..(n + 1) * nu].iter_mut().for_each(|v| *v = 0.0);
+        for (i, &(r, _, _)) in self.limited.iter().enumerate() {
+            let k = n + i;
+            gx[k * 6..(k + 1) * 6].copy_from_slice(&c.jacobian[r * 6..(r + 1) * 6]);
+            gu[k * nu..(k + 1) * nu].iter_mut().for_each(|v| *v = 0.0);
         }
     }
 }
@@ -261,21 +273,21 @@ impl Phase for ReducedDoubleSupport<'_> {
         Ok(())
     }
     fn num_path_constraints(&self) -> usize {
-        self.full.num_path_constraints() + usize::from(self.human_knees)
+        self.full.num_path_constraints() + self.limited.len()
     }
     fn path_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         let n = self.full.num_path_constraints();
         self.full.path_bounds(&mut lower[..n], &mut upper[..n]);
-        if self.human_knees {
-            (lower[n], upper[n]) = (0.0, f64::INFINITY);
+        for (i, &(_, l, u)) in self.limited.iter().enumerate() {
+            (lower[n + i], upper[n + i]) = (l, u);
         }
     }
     fn path(&self, xi: &[f64], u: &[f64], g: &mut [f64]) -> EvalResult {
         let c = self.complete(xi)?;
         let n = self.full.num_path_constraints();
         self.full.path(&c.x, u, &mut g[..n])?;
-        if self.human_knees {
-            g[n] = c.x[DEPENDENT[1]];
+        for (i, &(j, _, _)) in self.limited.iter().enumerate() {
+            g[n + i] = c.x[j];
         }
         Ok(())
     }
@@ -302,8 +314,8 @@ impl Phase for ReducedDoubleSupport<'_> {
         e.f.copy_from_slice(&Self::reduce(&full.f, nq));
         let n = self.full.num_path_constraints();
         e.g[..n].copy_from_slice(&full.g);
-        if self.human_knees {
-            e.g[n] = c.x[DEPENDENT[1]];
+        for (i, &(j, _, _)) in self.limited.iter().enumerate() {
+            e.g[n + i] = c.x[j];
         }
         if derivatives {
             self.reduce_dynamics_jacobian(&c, &full, &mut e.fx, &mut e.fu);

@@ -28,6 +28,11 @@ pub trait Robot: Sync {
     fn joint_names(&self) -> Vec<String>;
     /// Joints with a motor.
     fn actuated(&self) -> Vec<bool>;
+    /// Each joint's range [lower, upper] (the model's `limits`: the five-link biped's human
+    /// knees, stance q₂ ≥ 0 and swing q₅ ≤ 0); ±∞ where the model gives none.
+    fn joint_limits(&self) -> Vec<[f64; 2]> {
+        vec![[f64::NEG_INFINITY, f64::INFINITY]; self.nq()]
+    }
     fn total_mass(&self) -> f64;
     /// Gravity's magnitude (it points along −y).
     fn gravity(&self) -> f64;

@@ -369,6 +369,7 @@ pub fn verify_for(
 
     // (d) The fine grid.
     let mut peak_joint_speeds = vec![0.0f64; nq];
+    let joint_limits = robot.joint_limits();
     let mut knee_violation: (f64, Vec<(usize, f64)>) = (0.0, vec![]);
     let mut speed_violation: Vec<(usize, f64)> = vec![];
     let mut limits = |phase: usize, t: f64, x: &[f64]| {
@@ -378,8 +379,13 @@ pub fn verify_for(
                 speed_violation.push((phase, t));
             }
         }
-        if o.knees == KneeConstraint::Human && nq == 5 {
-            let worst = (-x[1]).max(x[4]);
+        if o.knees == KneeConstraint::Human {
+            // How far a joint is outside the model's range (the human knees).
+            let worst = joint_limits
+                .iter()
+                .enumerate()
+                .map(|(j, [l, u])| (l - x[j]).max(x[j] - u))
+                .fold(f64::NEG_INFINITY, f64::max);
             if worst > tol.limits {
                 knee_violation.0 = knee_violation.0.max(worst);
                 knee_violation.1.push((phase, t));

@@ -185,8 +185,8 @@ fn zero_axis() {
 #[test]
 fn nan_and_infinity() {
     let y = biped_with(
-        "origin: [0.0, 0.5] }\n    mass: 7.0",
-        "origin: [0.0, .nan] }\n    mass: 7.0",
+        "origin: [0.0, 0.5], limits: { lower: 0.0 } }",
+        "origin: [0.0, .nan], limits: { lower: 0.0 } }",
     );
     check(&err(&y), &y, ".nan", "links[1].joint.origin[1]", "finite");
     let y = biped_with("mass: 7.0", "mass: .inf");
@@ -339,7 +339,8 @@ fn mutated_yaml_never_panics() {
 
 #[test]
 fn joint_limits_out_of_order_or_not_positive() {
-    let knee = "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5] }";
+    let knee =
+        "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5], limits: { lower: 0.0 } }";
     let with = |limits: &str| {
         biped_with(
             knee,

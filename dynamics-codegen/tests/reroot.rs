@@ -312,7 +312,8 @@ fn rerooting_a_floating_base_keeps_kinetic_energy_and_contact_accelerations() {
 fn a_reversed_joint_keeps_its_range_with_its_coordinate_negated() {
     // The stance knee bends one way (q ∈ [0, 2.6]); re-rooted at the swing shin the joint is
     // reversed (its coordinate negated: the leg swap's row −1): its range becomes [−2.6, 0].
-    let knee = "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5] }";
+    let knee =
+        "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5], limits: { lower: 0.0 } }";
     let limited = BIPED.replace(
         knee,
         "joint: { name: stance_knee, type: revolute, origin: [0.0, 0.5], limits: { lower: 0.0, upper: 2.6, effort: 80.0 } }",

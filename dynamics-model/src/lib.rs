@@ -17,6 +17,9 @@ pub trait DynamicsModel: Sync {
     fn gravity(&self) -> &'static [f64];
     /// Which joints carry a motor (`actuated` in the YAML).
     fn actuated(&self) -> &'static [bool];
+    /// Each coordinate's range (the model's `limits`; ±∞ where it gives none).
+    fn lower(&self) -> &'static [f64];
+    fn upper(&self) -> &'static [f64];
     /// Components of a contact point (2 planar, 3 spatial).
     fn dim(&self) -> usize;
     fn joint_names(&self) -> &'static [&'static str];
@@ -109,6 +112,8 @@ macro_rules! dyn_model {
             fn total_mass(&self) -> f64 { $m::TOTAL_MASS }
             fn gravity(&self) -> &'static [f64] { &$m::GRAVITY }
             fn actuated(&self) -> &'static [bool] { &$m::ACTUATED }
+            fn lower(&self) -> &'static [f64] { &$m::LOWER }
+            fn upper(&self) -> &'static [f64] { &$m::UPPER }
             fn dim(&self) -> usize { $m::DIM }
             fn joint_names(&self) -> &'static [&'static str] { &$m::JOINT_NAMES }
             fn contact_names(&self) -> &'static [&'static str] { &$m::CONTACT_NAMES }
