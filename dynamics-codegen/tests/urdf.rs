@@ -297,3 +297,59 @@ fn solo12_with_a_floating_base_and_four_feet() {
     let after = runtime::kinetic_energy(&solo, &q, qd_plus.as_slice());
     assert!(after <= before + 1e-12, "{before} → {after}");
 }
+
+/// M(q), h(q, q̇) and q̈ of the converted Panda and UR5 against Pinocchio reading the same URDF
+/// (`tests/urdf_oracle/*.json`, written by `scripts/pinocchio_oracle.py`; the fingers locked
+/// at zero as the converter welds them): an independent check of the conversion's conventions.
+#[test]
+fn the_panda_and_the_ur5_agree_with_pinocchio() {
+    for (file, weld) in [
+        ("panda", vec!["panda_finger_joint1", "panda_finger_joint2"]),
+        ("ur5_robot", vec![]),
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/urdf_oracle")
+            .join(format!("{file}.json"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let oracle: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let m = robot(&format!("{file}.urdf"), &welding(&weld));
+        let joints: Vec<&str> = oracle["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_str().unwrap())
+            .collect();
+        assert_eq!(m.joint_names, joints, "{file}: joint order");
+        let vec = |v: &serde_json::Value| -> Vec<f64> {
+            v.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        let mut worst: f64 = 0.0;
+        for case in oracle["cases"].as_array().unwrap() {
+            let (q, qd, tau) = (vec(&case["q"]), vec(&case["qd"]), vec(&case["tau"]));
+            let mm = runtime::mass_matrix(&m, &q);
+            for (i, row) in case["mass_matrix"].as_array().unwrap().iter().enumerate() {
+                for (j, v) in vec(row).iter().enumerate() {
+                    worst = worst.max((mm[(i, j)] - v).abs() / (1.0 + v.abs()));
+                }
+            }
+            let pairs = [
+                (runtime::bias(&m, &q, &qd), vec(&case["bias"])),
+                (runtime::aba(&m, &q, &qd, &tau), vec(&case["qdd"])),
+            ];
+            for (ours, theirs) in pairs {
+                for (a, b) in ours.iter().zip(&theirs) {
+                    worst = worst.max((a - b).abs() / (1.0 + b.abs()));
+                }
+            }
+        }
+        println!(
+            "{file}: worst relative difference from {} {worst:.1e}",
+            oracle["oracle"]
+        );
+        assert!(worst < 1e-10, "{file}: {worst:e}");
+    }
+}
