@@ -353,3 +353,60 @@ fn the_panda_and_the_ur5_agree_with_pinocchio() {
         assert!(worst < 1e-10, "{file}: {worst:e}");
     }
 }
+
+#[test]
+fn the_cli_converts_compiles_and_locates_errors() {
+    let bin = env!("CARGO_BIN_EXE_dynamics-codegen");
+    let dir = std::env::temp_dir().join(format!("urdf-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("two.urdf");
+    std::fs::write(&urdf, TWO_LINKS).unwrap();
+    let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    // convert writes a YAML that is a model; compiling the URDF writes a module.
+    let yaml = dir.join("two.yaml");
+    let out = run(&[
+        "convert",
+        urdf.to_str().unwrap(),
+        "-o",
+        yaml.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(Model::from_file(&yaml).is_ok());
+    let rs = dir.join("two.rs");
+    let out = run(&[urdf.to_str().unwrap(), "-o", rs.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::read_to_string(&rs)
+        .unwrap()
+        .contains("pub mod two_links"));
+    // A URDF error: exit 1, file:line:col and the element.
+    let bad = dir.join("bad.urdf");
+    std::fs::write(
+        &bad,
+        TWO_LINKS.replace("type=\"continuous\"", "type=\"floating\""),
+    )
+    .unwrap();
+    let out = run(&[bad.to_str().unwrap(), "--check"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("bad.urdf:6:3: joint `j1`: type `floating`"),
+        "{err}"
+    );
+    // URDF-only flags on a YAML model: exit 2, said why.
+    let out = run(&[yaml.to_str().unwrap(), "--weld", "j1", "--check"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--weld and --contacts are for URDF models"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

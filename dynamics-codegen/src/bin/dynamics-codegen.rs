@@ -104,6 +104,14 @@ fn main() -> ExitCode {
         .model
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    if !is_urdf && (!cli.weld.is_empty() || !cli.contacts.is_empty()) {
+        eprintln!(
+            "error: --weld and --contacts are for URDF models; {} is read as YAML (its contacts \
+             are in the file)",
+            cli.model.display()
+        );
+        return ExitCode::from(2);
+    }
     let urdf = dynamics_codegen::urdf::UrdfOptions {
         weld: cli.weld.clone(),
         floating: cli.floating && is_urdf,
