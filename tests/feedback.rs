@@ -407,3 +407,24 @@ fn the_design_margin_rejects_the_optimums_barely_loaded_rear_impulse() {
     assert!(again.passed, "{}", again.summary());
     assert!(again.rear_impulse[1] >= least - 1e-6);
 }
+
+#[test]
+fn simulate_exits_1_when_no_closed_loop_law_walks_and_writes_its_plots() {
+    let bin = env!("CARGO_BIN_EXE_biped");
+    let dir = std::env::temp_dir().join(format!("feedback-cli-{}", std::process::id()));
+    // A 40 N s push (twice the body's forward momentum) fells every law.
+    let out = std::process::Command::new(bin)
+        .args([
+            "feedback", "simulate", "--steps", "3", "--push", "40", "--plots",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("no closed-loop law walked 3 steps"), "{text}");
+    // The deviation chart is written even so (no filmstrip: no law walked).
+    assert!(dir.join("deviation.png").exists() && dir.join("deviation.svg").exists());
+    assert!(!dir.join("filmstrip.png").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
