@@ -20,6 +20,7 @@
 //! check finds in the converted model is reported at the URDF element it came from.
 
 use crate::error::ModelError;
+use crate::model::{Inertia, Pose};
 use std::collections::{HashMap, HashSet};
 
 /// The YAML model converted from a URDF, and for each of its lines the URDF line it came from.
@@ -142,6 +143,143 @@ impl Ctx<'_> {
         let xyz = self.numbers(o, "xyz", 3, what)?.unwrap_or(vec![0.0; 3]);
         let rpy = self.numbers(o, "rpy", 3, what)?.unwrap_or(vec![0.0; 3]);
         Ok(([xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]]))
+    }
+
+    /// The `joint:` line of a URDF joint: its type (welded ones fixed), origin, axis, limits.
+    fn joint_yaml(
+        &self,
+        j: roxmltree::Node,
+        jname: &str,
+        weld: &[String],
+    ) -> Result<String, ModelError> {
+        let what = format!("joint `{jname}`");
+        let kind = j.attribute("type").unwrap_or("");
+        let welded = weld.iter().any(|w| w == jname);
+        if !welded {
+            if let Some(m) = child(j, "mimic") {
+                return Err(self.err(
+                    m,
+                    &what,
+                    format!(
+                        "mimics `{}`: mimic joints are not supported (weld it: `--weld {jname}`)",
+                        m.attribute("joint").unwrap_or("?")
+                    ),
+                ));
+            }
+        }
+        let kind = match (kind, welded) {
+            (_, true) | ("fixed", _) => "fixed",
+            ("revolute" | "continuous", _) => "revolute",
+            ("prismatic", _) => "prismatic",
+            ("floating" | "planar", _) => {
+                return Err(self.err(j, &what, format!(
+                    "type `{kind}` is not supported (a floating base is an option of the model, not a joint)"
+                )))
+            }
+            (other, _) => {
+                return Err(self.err(j, &what, format!(
+                    "type `{other}`: expected revolute, continuous, prismatic or fixed"
+                )))
+            }
+        };
+        let (xyz, rpy) = self.origin(j, &what)?;
+        let axis = match child(j, "axis") {
+            Some(a) => self
+                .numbers(a, "xyz", 3, &what)?
+                .unwrap_or(vec![1.0, 0.0, 0.0]),
+            None => vec![1.0, 0.0, 0.0],
+        };
+        let axis = if kind == "fixed" {
+            String::new()
+        } else {
+            format!(", axis: {}", list(&axis))
+        };
+        // <limit>: the range for revolute and prismatic joints (a continuous joint has none),
+        // |q̇| and |τ| where positive (0 is URDF's "unspecified").
+        let mut limits = vec![];
+        if let (Some(lim), false) = (child(j, "limit"), kind == "fixed") {
+            let mut put = |key: &str, positive: bool| -> Result<(), ModelError> {
+                if let Some(v) = self.number(lim, key, &what)? {
+                    if !positive || v > 0.0 {
+                        limits.push(format!("{key}: {}", fmt(v)));
+                    }
+                }
+                Ok(())
+            };
+            if j.attribute("type") != Some("continuous") {
+                put("lower", false)?;
+                put("upper", false)?;
+            }
+            put("velocity", true)?;
+            put("effort", true)?;
+        }
+        let limits = if limits.is_empty() {
+            String::new()
+        } else {
+            format!(", limits: {{ {} }}", limits.join(", "))
+        };
+        Ok(format!(
+            "    joint: {{ name: {}, type: {kind}, origin: {{ xyz: {}, rpy: {} }}{axis}{limits} }}",
+            identifier(jname),
+            list(&xyz),
+            list(&rpy)
+        ))
+    }
+
+    /// The mass lines of a URDF link: `<inertial>`'s tensor, given about the centre of mass
+    /// in the frame `<origin>`, expressed in the link frame (I = R I' Rᵀ, com = xyz) by the
+    /// model's own change of frame; massless without `<inertial>`.
+    fn inertial_yaml(
+        &self,
+        l: roxmltree::Node,
+        name: &str,
+        out: &mut Out,
+    ) -> Result<(), ModelError> {
+        let what = format!("link `{name}`");
+        let Some(inertial) = child(l, "inertial") else {
+            out.line(self.line(l), "    mass: 0.0".into());
+            return Ok(());
+        };
+        let at = self.line(inertial);
+        let mass = child(inertial, "mass")
+            .map(|m| self.number(m, "value", &what))
+            .transpose()?
+            .flatten()
+            .unwrap_or(0.0);
+        let (xyz, rpy) = self.origin(inertial, &what)?;
+        let mut i = [0.0; 6];
+        if let Some(n) = child(inertial, "inertia") {
+            for (k, a) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]
+                .iter()
+                .enumerate()
+            {
+                i[k] = self.number(n, a, &what)?.unwrap_or(0.0);
+            }
+        }
+        let given = Inertia {
+            mass,
+            com: [0.0; 3],
+            icom: [[i[0], i[1], i[2]], [i[1], i[3], i[4]], [i[2], i[4], i[5]]],
+        };
+        let frame = Pose {
+            rot: crate::model::rpy(rpy[0], rpy[1], rpy[2]),
+            pos: xyz,
+        };
+        let Inertia { com, icom: m, .. } = given.in_frame(&frame.inverse());
+        out.line(at, format!("    mass: {}", fmt(mass)));
+        out.line(at, format!("    com: {}", list(&com)));
+        // A zero tensor (a point mass) is the format's default; given explicitly it would read
+        // as a degenerate body.
+        if m.iter().flatten().any(|v| *v != 0.0) {
+            out.line(
+                at,
+                format!(
+                    "    inertia: {}",
+                    list(&[m[0][0], m[1][1], m[2][2], m[0][1], m[0][2], m[1][2]])
+                ),
+            );
+        }
+        Ok(())
     }
 }
 
@@ -349,7 +487,6 @@ pub fn to_yaml(text: &str, file: &str, o: &UrdfOptions) -> Result<Converted, Mod
             }
             Some((j, p)) => {
                 let jname = name_of(*j, "joint")?;
-                let what = format!("joint `{jname}`");
                 let jat = ctx.line(*j);
                 let parent = if p == "world" {
                     "world".to_string()
@@ -357,130 +494,10 @@ pub fn to_yaml(text: &str, file: &str, o: &UrdfOptions) -> Result<Converted, Mod
                     link_ids[p].clone()
                 };
                 out.line(jat, format!("    parent: {parent}"));
-                let kind = j.attribute("type").unwrap_or("");
-                let welded = weld.iter().any(|w| w == &jname);
-                if !welded {
-                    if let Some(m) = child(*j, "mimic") {
-                        return Err(ctx.err(m, &what, format!(
-                            "mimics `{}`: mimic joints are not supported (weld it: `--weld {jname}`)",
-                            m.attribute("joint").unwrap_or("?")
-                        )));
-                    }
-                }
-                let kind = match (kind, welded) {
-                    (_, true) | ("fixed", _) => "fixed",
-                    ("revolute" | "continuous", _) => "revolute",
-                    ("prismatic", _) => "prismatic",
-                    ("floating" | "planar", _) => {
-                        return Err(ctx.err(*j, &what, format!(
-                            "type `{kind}` is not supported (a floating base is an option of the model, not a joint)"
-                        )))
-                    }
-                    (other, _) => {
-                        return Err(ctx.err(*j, &what, format!(
-                            "type `{other}`: expected revolute, continuous, prismatic or fixed"
-                        )))
-                    }
-                };
-                let (xyz, rpy) = ctx.origin(*j, &what)?;
-                let axis = match child(*j, "axis") {
-                    Some(a) => ctx
-                        .numbers(a, "xyz", 3, &what)?
-                        .unwrap_or(vec![1.0, 0.0, 0.0]),
-                    None => vec![1.0, 0.0, 0.0],
-                };
-                let axis = if kind == "fixed" {
-                    String::new()
-                } else {
-                    format!(", axis: {}", list(&axis))
-                };
-                // <limit>: the range for revolute and prismatic joints (a continuous joint
-                // has none), |q̇| and |τ| where positive (0 is URDF's "unspecified").
-                let mut limits = vec![];
-                if let (Some(lim), false) = (child(*j, "limit"), kind == "fixed") {
-                    let mut put =
-                        |key: &str, attr: &str, positive: bool| -> Result<(), ModelError> {
-                            if let Some(v) = ctx.number(lim, attr, &what)? {
-                                if !positive || v > 0.0 {
-                                    limits.push(format!("{key}: {}", fmt(v)));
-                                }
-                            }
-                            Ok(())
-                        };
-                    if j.attribute("type") != Some("continuous") {
-                        put("lower", "lower", false)?;
-                        put("upper", "upper", false)?;
-                    }
-                    put("velocity", "velocity", true)?;
-                    put("effort", "effort", true)?;
-                }
-                let limits = if limits.is_empty() {
-                    String::new()
-                } else {
-                    format!(", limits: {{ {} }}", limits.join(", "))
-                };
-                out.line(
-                    jat,
-                    format!(
-                        "    joint: {{ name: {}, type: {kind}, origin: {{ xyz: {}, rpy: {} }}{axis}{limits} }}",
-                        identifier(&jname),
-                        list(&xyz),
-                        list(&rpy)
-                    ),
-                );
+                out.line(jat, ctx.joint_yaml(*j, &jname, weld)?);
             }
         }
-        let what = format!("link `{name}`");
-        match child(l, "inertial") {
-            None => out.line(at, "    mass: 0.0".into()),
-            Some(inertial) => {
-                let iat = ctx.line(inertial);
-                let mass = child(inertial, "mass")
-                    .map(|m| ctx.number(m, "value", &what))
-                    .transpose()?
-                    .flatten()
-                    .unwrap_or(0.0);
-                let (xyz, rpy) = ctx.origin(inertial, &what)?;
-                let i = match child(inertial, "inertia") {
-                    None => [0.0; 6],
-                    Some(n) => {
-                        let mut v = [0.0; 6];
-                        for (k, a) in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]
-                            .iter()
-                            .enumerate()
-                        {
-                            v[k] = ctx.number(n, a, &what)?.unwrap_or(0.0);
-                        }
-                        v
-                    }
-                };
-                // I' in the inertial frame, I = R I' Rᵀ in the link's.
-                let ip = [[i[0], i[1], i[2]], [i[1], i[3], i[4]], [i[2], i[4], i[5]]];
-                let r = crate::model::rpy(rpy[0], rpy[1], rpy[2]);
-                let mut m = [[0.0; 3]; 3];
-                for (a, row) in m.iter_mut().enumerate() {
-                    for (b, e) in row.iter_mut().enumerate() {
-                        *e = (0..3)
-                            .flat_map(|k| (0..3).map(move |l| (k, l)))
-                            .map(|(k, l)| r[a][k] * ip[k][l] * r[b][l])
-                            .sum();
-                    }
-                }
-                out.line(iat, format!("    mass: {}", fmt(mass)));
-                out.line(iat, format!("    com: {}", list(&xyz)));
-                // A zero tensor (a point mass) is the format's default; given explicitly it
-                // would read as a degenerate body.
-                if m.iter().flatten().any(|v| *v != 0.0) {
-                    out.line(
-                        iat,
-                        format!(
-                            "    inertia: {}",
-                            list(&[m[0][0], m[1][1], m[2][2], m[0][1], m[0][2], m[1][2]])
-                        ),
-                    );
-                }
-            }
-        }
+        ctx.inertial_yaml(l, &name, &mut out)?;
     }
     if !o.contacts.is_empty() {
         out.line(top, "contacts:".into());
