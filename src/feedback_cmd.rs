@@ -318,7 +318,8 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
     );
     let mut reports = vec![];
     let mut walks = vec![];
-    for law in laws {
+    // The first law is the open loop; the others close it.
+    for (k, law) in laws.into_iter().enumerate() {
         let sim = SimOptions {
             steps: a.steps,
             start: start.clone(),
@@ -327,7 +328,7 @@ fn simulate_cmd(a: SimulateArgs) -> Result<u8, String> {
             record: a.plots.is_some(),
         };
         let res = simulate(&plant_model, &sim_options, &orbit, &clock, law, &sim);
-        let closed_loop = !std::ptr::addr_eq(law, &open as &dyn FeedbackLaw);
+        let closed_loop = k > 0;
         let largest_push = a.largest_push.filter(|_| closed_loop).map(|max| {
             let search = |sign: f64| {
                 let s = PushSearch {

@@ -195,6 +195,27 @@ pub struct Stage {
     pub trust_radius: f64,
 }
 
+impl Stage {
+    /// A stage warm-started from a converged trajectory `from` (a finer grid, other margins,
+    /// other ends), with a narrow trust region: its neighbourhood holds the optimum.
+    pub fn warm(name: String, meshes: Vec<Vec<f64>>, from: &Trajectory) -> Self {
+        Stage {
+            name,
+            meshes,
+            guesses: warm_start(from),
+            trust_radius: 0.01,
+        }
+    }
+}
+
+/// Segment boundaries of every phase of `traj` in normalised time (a [`Stage`]'s meshes).
+pub fn normalized_meshes(traj: &Trajectory) -> Vec<Vec<f64>> {
+    traj.phases
+        .iter()
+        .map(|p| p.mesh.iter().map(|t| t / p.duration).collect())
+        .collect()
+}
+
 /// A stage's outcome; the trajectory is in full coordinates (x = (q, q̇)) in every phase.
 pub struct StageOutcome {
     pub result: SolveResult,

@@ -14,7 +14,7 @@
 //! feasible periodic gait, so it is the step's optimum too.
 
 use crate::double_support::DoubleSupport;
-use crate::gait::{solve_stage_for, warm_start, Ends, Stage};
+use crate::gait::{normalized_meshes, solve_stage_for, Ends, Stage};
 use crate::leg_swap::relabel_state;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::reduced_dynamics::ReducedDoubleSupport;
@@ -192,15 +192,6 @@ impl Orbit {
     pub fn deviation(&self, z: &[f64]) -> f64 {
         self.offset(z).iter().fold(0.0, |m, v| m.max(v.abs()))
     }
-
-    /// Segment boundaries of each phase in normalised time.
-    pub fn meshes(&self) -> Vec<Vec<f64>> {
-        self.trajectory
-            .phases
-            .iter()
-            .map(|p| p.mesh.iter().map(|t| t / p.duration).collect())
-            .collect()
-    }
 }
 
 /// The outcome of one off-orbit step.
@@ -246,17 +237,13 @@ pub fn solve_off_orbit(
     quiet.solver.print_level = 0;
     let mut iterations = 0;
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
-        let stage = Stage {
-            name,
-            meshes,
-            guesses: warm_start(from),
-            trust_radius: 0.01,
-        };
+        let stage = Stage::warm(name, meshes, from);
         let out = solve_stage_for(robot, &quiet, stage, Ends::OffOrbit(&ends), &|_| true)?;
         iterations += out.result.iterations;
         Ok(out)
     };
-    let first = match run("off-orbit step".into(), orbit.meshes(), &orbit.trajectory) {
+    let meshes = normalized_meshes(&orbit.trajectory);
+    let first = match run("off-orbit step".into(), meshes, &orbit.trajectory) {
         Ok(out) if out.result.status.is_success() => out,
         Ok(out) => {
             return failed(

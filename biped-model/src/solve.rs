@@ -10,7 +10,9 @@
 //! The outcome says which: a verified gait, a gait optimal on its grid that fails verification
 //! (and which checks), or no converged solve.
 
-use crate::gait::{guess_from, solve_stage, warm_start, Ends, Stage, StageOutcome, StageReport};
+use crate::gait::{
+    guess_from, normalized_meshes, solve_stage, warm_start, Ends, Stage, StageOutcome, StageReport,
+};
 use crate::naive::{naive_gait_shaped, NaiveShape};
 use crate::options::{actuated_joints, validate, GaitOptions, StartStrategy};
 use crate::robot::Robot;
@@ -323,17 +325,7 @@ pub fn solve_gait_observed(
         ));
     };
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
-        let out = solve_stage(
-            robot,
-            o,
-            Stage {
-                name,
-                meshes,
-                guesses: warm_start(from),
-                trust_radius: 0.01,
-            },
-            &|_| true,
-        )?;
+        let out = solve_stage(robot, o, Stage::warm(name, meshes, from), &|_| true)?;
         observer(&out.report);
         stages.push(out.report.clone());
         Ok::<_, String>(out)
@@ -359,20 +351,35 @@ pub fn solve_gait_observed(
         }
         current = out;
     }
-    let (current, verification, verdict) =
-        verify_and_refine(robot, o, Ends::Periodic, &actuated, current, &mut run)?;
-    Ok(GaitSolution {
-        cost: current.result.objective,
-        result: current.result,
-        trajectory: current.trajectory,
-        actuated,
-        phase_durations: o.phase_durations(),
-        stages,
-        winner,
-        seconds: started.elapsed().as_secs_f64(),
-        verification,
-        verdict,
-    })
+    let refined = verify_and_refine(robot, o, Ends::Periodic, &actuated, current, &mut run)?;
+    Ok(GaitSolution::new(
+        o, actuated, refined, stages, winner, started,
+    ))
+}
+
+impl GaitSolution {
+    /// The solution of a verified-and-refined stage, with the solves that led to it.
+    fn new(
+        o: &GaitOptions,
+        actuated: Vec<usize>,
+        (current, verification, verdict): (StageOutcome, Verification, Verdict),
+        stages: Vec<StageReport>,
+        winner: usize,
+        started: std::time::Instant,
+    ) -> Self {
+        GaitSolution {
+            cost: current.result.objective,
+            result: current.result,
+            trajectory: current.trajectory,
+            actuated,
+            phase_durations: o.phase_durations(),
+            stages,
+            winner,
+            seconds: started.elapsed().as_secs_f64(),
+            verification,
+            verdict,
+        }
+    }
 }
 
 /// The gait of options `o` by continuation from another gait `from` of the same robot (other
@@ -392,22 +399,11 @@ pub fn solve_gait_from(
     }
     let mut stages = vec![];
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
-        let stage = Stage {
-            name,
-            meshes,
-            guesses: warm_start(from),
-            trust_radius: 0.01,
-        };
-        let out = solve_stage(robot, o, stage, &|_| true)?;
+        let out = solve_stage(robot, o, Stage::warm(name, meshes, from), &|_| true)?;
         stages.push(out.report.clone());
         Ok::<_, String>(out)
     };
-    let meshes = from
-        .trajectory
-        .phases
-        .iter()
-        .map(|p| p.mesh.iter().map(|t| t / p.duration).collect())
-        .collect();
+    let meshes = normalized_meshes(&from.trajectory);
     let first = run("continuation".into(), meshes, &from.trajectory)?;
     if !first.result.status.is_success() {
         return Err(format!(
@@ -415,20 +411,8 @@ pub fn solve_gait_from(
             first.result.message
         ));
     }
-    let (current, verification, verdict) =
-        verify_and_refine(robot, o, Ends::Periodic, &actuated, first, &mut run)?;
-    Ok(GaitSolution {
-        cost: current.result.objective,
-        result: current.result,
-        trajectory: current.trajectory,
-        actuated,
-        phase_durations: o.phase_durations(),
-        stages,
-        winner: 0,
-        seconds: started.elapsed().as_secs_f64(),
-        verification,
-        verdict,
-    })
+    let refined = verify_and_refine(robot, o, Ends::Periodic, &actuated, first, &mut run)?;
+    Ok(GaitSolution::new(o, actuated, refined, stages, 0, started))
 }
 
 /// A stage's solve on the given meshes, warm-started from a trajectory.
