@@ -20,9 +20,9 @@ pub struct SolverOptions {
     pub tol_primal: f64,
     /// Scaled dual infeasibility tolerance.
     pub tol_dual: f64,
-    /// Scaled complementarity tolerance. IPOPT's `tol` (1e-8) applies to it; the default here
-    /// stays 1e-6 (as tol_dual) because at 1e-8 the SQP's QP multipliers stop a warm-started
-    /// collocation solve at "acceptable" (optimizer/tests/collocation.rs, the swing-up).
+    /// Scaled complementarity tolerance, IPOPT's `tol` (1e-8). The SQP's interior-point QP
+    /// can leave multipliers whose complementarity stalls near 1e-7 on collocation problems
+    /// (the swing-up warm start in tests/collocation.rs): pass 1e-6 there.
     pub tol_complementarity: f64,
     /// "Acceptable" tolerances, reached for `acceptable_iter` consecutive iterations.
     pub acceptable_primal: f64,
@@ -86,7 +86,7 @@ impl Default for SolverOptions {
         Self {
             tol_primal: 1e-8,
             tol_dual: 1e-6,
-            tol_complementarity: 1e-6,
+            tol_complementarity: 1e-8,
             acceptable_primal: 1e-6,
             acceptable_dual: 1e-4,
             acceptable_iter: 15,
@@ -380,6 +380,7 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
             EvalError(msg),
         )));
     }
+    let x_user = x.clone();
     for j in 0..n {
         x[j] = x[j].clamp(xl[j], xu[j]);
     }
@@ -403,8 +404,14 @@ pub(crate) fn set_up<'a, 'o, P: Nlp + ?Sized>(
     let mut sp = Scaled::new(nlp, jac_rows);
     sp.exact_hessian = exact;
     let run = Run::new(n, m, opts, start);
-    if let Err(e) = sp.choose_scales(&x, opts.scaling) {
-        return Err(Box::new(run.failure(&sp, x, Status::EvaluationError, e)));
+    // IPOPT's gradient-based scaling reads the derivatives at the user's x₀, before it is
+    // moved into the bounds: hs109 starts at 0, and at its projection (x₅…x₇ = 196) the rows'
+    // gradients are 10⁵ and scaled them by 10⁻³ (the SQP then ran to max_iter). Where the
+    // user's point cannot be evaluated (outside a log's domain), the projected one is used.
+    if x_user == x || sp.choose_scales(&x_user, opts.scaling).is_err() {
+        if let Err(e) = sp.choose_scales(&x, opts.scaling) {
+            return Err(Box::new(run.failure(&sp, x, Status::EvaluationError, e)));
+        }
     }
     sp.scaled_row_bounds(&mut cl, &mut cu);
     if opts.print_level >= 2 {

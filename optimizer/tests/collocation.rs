@@ -380,7 +380,16 @@ fn pendulum_swing_up_from_a_naive_guess_then_warm_started_on_a_finer_grid() {
     let warm = {
         let o = swing_up(50, Guess::Trajectory(traj.phases[0].clone()));
         let tr = Transcription::new(&o).unwrap();
-        solve(&tr, &quiet())
+        // The SQP's interior-point QP leaves multipliers whose complementarity stalls
+        // near 1e-7 here (docs/optimizer.md, known limits): IPOPT's 1e-8 would end at
+        // Acceptable with the primal and dual errors at 1e-11.
+        solve(
+            &tr,
+            &SolverOptions {
+                tol_complementarity: 1e-6,
+                ..quiet()
+            },
+        )
     };
     println!(
         "25 segments: {} it, cost {:.6}; 50: cold {} it, warm {} it, cost {:.6}",

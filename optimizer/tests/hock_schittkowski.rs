@@ -5,17 +5,78 @@ mod common;
 use optimizer::{solve, Algorithm, SolverOptions, Status};
 
 /// Problems whose published starting point leads to another local minimum (a KKT point the
-/// test still requires the solver to reach): hs016 starts at (−2, 1), outside x₁ ≥ −0.5; from
-/// its projection (−0.5, 1) the vertex (−0.5, √½) with f = 23.1447 is a local minimum.
-const OTHER_LOCAL_MINIMUM: &[&str] = &["hs016"];
+/// test still requires the solver to reach), by algorithm.
+/// - hs016 starts at (−2, 1), outside x₁ ≥ −0.5; from its projection (−0.5, 1) the vertex
+///   (−0.5, √½) with f = 23.1447 is a local minimum.
+/// - hs055: IPOPT too ends at f = 6.6667 (scripts/ipopt_reference.py), a vertex of the
+///   feasible segment other than the book's (f* = 19/3).
+/// - hs097, hs098: f = 4.07124, a local minimum (IPOPT reaches it on hs098, whose feasible
+///   set contains hs097's, so f* = 3.13581 for both).
+/// - hs002: the interior point (and the SQP with BFGS) finds the global minimum 0.0504 at
+///   (1.224, 1.5); the book's f* = 4.9412 is the local one near x₁ = −1.2.
+/// - hs044, a nonconvex QP: the interior point's central path from (0, 0, 0, 0) leads to the
+///   vertex (3, 0, 4, 0) with f = −13 (f* = −15 is at the vertex (0, 3, 0, 4)).
+/// - hs059: both algorithms end at the local minimum f = −6.7495 (f* = −7.8028; IPOPT
+///   reaches f*).
+fn other_local_minimum(algorithm: Algorithm, exact: bool) -> &'static [&'static str] {
+    match (algorithm, exact) {
+        (Algorithm::Sqp, true) => &["hs016", "hs055", "hs059", "hs097"],
+        (Algorithm::Sqp, false) => &["hs002", "hs016", "hs055", "hs059", "hs097", "hs098"],
+        (Algorithm::InteriorPoint, _) => &[
+            "hs002", "hs016", "hs044", "hs055", "hs059", "hs097", "hs098",
+        ],
+    }
+}
 
-/// The same for the interior-point method, whose central path from hs044's starting point
-/// (0, 0, 0, 0) leads to the vertex (3, 0, 4, 0) with f = −13, a local minimum of this
-/// nonconvex QP (f* = −15 is at the vertex (0, 3, 0, 4)).
-const OTHER_LOCAL_MINIMUM_INTERIOR_POINT: &[&str] = &["hs016", "hs044"];
+/// Runs that fail, each with its reason (docs/optimizer.md, the suite's table). A listed
+/// failure that starts passing fails the test too, so that the table stays true.
+fn known_failures(algorithm: Algorithm, exact: bool) -> &'static [(&'static str, &'static str)] {
+    match (algorithm, exact) {
+        (Algorithm::Sqp, true) => &KNOWN_SQP_EXACT,
+        (Algorithm::Sqp, false) => &KNOWN_SQP_BFGS,
+        (Algorithm::InteriorPoint, true) => &KNOWN_IP_EXACT,
+        (Algorithm::InteriorPoint, false) => &KNOWN_IP_BFGS,
+    }
+}
+
+const FLAT_START: (&str, &str) = (
+    "hs025",
+    "every residual's exponential is below 1e-10 at x₀, which is a KKT point to that \
+     accuracy; IPOPT's barrier moves it off the bound x₁ = 100 and solves in 36",
+);
+const BADLY_SCALED: &str = "variables from 1e-3 to 1e8 with no variable scaling: \
+     gradients in x₃ and x₆ of 1e-8 meet the dual tolerance far from the optimum \
+     (IPOPT, exact Hessian, 15 iterations)";
+const KNOWN_SQP_EXACT: [(&str, &str); 5] = [
+    FLAT_START,
+    (
+        "hs097",
+        "the line search stalls 1.1e-6 above f* after 928 iterations of steps near 1e-8",
+    ),
+    (
+        "hs098",
+        "steps of the exact-Hessian SQP on bilinear rows creep to max_iter (issue 17, defect 7)",
+    ),
+    (
+        "hs114",
+        "creeps to max_iter with f within 4e-4 of f* (defect 7)",
+    ),
+    ("hs116", "max_iter inside the restoration phase (defect 5)"),
+];
+const KNOWN_SQP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
+const KNOWN_IP_EXACT: [(&str, &str); 2] = [
+    FLAT_START,
+    (
+        "hs057",
+        "the line search fails along a step of 1e10 (x₂ unbounded above, the residuals flat in it)",
+    ),
+];
+const KNOWN_IP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
 
 fn check(exact: bool, algorithm: Algorithm) {
-    let problems = common::hs::all();
+    let mut problems = common::hs::all();
+    problems.extend(common::hs_extended::all());
+    problems.extend(common::hs_extended::cutest());
     assert!(problems.len() >= 40);
     let opts = SolverOptions {
         print_level: 0,
@@ -38,12 +99,8 @@ fn check(exact: bool, algorithm: Algorithm) {
         let r = solve(p, &opts);
         total_iter += r.iterations;
         let err = (r.objective - p.fstar).abs() / p.fstar.abs().max(1.0);
-        let local = match algorithm {
-            Algorithm::Sqp => OTHER_LOCAL_MINIMUM,
-            Algorithm::InteriorPoint => OTHER_LOCAL_MINIMUM_INTERIOR_POINT,
-        }
-        .contains(&p.name);
-        let ok = r.status.is_success() && (err <= 1e-6 || local);
+        let local = other_local_minimum(algorithm, exact).contains(&p.name);
+        let ok = r.status.is_success() && (err <= p.ftol || local);
         if ok && !local {
             matched += 1;
         }
@@ -52,9 +109,12 @@ fn check(exact: bool, algorithm: Algorithm) {
             p.name, r.iterations, r.objective, p.fstar, err, r.status
         );
         if !ok {
-            failures.push(format!(
-                "{}: {:?} f = {} (f* = {}) — {}",
-                p.name, r.status, r.objective, p.fstar, r.message
+            failures.push((
+                p.name,
+                format!(
+                    "{}: {:?} f = {} (f* = {}) in {} it — {}",
+                    p.name, r.status, r.objective, p.fstar, r.iterations, r.message
+                ),
             ));
         }
         if r.status == Status::Solved {
@@ -72,17 +132,47 @@ fn check(exact: bool, algorithm: Algorithm) {
         problems.len(),
         total_iter
     );
-    if only.is_none() {
-        assert!(
-            matched >= 40,
-            "only {matched} problems reach their published optimum"
-        );
+    if only.is_some() {
+        return;
     }
+    let known = known_failures(algorithm, exact);
+    let unexpected: Vec<&str> = failures
+        .iter()
+        .filter(|(name, _)| !known.iter().any(|(k, _)| k == name))
+        .map(|(_, why)| why.as_str())
+        .collect();
+    let fixed: Vec<&str> = known
+        .iter()
+        .filter(|(k, _)| !failures.iter().any(|(name, _)| name == k))
+        .map(|(k, _)| *k)
+        .collect();
+    let solved = problems.len() - failures.len();
+    let rate = solved as f64 / problems.len() as f64;
+    println!(
+        "{algorithm:?} exact {exact}: {solved} of {} ({:.1} %)",
+        problems.len(),
+        100.0 * rate
+    );
     assert!(
-        failures.is_empty(),
-        "{} failures:\n{}",
-        failures.len(),
-        failures.join("\n")
+        unexpected.is_empty(),
+        "{} failures not in the table:\n{}",
+        unexpected.len(),
+        unexpected.join("\n")
+    );
+    assert!(
+        fixed.is_empty(),
+        "listed as failing but solved now (update the table): {fixed:?}"
+    );
+    // Issue 17's bar: the interior point ≥ 98 %, the SQP ≥ 95 %.
+    let bar = match algorithm {
+        Algorithm::InteriorPoint => 0.98,
+        Algorithm::Sqp => 0.95,
+    };
+    assert!(
+        rate >= bar,
+        "{:.1} % solved, below {:.0} %",
+        100.0 * rate,
+        100.0 * bar
     );
 }
 

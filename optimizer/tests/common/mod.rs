@@ -1,6 +1,7 @@
 //! Test problems written once on hyper-dual numbers; gradients, Jacobians and Hessians are exact.
 #![allow(dead_code)]
 pub mod hs;
+pub mod hs_extended;
 pub mod hyperdual;
 pub mod pendulum;
 pub mod swing_up;
@@ -24,6 +25,8 @@ pub struct Dense {
     pub m: usize,
     /// Published optimal objective (Hock & Schittkowski 1981).
     pub fstar: f64,
+    /// Relative tolerance on f − f* (1e-6 unless the optimum is degenerate).
+    pub ftol: f64,
 }
 
 const INF: f64 = f64::INFINITY;
@@ -39,6 +42,7 @@ pub fn problem(name: &'static str, x0: &[f64], fstar: f64, f: Func) -> Dense {
         eq: 0,
         m: 0,
         fstar,
+        ftol: 1e-6,
     }
 }
 
@@ -55,6 +59,10 @@ impl Dense {
     }
     pub fn upper(mut self, hi: &[f64]) -> Self {
         self.xu = hi.to_vec();
+        self
+    }
+    pub fn ftol(mut self, tol: f64) -> Self {
+        self.ftol = tol;
         self
     }
     pub fn bounds(self, lo: &[f64], hi: &[f64]) -> Self {
