@@ -29,6 +29,8 @@ pub struct SolverOptions {
     pub acceptable_dual: f64,
     pub acceptable_iter: usize,
     pub max_iter: usize,
+    /// Wall-clock limit (default 10 minutes: the gait solves in seconds, the whole HS suite in
+    /// under one; an hour, the earlier default, let a stalled solve hold a user's program).
     pub max_time: Duration,
     /// 0 silent, 1 summary only, 2 iteration log (default), 3 and above: more detail.
     pub print_level: u8,
@@ -91,7 +93,7 @@ impl Default for SolverOptions {
             acceptable_dual: 1e-4,
             acceptable_iter: 15,
             max_iter: 1000,
-            max_time: Duration::from_secs(3600),
+            max_time: Duration::from_secs(600),
             print_level: 2,
             exact_hessian: true,
             scaling: true,

@@ -359,3 +359,33 @@ fn hs013_degenerate_optimum() {
         );
     }
 }
+
+#[test]
+fn scaling_is_read_at_the_users_start() {
+    // hs109 starts at x₀ = 0, outside 196 ≤ x₅…x₇ ≤ 252. Scales read at the projected start
+    // (x₅…x₇ = 196, row gradients ~1e5) shrank the rows by 1e-3 and the SQP ran to max_iter
+    // in both Hessian modes; IPOPT reads them at the user's x₀ and solves in 21.
+    let p = common::hs_extended::all()
+        .into_iter()
+        .find(|p| p.name == "hs109")
+        .unwrap();
+    for (a, exact) in ALL {
+        let r = solve(&p, &opts(a, exact));
+        assert!(
+            r.status.is_success(),
+            "{a:?} exact {exact}: {:?} {}",
+            r.status,
+            r.message
+        );
+        assert!(
+            (r.objective - p.fstar).abs() < 1e-6 * p.fstar,
+            "{a:?} exact {exact}: f = {}",
+            r.objective
+        );
+    }
+}
+
+#[test]
+fn the_default_time_limit_is_minutes_not_an_hour() {
+    assert!(SolverOptions::default().max_time <= std::time::Duration::from_secs(600));
+}
