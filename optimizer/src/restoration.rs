@@ -90,6 +90,12 @@ pub(crate) fn restore<P: Nlp + ?Sized>(
                 let sigma = vec![0.0; n];
                 let free = vec![1e20; m];
                 match kkt.factorize_convexified(&hess, jac, &sigma, &free, rho, rho.max(1e-4)) {
+                    // Curvature that needs a shift far above the proximal term is mostly
+                    // negative: H + δI is then a uniform regularisation of size δ, and the steps
+                    // shrink to pred/δ (hs116: δ = 3.3 against ρ = 1e-8, steps of 3e-4 and a
+                    // violation falling 1e-5 a step for 1000 iterations). The proximal-linear
+                    // step, its region ρ adapted by the line search, goes on instead.
+                    Some(d) if d > 1e2 * rho.max(1e-4) => hess.iter_mut().for_each(|v| *v = 0.0),
                     Some(d) => delta_min = d,
                     None => hess.iter_mut().for_each(|v| *v = 0.0),
                 }

@@ -47,7 +47,7 @@ const FLAT_START: (&str, &str) = (
 const BADLY_SCALED: &str = "variables from 1e-3 to 1e8 with no variable scaling: \
      gradients in x₃ and x₆ of 1e-8 meet the dual tolerance far from the optimum \
      (IPOPT, exact Hessian, 15 iterations)";
-const KNOWN_SQP_EXACT: [(&str, &str); 5] = [
+const KNOWN_SQP_EXACT: [(&str, &str); 4] = [
     FLAT_START,
     (
         "hs097",
@@ -61,7 +61,6 @@ const KNOWN_SQP_EXACT: [(&str, &str); 5] = [
         "hs114",
         "creeps to max_iter with f within 4e-4 of f* (defect 7)",
     ),
-    ("hs116", "max_iter inside the restoration phase (defect 5)"),
 ];
 const KNOWN_SQP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
 const KNOWN_IP_EXACT: [(&str, &str); 2] = [

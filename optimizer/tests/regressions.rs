@@ -389,3 +389,29 @@ fn scaling_is_read_at_the_users_start() {
 fn the_default_time_limit_is_minutes_not_an_hour() {
     assert!(SolverOptions::default().max_time <= std::time::Duration::from_secs(600));
 }
+
+#[test]
+fn restoration_does_not_crawl_on_indefinite_constraint_curvature() {
+    // hs116 with the exact-Hessian SQP enters restoration where Σ yᵢ∇²cᵢ of its bilinear rows
+    // needs a shift δ = 3.3 to be convex while the proximal term is ρ = 1e-8: the steps were
+    // pred/δ ≈ 3e-4 and the violation fell 1e-5 a step until max_iter (1000 restoration
+    // iterations). The restoration now drops such curvature for the proximal-linear step.
+    let p = common::hs_extended::all()
+        .into_iter()
+        .find(|p| p.name == "hs116")
+        .unwrap();
+    let mut restoration = 0;
+    let r = optimizer::solve_with_observer(&p, &opts(Algorithm::Sqp, true), &mut |info| {
+        if info.objective.is_nan() {
+            restoration += 1;
+        }
+        true
+    });
+    println!(
+        "hs116: {:?} f = {} in {} iterations, {restoration} in restoration",
+        r.status, r.objective, r.iterations
+    );
+    assert!(r.status.is_success(), "{:?} {}", r.status, r.message);
+    assert!((r.objective - p.fstar).abs() < 1e-6 * p.fstar);
+    assert!(restoration < 200, "{restoration} restoration iterations");
+}
