@@ -255,6 +255,68 @@ fn minimum_time_double_integrator_is_bang_bang() {
 }
 
 #[test]
+fn minimum_time_double_integrator_with_the_interior_point_on_every_grid() {
+    // Issue 17, defect 6: the interior point was reported to drive T to its lower bound and end
+    // "Infeasible" on all six grids (trapezoidal and Hermite–Simpson, three sizes each) of this
+    // problem. Not reproduced here; the test keeps it so: T* = 2 on every grid, both algorithms,
+    // from the same linear guess and a T guess of 3 within [0.5, 5].
+    let di = DoubleIntegrator { q: 0.0, r: 0.0 };
+    let b = fix_ends([0.0, 0.0], [1.0, 0.0]);
+    let mayer = |e: &Endpoints| e.duration(0);
+    for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
+        for segments in [10, 40, 160] {
+            for algorithm in [
+                optimizer::Algorithm::InteriorPoint,
+                optimizer::Algorithm::Sqp,
+            ] {
+                let spec = PhaseSpec::new(
+                    &di,
+                    segments,
+                    Duration::Free {
+                        lower: 0.5,
+                        upper: 5.0,
+                        guess: 3.0,
+                    },
+                )
+                .scheme(scheme)
+                .control_bounds(vec![-1.0], vec![1.0])
+                .guess(Guess::Linear {
+                    x0: vec![0.0, 0.0],
+                    xf: vec![1.0, 0.0],
+                    u: vec![0.0],
+                });
+                let ocp = Ocp::new(vec![spec]).boundary(&b).mayer(&mayer);
+                let tr = Transcription::new(&ocp).unwrap();
+                let r = solve(
+                    &tr,
+                    &SolverOptions {
+                        algorithm,
+                        ..quiet()
+                    },
+                );
+                println!(
+                    "{scheme:?} N = {segments} {algorithm:?}: {:?} T = {} in {}",
+                    r.status, r.objective, r.iterations
+                );
+                assert!(
+                    r.status.is_success(),
+                    "{scheme:?} {segments} {algorithm:?}: {}",
+                    r.message
+                );
+                // An even N puts the switch at a node, which Hermite–Simpson's piecewise
+                // quadratic controls then represent; the trapezoid's piecewise linear ones
+                // smear it over a segment, an O(h) error in T.
+                let tol = match scheme {
+                    Scheme::HermiteSimpson => 1e-5,
+                    Scheme::Trapezoidal => 0.5 / segments as f64,
+                };
+                assert!((r.objective - 2.0).abs() < tol, "T = {}", r.objective);
+            }
+        }
+    }
+}
+
+#[test]
 fn state_constrained_bryson_denham() {
     // ẍ = u, x(0) = 0, v(0) = 1, x(1) = 0, v(1) = −1, x ≤ ℓ = 1/9, min ½∫u²: J* = 4/(9ℓ) = 4.
     struct Bounded(DoubleIntegrator);
