@@ -102,7 +102,10 @@ impl Filter {
                 a = a.min(DELTA * theta.powf(S_THETA) / (-grad_d).powf(S_PHI));
             }
         }
-        GAMMA_ALPHA * a
+        // At θ = 0 the formula gives 0 and backtracking would halve α until it underflows to
+        // 0 and then forever (a gradient of 1e300 in one entry hung the interior point so):
+        // a step below 1e-12 of the direction is no step.
+        (GAMMA_ALPHA * a).max(1e-12)
     }
 
     pub fn len(&self) -> usize {

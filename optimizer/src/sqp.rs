@@ -419,7 +419,7 @@ pub(crate) fn solve_with_observer<P: Nlp + ?Sized>(
         let by_filter = opts.line_search == LineSearch::Filter;
         // Below α_min no trial can be expected to pass (the filter's bound vanishes at θ = 0).
         let alpha_min = if by_filter {
-            filter.alpha_min(viol, grad_d).max(1e-12)
+            filter.alpha_min(viol, grad_d)
         } else {
             1e-12
         };
