@@ -309,7 +309,11 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
     loop {
         let x = &it.p[..n];
         let z: Vec<f64> = (0..n).map(|j| it.b.zl[j] - it.b.zu[j]).collect();
-        let err = kkt_errors(x, &xl, &xu, &g, &c, &cl, &cu, &it.y, &z, &jac, &kkt, &sp);
+        let mut err = kkt_errors(x, &xl, &xu, &g, &c, &cl, &cu, &it.y, &z, &jac, &kkt, &sp);
+        // Each side of a doubly bounded variable has its own multiplier: z = z_L − z_U alone
+        // hides z_L = z_U = 1 (the start), whose complementarity is then 0. hs025 ended
+        // "Solved" at iteration 0 so, where IPOPT iterates (its eq. 5 has both products).
+        err.compl = err.compl.max(two_sided_complementarity(&it.b, x, n, &it.y));
         // The barrier problem's optimality error E_μ (eq. 5), scaled like IPOPT's.
         let e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
         if opts.print_level >= 2 {
@@ -787,6 +791,25 @@ fn newton_step(
 }
 
 /// Largest α ≤ 1 keeping the fraction τ of each bound multiplier (eq. 15b).
+/// max over the variables' bounds of z_L (x − x_L) and z_U (x_U − x), scaled by IPOPT's s_c
+/// (the mean bound multiplier over s_max = 100, at least 1).
+fn two_sided_complementarity(b: &Bounded, x: &[f64], n: usize, y: &[f64]) -> f64 {
+    let mut worst = 0.0f64;
+    let mut sum = 0.0;
+    for j in 0..n {
+        if b.has_lo(j) {
+            worst = worst.max(b.zl[j] * (x[j] - b.lo[j]).max(0.0));
+        }
+        if b.has_hi(j) {
+            worst = worst.max(b.zu[j] * (b.hi[j] - x[j]).max(0.0));
+        }
+        sum += b.zl[j].abs() + b.zu[j].abs();
+    }
+    let _ = y;
+    let s_c = (sum / (2 * n).max(1) as f64).max(100.0) / 100.0;
+    worst / s_c
+}
+
 fn max_multiplier_step(b: &Bounded, dzl: &[f64], dzu: &[f64], tau: f64) -> f64 {
     let mut a = 1.0f64;
     for k in 0..dzl.len() {

@@ -42,7 +42,9 @@ fn known_failures(algorithm: Algorithm, exact: bool) -> &'static [(&'static str,
 const FLAT_START: (&str, &str) = (
     "hs025",
     "every residual's exponential is below 1e-10 at x₀, which is a KKT point to that \
-     accuracy; IPOPT's barrier moves it off the bound x₁ = 100 and solves in 36",
+     accuracy: the SQP stops there, and a BFGS model built from 1e-10 gradients too; the \
+     interior point with the exact Hessian leaves it through its barrier (35 iterations, \
+     IPOPT 36)",
 );
 const BADLY_SCALED: &str = "variables from 1e-3 to 1e8 with no variable scaling: \
      gradients in x₃ and x₆ of 1e-8 meet the dual tolerance far from the optimum \
@@ -63,13 +65,10 @@ const KNOWN_SQP_EXACT: [(&str, &str); 4] = [
     ),
 ];
 const KNOWN_SQP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
-const KNOWN_IP_EXACT: [(&str, &str); 2] = [
-    FLAT_START,
-    (
-        "hs057",
-        "the line search fails along a step of 1e10 (x₂ unbounded above, the residuals flat in it)",
-    ),
-];
+const KNOWN_IP_EXACT: [(&str, &str); 1] = [(
+    "hs057",
+    "the line search fails along a step of 1e10 (x₂ unbounded above, the residuals flat in it)",
+)];
 const KNOWN_IP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
 
 fn check(exact: bool, algorithm: Algorithm) {

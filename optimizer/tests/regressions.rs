@@ -415,3 +415,19 @@ fn restoration_does_not_crawl_on_indefinite_constraint_curvature() {
     assert!((r.objective - p.fstar).abs() < 1e-6 * p.fstar);
     assert!(restoration < 200, "{restoration} restoration iterations");
 }
+
+#[test]
+fn both_sides_of_a_doubly_bounded_variable_count_in_the_complementarity() {
+    // hs025 starts with every variable bounded on both sides; the interior point starts with
+    // z_L = z_U = 1, and its complementarity was measured on z = z_L − z_U = 0: "Solved" at
+    // iteration 0, at f = 32.835 (the start, where the gradient is 1e-10), f* = 0. IPOPT:
+    // 36 iterations.
+    let p = common::hs_extended::all()
+        .into_iter()
+        .find(|p| p.name == "hs025")
+        .unwrap();
+    let r = solve(&p, &opts(Algorithm::InteriorPoint, true));
+    assert!(r.status.is_success(), "{:?} {}", r.status, r.message);
+    assert!(r.iterations > 0);
+    assert!(r.objective < 1e-8, "f = {}", r.objective);
+}
