@@ -53,7 +53,9 @@ fn bench(c: &mut Criterion) {
         "solo12.urdf",
         &UrdfOptions {
             floating: true,
-            contacts: feet.map(String::from).to_vec(),
+            contacts: feet
+                .map(dynamics_codegen::urdf::UrdfContact::at_origin)
+                .to_vec(),
             ..Default::default()
         },
     );

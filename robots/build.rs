@@ -67,7 +67,7 @@ fn main() {
             dynamics_codegen::urdf::UrdfOptions {
                 floating: true,
                 contacts: ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
-                    .map(String::from)
+                    .map(dynamics_codegen::urdf::UrdfContact::at_origin)
                     .to_vec(),
                 ..Default::default()
             },

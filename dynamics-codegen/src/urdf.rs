@@ -297,8 +297,114 @@ pub struct UrdfOptions {
     /// Rx(roll) of the root in the world (URDF's rpy convention; singular at pitch = ±π/2),
     /// joints `floating_x` … `floating_roll`.
     pub floating: bool,
-    /// Contact points at the origins of these links (feet, end effectors), named after them.
-    pub contacts: Vec<String>,
+    /// Contact points (feet, end effectors): a point of a link, in the link's frame.
+    pub contacts: Vec<UrdfContact>,
+}
+
+/// A contact point of a URDF model: `point` (metres, in the frame of `link`), called `name`.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfContact {
+    pub name: String,
+    pub link: String,
+    #[serde(default)]
+    pub point: [f64; 3],
+}
+
+impl UrdfContact {
+    /// The origin of `link`, named after it.
+    pub fn at_origin(link: &str) -> Self {
+        Self {
+            name: link.to_string(),
+            link: link.to_string(),
+            point: [0.0; 3],
+        }
+    }
+}
+
+/// The overlay file beside a URDF; its format is [`UrdfOptions::from_overlay`]'s.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOverlay {
+    #[serde(default)]
+    floating: bool,
+    #[serde(default)]
+    weld: Vec<String>,
+    #[serde(default)]
+    contacts: Vec<RawOverlayContact>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum RawOverlayContact {
+    Link(String),
+    Point(UrdfContact),
+}
+
+impl UrdfOptions {
+    /// Reads the overlay file beside a URDF (what a URDF cannot say); errors name the file,
+    /// line and column:
+    ///
+    /// ```yaml
+    /// floating: true                  # six virtual joints before the root link
+    /// weld: [finger_joint1]           # joints welded at their zero
+    /// contacts:
+    ///   - FL_FOOT                     # the origin of a link, named after it
+    ///   - { name: heel, link: FL_LOWER_LEG, point: [0.0, 0.0, -0.16] }
+    /// ```
+    pub fn from_overlay(text: &str, file: &str) -> Result<Self, ModelError> {
+        let raw: RawOverlay = serde_yaml::from_str(text).map_err(|e| {
+            let (line, column) = e.location().map_or((0, 0), |l| (l.line(), l.column()));
+            let message = e.to_string();
+            // serde's untagged enums say only that no form matched: say which forms exist.
+            let message = if message.contains("did not match any variant") {
+                "a contact is a link name or { name, link, point: [x, y, z] }".to_string()
+            } else {
+                message
+            };
+            ModelError {
+                file: file.to_string(),
+                line,
+                column,
+                field: String::new(),
+                message,
+            }
+        })?;
+        Ok(Self {
+            weld: raw.weld,
+            floating: raw.floating,
+            contacts: raw
+                .contacts
+                .into_iter()
+                .map(|c| match c {
+                    RawOverlayContact::Link(l) => UrdfContact::at_origin(&l),
+                    RawOverlayContact::Point(p) => p,
+                })
+                .collect(),
+        })
+    }
+
+    /// [`UrdfOptions::from_overlay`] of a file.
+    pub fn from_overlay_file(path: impl AsRef<std::path::Path>) -> Result<Self, ModelError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+            file: file.clone(),
+            line: 0,
+            column: 0,
+            field: String::new(),
+            message: e.to_string(),
+        })?;
+        Self::from_overlay(&text, &file)
+    }
+
+    /// These options with `more`'s welds and contacts added and its floating flag or-ed in.
+    pub fn merged(mut self, more: UrdfOptions) -> Self {
+        self.weld.extend(more.weld);
+        self.contacts.extend(more.contacts);
+        self.floating |= more.floating;
+        self
+    }
 }
 
 /// The virtual joints of [`UrdfOptions::floating`]: name, type, axis.
@@ -503,12 +609,15 @@ pub fn to_yaml(text: &str, file: &str, o: &UrdfOptions) -> Result<Converted, Mod
         out.line(top, "contacts:".into());
     }
     for c in &o.contacts {
-        let Some(id) = link_ids.get(c) else {
-            return Err(ctx.err(robot, "contacts", format!("`{c}` is no link of the file")));
+        let Some(id) = link_ids.get(&c.link) else {
+            let l = &c.link;
+            return Err(ctx.err(robot, "contacts", format!("`{l}` is no link of the file")));
         };
+        let name = if c.name == c.link { id } else { &c.name };
+        let [px, py, pz] = c.point;
         out.line(
             top,
-            format!("  - {{ name: {id}, link: {id}, point: [0.0, 0.0, 0.0] }}"),
+            format!("  - {{ name: {name}, link: {id}, point: [{px:?}, {py:?}, {pz:?}] }}"),
         );
     }
     for w in weld {

@@ -257,7 +257,7 @@ fn solo12_with_a_floating_base_and_four_feet() {
     let feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
     let o = UrdfOptions {
         floating: true,
-        contacts: feet.map(String::from).to_vec(),
+        contacts: feet.map(urdf::UrdfContact::at_origin).to_vec(),
         ..UrdfOptions::default()
     };
     let solo = robot("solo12.urdf", &o);
@@ -405,8 +405,117 @@ fn the_cli_converts_compiles_and_locates_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("--weld and --contacts are for URDF models"),
+        err.contains("--weld, --contacts and --overlay are for URDF models"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The overlay beside a URDF: a floating base, welds, and contacts at a link's origin or at a
+/// point of it; its errors located in the overlay file.
+#[test]
+fn an_overlay_sets_the_floating_base_welds_and_contact_points() {
+    let overlay = "floating: true\n\
+                   contacts:\n  \
+                     - FL_FOOT\n  \
+                     - { name: fl_knee_pad, link: FL_LOWER_LEG, point: [0.0, 0.01, -0.05] }\n";
+    let o = UrdfOptions::from_overlay(overlay, "solo12.overlay.yaml").unwrap();
+    assert!(o.floating);
+    assert_eq!(o.contacts[0], urdf::UrdfContact::at_origin("FL_FOOT"));
+    let solo = robot("solo12.urdf", &o);
+    assert_eq!(solo.nq, 18);
+    let names: Vec<&str> = solo.contacts.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["FL_FOOT", "fl_knee_pad"]);
+    assert_eq!(solo.contacts[1].point, [0.0, 0.01, -0.05]);
+    assert_eq!(
+        solo.links[solo.contacts[1].link].name, "FL_LOWER_LEG",
+        "the pad is on the lower leg"
+    );
+    // The pad is 5 cm below the knee-to-foot segment's origin: its Jacobian differs from the
+    // foot's and from the link origin's by the lever arm.
+    let q: Vec<f64> = (0..18).map(|i| 0.2 * (i as f64).sin()).collect();
+    let (foot, pad) = (
+        runtime::contact_jacobian(&solo, &q, 0),
+        runtime::contact_jacobian(&solo, &q, 1),
+    );
+    assert!((foot - &pad).amax() > 1e-3);
+    // Flags add to the overlay.
+    let both = o.clone().merged(UrdfOptions {
+        contacts: vec![urdf::UrdfContact::at_origin("FR_FOOT")],
+        ..UrdfOptions::default()
+    });
+    assert_eq!(both.contacts.len(), 3);
+    assert!(both.floating);
+    // Errors: an unknown key, a malformed contact, a link the URDF does not have.
+    let e = UrdfOptions::from_overlay("floating: true\nfloat: 1\n", "o.yaml").unwrap_err();
+    assert_eq!((e.file.as_str(), e.line), ("o.yaml", 2), "{e}");
+    assert!(e.to_string().contains("float"), "{e}");
+    let e = UrdfOptions::from_overlay("contacts:\n  - { link: X, point: [1, 2] }\n", "o.yaml")
+        .unwrap_err();
+    assert!(e.to_string().contains("a contact is a link name or"), "{e}");
+    assert_eq!(e.line, 2, "{e}");
+    let o = UrdfOptions::from_overlay("contacts: [NO_SUCH_LINK]\n", "o.yaml").unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/urdf/solo12.urdf");
+    let e = Model::from_file_with(&path, &o).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("`NO_SUCH_LINK` is no link of the file"),
+        "{e}"
+    );
+    let e = UrdfOptions::from_overlay_file("no/such/overlay.yaml").unwrap_err();
+    assert!(e.to_string().contains("no/such/overlay.yaml"), "{e}");
+}
+
+#[test]
+fn the_cli_reads_an_overlay() {
+    let bin = env!("CARGO_BIN_EXE_dynamics-codegen");
+    let dir = std::env::temp_dir().join(format!("urdf-overlay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let overlay = dir.join("solo12.overlay.yaml");
+    std::fs::write(
+        &overlay,
+        "floating: true\ncontacts: [FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT]\n",
+    )
+    .unwrap();
+    let solo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/urdf/solo12.urdf");
+    let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    let out = run(&[
+        solo.to_str().unwrap(),
+        "--check",
+        "--overlay",
+        overlay.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("18 dofs") && err.contains("4 contacts"),
+        "{err}"
+    );
+    // An overlay's error: exit 1, the overlay's file and line.
+    std::fs::write(&overlay, "floating: yes please\n").unwrap();
+    let out = run(&[
+        solo.to_str().unwrap(),
+        "--check",
+        "--overlay",
+        overlay.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("solo12.overlay.yaml:1:"), "{err}");
+    // On a YAML model the overlay is an error of usage (exit 2).
+    let yaml = dir.join("m.yaml");
+    std::fs::write(&yaml, dynamics_codegen::testing::chain_model_yaml(2)).unwrap();
+    let out = run(&[
+        yaml.to_str().unwrap(),
+        "--check",
+        "--overlay",
+        overlay.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -34,6 +34,10 @@ struct Cli {
     /// URDF only: contact points at the origins of these links (feet), named after them.
     #[arg(long, value_delimiter = ',')]
     contacts: Vec<String>,
+    /// URDF only: the overlay YAML beside it (floating, weld, contacts with their points; see
+    /// docs/model-format.md); the flags above add to it.
+    #[arg(long)]
+    overlay: Option<PathBuf>,
 }
 
 #[derive(Parser)]
@@ -53,6 +57,29 @@ struct ConvertCli {
     /// Contact points at the origins of these links (feet), named after them.
     #[arg(long, value_delimiter = ',')]
     contacts: Vec<String>,
+    /// The overlay YAML beside the URDF (floating, weld, contacts with their points); the flags
+    /// above add to it.
+    #[arg(long)]
+    overlay: Option<PathBuf>,
+}
+
+/// The URDF options: the overlay file's, then the flags'.
+fn urdf_options(
+    overlay: &Option<PathBuf>,
+    weld: &[String],
+    floating: bool,
+    contacts: &[String],
+) -> Result<dynamics_codegen::urdf::UrdfOptions, String> {
+    use dynamics_codegen::urdf::{UrdfContact, UrdfOptions};
+    let base = match overlay {
+        Some(p) => UrdfOptions::from_overlay_file(p).map_err(|e| e.to_string())?,
+        None => UrdfOptions::default(),
+    };
+    Ok(base.merged(UrdfOptions {
+        weld: weld.to_vec(),
+        floating,
+        contacts: contacts.iter().map(|c| UrdfContact::at_origin(c)).collect(),
+    }))
 }
 
 /// `convert`: the YAML is checked as a model before it is written.
@@ -61,11 +88,7 @@ fn convert(cli: ConvertCli) -> ExitCode {
     let result = std::fs::read_to_string(&cli.urdf)
         .map_err(|e| format!("{file}: {e}"))
         .and_then(|text| {
-            let o = dynamics_codegen::urdf::UrdfOptions {
-                weld: cli.weld.clone(),
-                floating: cli.floating,
-                contacts: cli.contacts.clone(),
-            };
+            let o = urdf_options(&cli.overlay, &cli.weld, cli.floating, &cli.contacts)?;
             let c = dynamics_codegen::urdf::to_yaml(&text, &file, &o).map_err(|e| e.to_string())?;
             dynamics_codegen::urdf::model(&text, &file, &o).map_err(|e| e.to_string())?;
             if cli.output.as_os_str() == "-" {
@@ -104,18 +127,25 @@ fn main() -> ExitCode {
         .model
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    if !is_urdf && (!cli.weld.is_empty() || !cli.contacts.is_empty()) {
+    if !is_urdf && (!cli.weld.is_empty() || !cli.contacts.is_empty() || cli.overlay.is_some()) {
         eprintln!(
-            "error: --weld and --contacts are for URDF models; {} is read as YAML (its contacts \
-             are in the file)",
+            "error: --weld, --contacts and --overlay are for URDF models; {} is read as YAML \
+             (its contacts are in the file)",
             cli.model.display()
         );
         return ExitCode::from(2);
     }
-    let urdf = dynamics_codegen::urdf::UrdfOptions {
-        weld: cli.weld.clone(),
-        floating: cli.floating && is_urdf,
-        contacts: cli.contacts.clone(),
+    let urdf = match urdf_options(
+        &cli.overlay,
+        &cli.weld,
+        cli.floating && is_urdf,
+        &cli.contacts,
+    ) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
     };
     let options = dynamics_codegen::Options {
         floating_base: cli.floating && !is_urdf,
