@@ -519,3 +519,93 @@ fn the_cli_reads_an_overlay() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A humanoid: the Unitree G1 (29 joints, floating base: 35 dofs) from its URDF and the overlay
+/// beside it (`models/urdf/g1_29dof.overlay.yaml`: the floating base and both feet). Physics
+/// by the runtime recursive algorithms on the converted model — M, ABA against M⁻¹(τ − h),
+/// energy, power balance under constant torques — then the contact algorithm with both feet
+/// held and the impulse map of a landing.
+#[test]
+fn the_g1_humanoid_from_its_urdf_and_overlay() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/urdf");
+    let o = UrdfOptions::from_overlay_file(dir.join("g1_29dof.overlay.yaml")).unwrap();
+    let g1 = robot("g1_29dof.urdf", &o);
+    let n = g1.nq;
+    assert_eq!(n, 35);
+    let names: Vec<&str> = g1.contacts.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["left_foot", "right_foot"]);
+    assert!((g1.total_mass() - 33.3).abs() < 2.0, "{}", g1.total_mass());
+    physics(&g1, 11);
+
+    // Power balance: with constant joint torques (none on the six virtual joints),
+    // E(T) − E(0) = ∫ q̇ᵀτ dt along the motion (RK4 on (q, q̇, W)).
+    let tau: Vec<f64> = (0..n)
+        .map(|i| if i < 6 { 0.0 } else { 0.5 * (i as f64).sin() })
+        .collect();
+    let energy = |q: &[f64], qd: &[f64]| {
+        runtime::kinetic_energy(&g1, q, qd) + runtime::potential_energy(&g1, q)
+    };
+    let f = |x: &[f64]| -> Vec<f64> {
+        let a = runtime::aba(&g1, &x[..n], &x[n..2 * n], &tau);
+        let power: f64 = x[n..2 * n].iter().zip(&tau).map(|(v, t)| v * t).sum();
+        x[n..2 * n]
+            .iter()
+            .copied()
+            .chain(a.iter().copied())
+            .chain([power])
+            .collect()
+    };
+    let mut x: Vec<f64> = (0..2 * n + 1)
+        .map(|i| match i {
+            _ if i < n => 0.2 * ((i as f64) * 0.9).sin(),
+            _ if i < 2 * n => 0.3 * ((i as f64) * 1.3).cos(),
+            _ => 0.0,
+        })
+        .collect();
+    let e0 = energy(&x[..n], &x[n..2 * n]);
+    // The wrists' small inertias make the motion stiff: RK4 needs h = 2.5e-4 for a 1e-7
+    // relative balance over 0.2 s (at 1e-3 the integration error is 3.6e-4 J of 42 J).
+    let h = 2.5e-4;
+    for _ in 0..800 {
+        let step = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+            x.iter().zip(k).map(|(a, b)| a + s * b).collect()
+        };
+        let k1 = f(&x);
+        let k2 = f(&step(&x, &k1, 0.5 * h));
+        let k3 = f(&step(&x, &k2, 0.5 * h));
+        let k4 = f(&step(&x, &k3, h));
+        for i in 0..2 * n + 1 {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    let e1 = energy(&x[..n], &x[n..2 * n]);
+    let work = x[2 * n];
+    assert!(
+        (e1 - e0 - work).abs() < 1e-7 * g1.total_mass() * 9.81,
+        "ΔE = {} against the work {work}",
+        e1 - e0
+    );
+
+    // Standing, moving: both feet held (6 rows), then both landing.
+    let q: Vec<f64> = (0..n)
+        .map(|i| if i == 2 { 0.75 } else { 0.1 * (i as f64).sin() })
+        .collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.4 * ((i as f64) * 0.7).cos()).collect();
+    let both = [true, true];
+    let (qdd, forces) = runtime::constrained_dynamics(&g1, &q, &qd, &tau, &both).unwrap();
+    assert_eq!(forces.len(), 2);
+    for c in 0..2 {
+        let j = runtime::contact_jacobian(&g1, &q, c);
+        let acc = &j * &qdd + runtime::contact_drift(&g1, &q, &qd, c);
+        assert!(acc.amax() < 1e-9, "foot {c}: {acc}");
+    }
+    let (qd_plus, impulses) = runtime::impulse(&g1, &q, &qd, &both).unwrap();
+    assert_eq!(impulses.len(), 2);
+    for c in 0..2 {
+        let v = runtime::contact_jacobian(&g1, &q, c) * &qd_plus;
+        assert!(v.amax() < 1e-10, "foot {c} after the landing: {v}");
+    }
+    let before = runtime::kinetic_energy(&g1, &q, &qd);
+    let after = runtime::kinetic_energy(&g1, &q, qd_plus.as_slice());
+    assert!(after < before, "{before} → {after}");
+}
