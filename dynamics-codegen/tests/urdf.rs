@@ -279,22 +279,29 @@ fn solo12_with_a_floating_base_and_four_feet() {
     let tau: Vec<f64> = (0..n)
         .map(|i| if i < 6 { 0.0 } else { (i as f64).cos() })
         .collect();
-    let all = [true; 4];
-    let (qdd, forces) = runtime::constrained_dynamics(&solo, &q, &qd, &tau, &all).unwrap();
-    assert_eq!(forces.len(), 4);
-    for c in 0..4 {
-        let j = runtime::contact_jacobian(&solo, &q, c);
-        let acc = &j * &qdd + runtime::contact_drift(&solo, &q, &qd, c);
-        assert!(acc.amax() < 1e-9, "foot {c}: {acc}");
+    feet_held_then_landing(&solo, &q, &qd, &tau);
+}
+
+/// All the model's contacts held by the contact algorithm (J q̈ + J̇ q̇ = 0 for each), then all
+/// landing at once: the impulse map zeroes each contact's velocity and takes energy out.
+fn feet_held_then_landing(m: &Model, q: &[f64], qd: &[f64], tau: &[f64]) {
+    let nc = m.contacts.len();
+    let all = vec![true; nc];
+    let (qdd, forces) = runtime::constrained_dynamics(m, q, qd, tau, &all).unwrap();
+    assert_eq!(forces.len(), nc);
+    for c in 0..nc {
+        let j = runtime::contact_jacobian(m, q, c);
+        let acc = &j * &qdd + runtime::contact_drift(m, q, qd, c);
+        assert!(acc.amax() < 1e-9, "contact {c}: {acc}");
     }
-    let (qd_plus, impulses) = runtime::impulse(&solo, &q, &qd, &all).unwrap();
-    assert_eq!(impulses.len(), 4);
-    for c in 0..4 {
-        let v = runtime::contact_jacobian(&solo, &q, c) * &qd_plus;
-        assert!(v.amax() < 1e-10, "foot {c} after the impact: {v}");
+    let (qd_plus, impulses) = runtime::impulse(m, q, qd, &all).unwrap();
+    assert_eq!(impulses.len(), nc);
+    for c in 0..nc {
+        let v = runtime::contact_jacobian(m, q, c) * &qd_plus;
+        assert!(v.amax() < 1e-10, "contact {c} after the impact: {v}");
     }
-    let before = runtime::kinetic_energy(&solo, &q, &qd);
-    let after = runtime::kinetic_energy(&solo, &q, qd_plus.as_slice());
+    let before = runtime::kinetic_energy(m, q, qd);
+    let after = runtime::kinetic_energy(m, q, qd_plus.as_slice());
     assert!(after <= before + 1e-12, "{before} → {after}");
 }
 
@@ -479,44 +486,34 @@ fn the_cli_reads_an_overlay() {
     .unwrap();
     let solo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/urdf/solo12.urdf");
     let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
-    let out = run(&[
-        solo.to_str().unwrap(),
-        "--check",
-        "--overlay",
-        overlay.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
+    let check = |model: &std::path::Path| {
+        let out = run(&[
+            model.to_str().unwrap(),
+            "--check",
+            "--overlay",
+            overlay.to_str().unwrap(),
+        ]);
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (code, err) = check(&solo);
+    assert_eq!(code, Some(0), "{err}");
     assert!(
         err.contains("18 dofs") && err.contains("4 contacts"),
         "{err}"
     );
     // An overlay's error: exit 1, the overlay's file and line.
     std::fs::write(&overlay, "floating: yes please\n").unwrap();
-    let out = run(&[
-        solo.to_str().unwrap(),
-        "--check",
-        "--overlay",
-        overlay.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    let (code, err) = check(&solo);
+    assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("solo12.overlay.yaml:1:"), "{err}");
     // On a YAML model the overlay is an error of usage (exit 2).
     let yaml = dir.join("m.yaml");
     std::fs::write(&yaml, dynamics_codegen::testing::chain_model_yaml(2)).unwrap();
-    let out = run(&[
-        yaml.to_str().unwrap(),
-        "--check",
-        "--overlay",
-        overlay.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (code, err) = check(&yaml);
+    assert_eq!(code, Some(2), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -591,21 +588,5 @@ fn the_g1_humanoid_from_its_urdf_and_overlay() {
         .map(|i| if i == 2 { 0.75 } else { 0.1 * (i as f64).sin() })
         .collect();
     let qd: Vec<f64> = (0..n).map(|i| 0.4 * ((i as f64) * 0.7).cos()).collect();
-    let both = [true, true];
-    let (qdd, forces) = runtime::constrained_dynamics(&g1, &q, &qd, &tau, &both).unwrap();
-    assert_eq!(forces.len(), 2);
-    for c in 0..2 {
-        let j = runtime::contact_jacobian(&g1, &q, c);
-        let acc = &j * &qdd + runtime::contact_drift(&g1, &q, &qd, c);
-        assert!(acc.amax() < 1e-9, "foot {c}: {acc}");
-    }
-    let (qd_plus, impulses) = runtime::impulse(&g1, &q, &qd, &both).unwrap();
-    assert_eq!(impulses.len(), 2);
-    for c in 0..2 {
-        let v = runtime::contact_jacobian(&g1, &q, c) * &qd_plus;
-        assert!(v.amax() < 1e-10, "foot {c} after the landing: {v}");
-    }
-    let before = runtime::kinetic_energy(&g1, &q, &qd);
-    let after = runtime::kinetic_energy(&g1, &q, qd_plus.as_slice());
-    assert!(after < before, "{before} → {after}");
+    feet_held_then_landing(&g1, &q, &qd, &tau);
 }

@@ -365,10 +365,7 @@ fn scaling_is_read_at_the_users_start() {
     // hs109 starts at x₀ = 0, outside 196 ≤ x₅…x₇ ≤ 252. Scales read at the projected start
     // (x₅…x₇ = 196, row gradients ~1e5) shrank the rows by 1e-3 and the SQP ran to max_iter
     // in both Hessian modes; IPOPT reads them at the user's x₀ and solves in 21.
-    let p = common::hs_extended::all()
-        .into_iter()
-        .find(|p| p.name == "hs109")
-        .unwrap();
+    let p = extended("hs109");
     for (a, exact) in ALL {
         let r = solve(&p, &opts(a, exact));
         assert!(
@@ -396,10 +393,7 @@ fn restoration_does_not_crawl_on_indefinite_constraint_curvature() {
     // needs a shift δ = 3.3 to be convex while the proximal term is ρ = 1e-8: the steps were
     // pred/δ ≈ 3e-4 and the violation fell 1e-5 a step until max_iter (1000 restoration
     // iterations). The restoration now drops such curvature for the proximal-linear step.
-    let p = common::hs_extended::all()
-        .into_iter()
-        .find(|p| p.name == "hs116")
-        .unwrap();
+    let p = extended("hs116");
     let mut restoration = 0;
     let r = optimizer::solve_with_observer(&p, &opts(Algorithm::Sqp, true), &mut |info| {
         if info.objective.is_nan() {
@@ -422,12 +416,17 @@ fn both_sides_of_a_doubly_bounded_variable_count_in_the_complementarity() {
     // z_L = z_U = 1, and its complementarity was measured on z = z_L − z_U = 0: "Solved" at
     // iteration 0, at f = 32.835 (the start, where the gradient is 1e-10), f* = 0. IPOPT:
     // 36 iterations.
-    let p = common::hs_extended::all()
-        .into_iter()
-        .find(|p| p.name == "hs025")
-        .unwrap();
+    let p = extended("hs025");
     let r = solve(&p, &opts(Algorithm::InteriorPoint, true));
     assert!(r.status.is_success(), "{:?} {}", r.status, r.message);
     assert!(r.iterations > 0);
     assert!(r.objective < 1e-8, "f = {}", r.objective);
+}
+
+/// A problem of `common::hs_extended` by name.
+fn extended(name: &str) -> common::Dense {
+    common::hs_extended::all()
+        .into_iter()
+        .find(|p| p.name == name)
+        .unwrap()
 }
