@@ -2,9 +2,10 @@
 """Expected values for the URDF robots of models/urdf/ from Pinocchio (an independent
 implementation reading the same files): M(q) (CRBA), the bias h(q, q̇) (RNEA with q̈ = 0) and
 q̈ (ABA) at fixed pseudo-random states, written to tests/urdf_oracle/<robot>.json for
-dynamics-codegen/tests/urdf.rs, which runs without Pinocchio. Fixed bases only (Pinocchio's
-free-flyer uses a quaternion and body-frame velocities, not the converter's x, y, z, yaw,
-pitch, roll). Usage: pip install pin; python3 scripts/pinocchio_oracle.py
+dynamics-codegen/tests/urdf.rs, which runs without Pinocchio. A floating base is not
+Pinocchio's free-flyer (a quaternion, body-frame velocities) but the converter's six joints:
+Pinocchio's root joint is then the composite of prismatic x, y, z and revolute z, y, x, the same
+coordinates (x, y, z, yaw, pitch, roll). Usage: pip install pin; python3 scripts/pinocchio_oracle.py
 """
 import json
 import math
@@ -16,10 +17,22 @@ import pinocchio as pin
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 ROBOTS = {
-    # robot: (file, joints locked at zero, as the converter's `weld`)
-    "panda": ("panda.urdf", ["panda_finger_joint1", "panda_finger_joint2"]),
-    "ur5_robot": ("ur5_robot.urdf", []),
+    # robot: (file, joints locked at zero, as the converter's `weld`; floating base)
+    "panda": ("panda.urdf", ["panda_finger_joint1", "panda_finger_joint2"], False),
+    "ur5_robot": ("ur5_robot.urdf", [], False),
+    "solo12": ("solo12.urdf", [], True),
+    "g1_29dof": ("g1_29dof.urdf", [], True),
 }
+# The converter's virtual joints (dynamics_codegen::urdf::FLOATING_JOINTS), in q order.
+FLOATING = ["floating_x", "floating_y", "floating_z", "floating_yaw", "floating_pitch", "floating_roll"]
+
+
+def floating_root():
+    root = pin.JointModelComposite()
+    for j in [pin.JointModelPX(), pin.JointModelPY(), pin.JointModelPZ(),
+              pin.JointModelRZ(), pin.JointModelRY(), pin.JointModelRX()]:
+        root.addJoint(j)
+    return root
 
 
 def states(n, count, seed):
@@ -38,12 +51,16 @@ def states(n, count, seed):
 
 def main():
     os.makedirs(os.path.join(ROOT, "tests", "urdf_oracle"), exist_ok=True)
-    for name, (file, locked) in ROBOTS.items():
-        full = pin.buildModelFromUrdf(os.path.join(ROOT, "models", "urdf", file))
+    for name, (file, locked, floating) in ROBOTS.items():
+        urdf = os.path.join(ROOT, "models", "urdf", file)
+        full = pin.buildModelFromUrdf(urdf, floating_root()) if floating else pin.buildModelFromUrdf(urdf)
         ids = [full.getJointId(j) for j in locked]
         model = pin.buildReducedModel(full, ids, pin.neutral(full)) if ids else full
         data = model.createData()
         names = [model.names[i] for i in range(1, model.njoints)]
+        if floating:
+            assert names[0] == "root_joint"
+            names = FLOATING + names[1:]
         cases = []
         for q, v, tau in states(model.nv, 8, 12345):
             q, v, tau = np.array(q), np.array(v), np.array(tau)
@@ -65,6 +82,7 @@ def main():
             "robot": name,
             "urdf": f"models/urdf/{file}",
             "welded": locked,
+            "floating": floating,
             "oracle": f"pinocchio {pin.__version__}",
             "joints": names,
             "cases": cases,

@@ -305,21 +305,32 @@ fn feet_held_then_landing(m: &Model, q: &[f64], qd: &[f64], tau: &[f64]) {
     assert!(after <= before + 1e-12, "{before} → {after}");
 }
 
-/// M(q), h(q, q̇) and q̈ of the converted Panda and UR5 against Pinocchio reading the same URDF
-/// (`tests/urdf_oracle/*.json`, written by `scripts/pinocchio_oracle.py`; the fingers locked
-/// at zero as the converter welds them): an independent check of the conversion's conventions.
+/// M(q), h(q, q̇) and q̈ of the converted Panda, UR5, Solo-12 and G1 against Pinocchio reading
+/// the same URDF (`tests/urdf_oracle/*.json`, written by `scripts/pinocchio_oracle.py`; the
+/// Panda's fingers locked at zero as the converter welds them; the floating bases as Pinocchio's
+/// composite root joint of prismatic x, y, z and revolute z, y, x — the converter's
+/// coordinates): an independent check of the conversion's conventions.
 #[test]
-fn the_panda_and_the_ur5_agree_with_pinocchio() {
-    for (file, weld) in [
-        ("panda", vec!["panda_finger_joint1", "panda_finger_joint2"]),
-        ("ur5_robot", vec![]),
+fn the_urdf_robots_agree_with_pinocchio() {
+    let floating = UrdfOptions {
+        floating: true,
+        ..UrdfOptions::default()
+    };
+    for (file, o) in [
+        (
+            "panda",
+            welding(&["panda_finger_joint1", "panda_finger_joint2"]),
+        ),
+        ("ur5_robot", UrdfOptions::default()),
+        ("solo12", floating.clone()),
+        ("g1_29dof", floating),
     ] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../tests/urdf_oracle")
             .join(format!("{file}.json"));
         let text = std::fs::read_to_string(&path).unwrap();
         let oracle: serde_json::Value = serde_json::from_str(&text).unwrap();
-        let m = robot(&format!("{file}.urdf"), &welding(&weld));
+        let m = robot(&format!("{file}.urdf"), &o);
         let joints: Vec<&str> = oracle["joints"]
             .as_array()
             .unwrap()
