@@ -1,8 +1,9 @@
-//! Robots from URDF (issue 18): the Panda (7 dofs, fixed base) and Solo-12 (18 dofs, floating
-//! base, four feet), generated code against the runtime recursive algorithms on the same model
-//! in the same run. `cargo bench --features bench-models --bench urdf_robots`.
+//! Robots from URDF (issue 18): the Panda (7 dofs, fixed base), Solo-12 (18 dofs, floating
+//! base, four feet) and the G1 humanoid (35 dofs, two feet), generated code against the runtime
+//! recursive algorithms on the same model in the same run.
+//! `cargo bench --features bench-models --bench urdf_robots`.
 
-use biped::models::{panda, solo};
+use biped::models::{g1_29dof_rev_1_0 as g1, panda, solo};
 use criterion::{criterion_group, criterion_main, Criterion};
 use dynamics_codegen::runtime as rt;
 use dynamics_codegen::urdf::UrdfOptions;
@@ -90,6 +91,46 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("impulse_4_feet/runtime", |b| {
         b.iter(|| rt::impulse(&sm, black_box(q.as_slice()), qd.as_slice(), &all))
+    });
+    g.finish();
+
+    let overlay =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/urdf/g1_29dof.overlay.yaml");
+    let gm = model(
+        "g1_29dof.urdf",
+        &UrdfOptions::from_overlay_file(overlay).unwrap(),
+    );
+    let mut q = SVector::<f64, 35>::from_fn(|i, _| 0.1 * (i as f64 * 0.7).sin());
+    q[2] = 0.75;
+    let qd = SVector::<f64, 35>::from_fn(|i, _| 0.3 * (i as f64 * 1.3).cos());
+    let tau = SVector::<f64, 35>::from_fn(|i, _| if i < 6 { 0.0 } else { (i as f64).cos() });
+    let both = [true; 2];
+    let mut g = c.benchmark_group("g1");
+    g.bench_function("aba/generated", |b| {
+        b.iter(|| g1::aba(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("aba/runtime", |b| {
+        b.iter(|| rt::aba(&gm, black_box(q.as_slice()), qd.as_slice(), tau.as_slice()))
+    });
+    g.bench_function("mass_matrix/generated", |b| {
+        b.iter(|| g1::mass_matrix(black_box(&q)))
+    });
+    g.bench_function("mass_matrix/runtime", |b| {
+        b.iter(|| rt::mass_matrix(&gm, black_box(q.as_slice())))
+    });
+    g.bench_function("contact_dynamics_2_feet/generated", |b| {
+        b.iter(|| g1::constrained_dynamics(black_box(&q), black_box(&qd), black_box(&tau), &both))
+    });
+    g.bench_function("contact_dynamics_2_feet/runtime", |b| {
+        b.iter(|| {
+            rt::constrained_dynamics(
+                &gm,
+                black_box(q.as_slice()),
+                qd.as_slice(),
+                tau.as_slice(),
+                &both,
+            )
+        })
     });
     g.finish();
 }

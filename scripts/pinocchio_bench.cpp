@@ -44,4 +44,6 @@ int main(int argc, char** argv) {
   bench("panda", panda);
   Model solo; pinocchio::urdf::buildModel(root + "/solo12.urdf", JointModelFreeFlyer(), solo);
   bench("solo12", solo);
+  Model g1; pinocchio::urdf::buildModel(root + "/g1_29dof.urdf", JointModelFreeFlyer(), g1);
+  bench("g1_29dof", g1);
 }

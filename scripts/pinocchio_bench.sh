@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The side-by-side baseline of docs/benchmarks.md: Pinocchio (the Python registry's wheel, with
-# its C++ headers and libraries) timing the Panda and Solo-12 of models/urdf/ in C++, -O3, on
+# its C++ headers and libraries) timing the Panda, Solo-12 and the G1 of models/urdf/ in C++, -O3, on
 # one core. The Panda's finger joints are made fixed in a copy of its URDF (as the converter's
 # --weld). Compare with `cargo bench --features bench-models --bench urdf_robots`.
 set -euo pipefail
