@@ -14,21 +14,7 @@ struct Corrupted {
 }
 
 impl Nlp for Corrupted {
-    fn num_variables(&self) -> usize {
-        self.inner.num_variables()
-    }
-    fn num_constraints(&self) -> usize {
-        self.inner.num_constraints()
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.variable_bounds(l, u)
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.constraint_bounds(l, u)
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        self.inner.initial_point(x)
-    }
+    crate::forward_declaration!();
     fn objective(&self, x: &[f64]) -> Result<f64, EvalError> {
         self.inner.objective(x)
     }

@@ -9,6 +9,29 @@ pub mod swing_up;
 use hyperdual::{seed, Hd};
 use optimizer::{EvalError, EvalResult, Nlp};
 
+/// The declaration methods of an `Nlp` wrapper (sizes, bounds, start), forwarded to
+/// `self.inner`: the wrappers of the tests differ only in their evaluations.
+#[macro_export]
+macro_rules! forward_declaration {
+    () => {
+        fn num_variables(&self) -> usize {
+            self.inner.num_variables()
+        }
+        fn num_constraints(&self) -> usize {
+            self.inner.num_constraints()
+        }
+        fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            self.inner.variable_bounds(l, u)
+        }
+        fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            self.inner.constraint_bounds(l, u)
+        }
+        fn initial_point(&self, x: &mut [f64]) {
+            self.inner.initial_point(x)
+        }
+    };
+}
+
 pub type Func = fn(&[Hd]) -> Hd;
 pub type Cons = fn(&[Hd]) -> Vec<Hd>;
 
