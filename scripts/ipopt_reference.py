@@ -8,7 +8,6 @@ against; exits 1 when IPOPT misses a published optimum that the suite asserts.
 
     python3 scripts/ipopt_reference.py [NAME ...]
 """
-import json
 import math
 import sys
 
@@ -173,7 +172,6 @@ problem("hs118", [20, 55, 15, 20, 60, 20, 20, 60, 20, 20, 60, 20, 20, 60, 20], 6
 def main():
     only = set(sys.argv[1:])
     missed = []
-    rows = []
     for p in P:
         if only and p["name"] not in only:
             continue
@@ -193,13 +191,10 @@ def main():
         st = s.stats()
         f = float(r["f"])
         err = abs(f - p["fstar"]) / max(1.0, abs(p["fstar"]))
-        rows.append(dict(name=p["name"], status=st["return_status"], iterations=st["iter_count"],
-                         f=f, fstar=p["fstar"]))
         print(f"{p['name']:6} {st['return_status']:24} {st['iter_count']:4} it  f = {f:+.10e}"
               f"  f* = {p['fstar']:+.10e}  rel.err {err:.1e}")
         if err > 1e-6 and p["name"] not in LOCAL:
             missed.append(p["name"])
-    json.dump(rows, open("/tmp/ipopt_reference.json", "w"), indent=1)
     if missed:
         print("IPOPT misses the published optimum of", ", ".join(missed))
         sys.exit(1)

@@ -313,7 +313,7 @@ pub fn solve_with_observer<P: Nlp + ?Sized>(
         // Each side of a doubly bounded variable has its own multiplier: z = z_L − z_U alone
         // hides z_L = z_U = 1 (the start), whose complementarity is then 0. hs025 ended
         // "Solved" at iteration 0 so, where IPOPT iterates (its eq. 5 has both products).
-        err.compl = err.compl.max(two_sided_complementarity(&it.b, x, n, &it.y));
+        err.compl = err.compl.max(two_sided_complementarity(&it.b, x, n));
         // The barrier problem's optimality error E_μ (eq. 5), scaled like IPOPT's.
         let e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
         if opts.print_level >= 2 {
@@ -790,10 +790,9 @@ fn newton_step(
     (dp, dy)
 }
 
-/// Largest α ≤ 1 keeping the fraction τ of each bound multiplier (eq. 15b).
 /// max over the variables' bounds of z_L (x − x_L) and z_U (x_U − x), scaled by IPOPT's s_c
 /// (the mean bound multiplier over s_max = 100, at least 1).
-fn two_sided_complementarity(b: &Bounded, x: &[f64], n: usize, y: &[f64]) -> f64 {
+fn two_sided_complementarity(b: &Bounded, x: &[f64], n: usize) -> f64 {
     let mut worst = 0.0f64;
     let mut sum = 0.0;
     for j in 0..n {
@@ -805,11 +804,11 @@ fn two_sided_complementarity(b: &Bounded, x: &[f64], n: usize, y: &[f64]) -> f64
         }
         sum += b.zl[j].abs() + b.zu[j].abs();
     }
-    let _ = y;
     let s_c = (sum / (2 * n).max(1) as f64).max(100.0) / 100.0;
     worst / s_c
 }
 
+/// Largest α ≤ 1 keeping the fraction τ of each bound multiplier (eq. 15b).
 fn max_multiplier_step(b: &Bounded, dzl: &[f64], dzu: &[f64], tau: f64) -> f64 {
     let mut a = 1.0f64;
     for k in 0..dzl.len() {

@@ -226,15 +226,12 @@ fn brachistochrone_reaches_the_cycloid_time() {
     );
 }
 
-#[test]
-fn minimum_time_double_integrator_is_bang_bang() {
-    // From rest at 0 to rest at 1 with |u| ≤ 1: T* = 2 (switch at t = 1).
-    let di = DoubleIntegrator { q: 0.0, r: 0.0 };
-    let b = fix_ends([0.0, 0.0], [1.0, 0.0]);
-    let mayer = |e: &Endpoints| e.duration(0);
-    let spec = PhaseSpec::new(
-        &di,
-        40,
+/// The minimum-time double integrator's phase: T ∈ [0.5, 5] guessed at 3, |u| ≤ 1, states
+/// linear from rest at 0 to rest at 1.
+fn minimum_time_spec(di: &DoubleIntegrator, segments: usize) -> PhaseSpec<'_> {
+    PhaseSpec::new(
+        di,
+        segments,
         Duration::Free {
             lower: 0.5,
             upper: 5.0,
@@ -246,8 +243,18 @@ fn minimum_time_double_integrator_is_bang_bang() {
         x0: vec![0.0, 0.0],
         xf: vec![1.0, 0.0],
         u: vec![0.0],
-    });
-    let ocp = Ocp::new(vec![spec]).boundary(&b).mayer(&mayer);
+    })
+}
+
+#[test]
+fn minimum_time_double_integrator_is_bang_bang() {
+    // From rest at 0 to rest at 1 with |u| ≤ 1: T* = 2 (switch at t = 1).
+    let di = DoubleIntegrator { q: 0.0, r: 0.0 };
+    let b = fix_ends([0.0, 0.0], [1.0, 0.0]);
+    let mayer = |e: &Endpoints| e.duration(0);
+    let ocp = Ocp::new(vec![minimum_time_spec(&di, 40)])
+        .boundary(&b)
+        .mayer(&mayer);
     let (r, traj) = solve_ocp(&ocp);
     assert!((r.objective - 2.0).abs() < 1e-6, "T = {}", r.objective);
     assert!((traj.phases[0].control(0.5)[0] - 1.0).abs() < 1e-6);
@@ -255,7 +262,7 @@ fn minimum_time_double_integrator_is_bang_bang() {
 }
 
 #[test]
-fn minimum_time_double_integrator_with_the_interior_point_on_every_grid() {
+fn minimum_time_double_integrator_on_every_grid_with_both_algorithms() {
     // Issue 17, defect 6: the interior point was reported to drive T to its lower bound and end
     // "Infeasible" on all six grids (trapezoidal and Hermite–Simpson, three sizes each) of this
     // problem. Not reproduced here; the test keeps it so: T* = 2 on every grid, both algorithms,
@@ -269,22 +276,7 @@ fn minimum_time_double_integrator_with_the_interior_point_on_every_grid() {
                 optimizer::Algorithm::InteriorPoint,
                 optimizer::Algorithm::Sqp,
             ] {
-                let spec = PhaseSpec::new(
-                    &di,
-                    segments,
-                    Duration::Free {
-                        lower: 0.5,
-                        upper: 5.0,
-                        guess: 3.0,
-                    },
-                )
-                .scheme(scheme)
-                .control_bounds(vec![-1.0], vec![1.0])
-                .guess(Guess::Linear {
-                    x0: vec![0.0, 0.0],
-                    xf: vec![1.0, 0.0],
-                    u: vec![0.0],
-                });
+                let spec = minimum_time_spec(&di, segments).scheme(scheme);
                 let ocp = Ocp::new(vec![spec]).boundary(&b).mayer(&mayer);
                 let tr = Transcription::new(&ocp).unwrap();
                 let r = solve(

@@ -132,7 +132,6 @@ fn corrupted_values_give_a_status_never_a_panic() {
     let mut runs = 0;
     let mut statuses = std::collections::BTreeMap::<String, usize>::new();
     let mut slowest = (Duration::ZERO, String::new());
-    let mut outcome = None;
     for (k, p) in problems.iter().enumerate() {
         for (c, &how) in corruptions.iter().enumerate() {
             for algorithm in [Algorithm::Sqp, Algorithm::InteriorPoint] {
@@ -165,7 +164,7 @@ fn corrupted_values_give_a_status_never_a_panic() {
                     // the test instead of hanging it (hs001 with a gradient entry of 1e300 once
                     // looped in the interior point's line search with α underflowed to 0).
                     let (tx, rx) = std::sync::mpsc::channel();
-                    std::thread::scope(|scope| {
+                    let r = std::thread::scope(|scope| {
                         let nlp = &nlp;
                         let opts = &opts;
                         scope.spawn(move || {
@@ -174,8 +173,7 @@ fn corrupted_values_give_a_status_never_a_panic() {
                             }));
                             let _ = tx.send(r);
                         });
-                        let r = rx
-                            .recv_timeout(Duration::from_secs(60))
+                        rx.recv_timeout(Duration::from_secs(60))
                             .unwrap_or_else(|_| {
                                 eprintln!(
                                     "{} with {how:?}, {algorithm:?} exact {exact} hangs",
@@ -188,10 +186,8 @@ fn corrupted_values_give_a_status_never_a_panic() {
                                     "{} with {how:?}, {algorithm:?} exact {exact} panicked",
                                     p.name
                                 )
-                            });
-                        outcome = Some(r);
+                            })
                     });
-                    let r = outcome.take().unwrap();
                     let took = t.elapsed();
                     if took > slowest.0 {
                         slowest = (took, format!("{} {how:?} {algorithm:?} {exact}", p.name));

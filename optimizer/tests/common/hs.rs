@@ -7,7 +7,8 @@ use super::{problem, Dense};
 
 const INF: f64 = f64::INFINITY;
 
-fn rosen(x: &[Hd]) -> Hd {
+/// Rosenbrock's function, also of hs_extended.rs.
+pub(super) fn rosen(x: &[Hd]) -> Hd {
     100.0 * (x[1] - x[0].sq()).sq() + (1.0 - x[0]).sq()
 }
 

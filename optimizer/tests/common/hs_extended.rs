@@ -3,16 +3,13 @@
 //! rows (written as two rows ≥ 0), degenerate optima and starts outside the bounds. f* is the
 //! published optimum; `scripts/ipopt_reference.py` solves the same transcriptions with IPOPT
 //! and checks they reach it (docs/optimizer.md).
+use super::hs::rosen;
 use super::hyperdual::Hd;
 use super::{problem, Dense};
 
 const INF: f64 = f64::INFINITY;
 
-fn rosen(x: &[Hd]) -> Hd {
-    100.0 * (x[1] - x[0].sq()).sq() + (1.0 - x[0]).sq()
-}
-
-/// Σ w(x) over a list of rows, each a sum of coefficient × monomial.
+/// Σ aᵢ xᵢ.
 fn dot(a: &[f64], x: &[Hd]) -> Hd {
     a.iter()
         .zip(x)
