@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     let small = GridSpec {
         dims: vec![3],
         points: 1,
-        ..GridSpec::default()
+        ..GridSpec::for_robot(&robot)
     };
     let table = grid::build(&robot, &design, &orbit, &small, None, &|_| {}).unwrap();
     let grid_law = GridLaw::new(&table, &clock, None).unwrap();
@@ -112,7 +112,7 @@ fn bench(c: &mut Criterion) {
         let spec = GridSpec {
             dims,
             points: 1,
-            ..GridSpec::default()
+            ..GridSpec::for_robot(&robot)
         };
         let points = spec.offsets().len();
         for threads in [1, 2] {

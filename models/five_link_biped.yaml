@@ -37,3 +37,8 @@ links:
 contacts:
   - { name: stance_foot, link: stance_shin, point: [0.0, 0.0] }
   - { name: swing_foot,  link: swing_shin,  point: [0.0, -0.5] }
+# The walking layer's relabelling when the legs exchange roles (DESIGN §2): the swing foot becomes
+# the stance foot, each paired link takes its partner's label (the torso keeps its own).
+leg_swap:
+  feet: [stance_foot, swing_foot]
+  links: [[stance_shin, swing_shin], [stance_thigh, swing_thigh]]

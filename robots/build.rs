@@ -91,9 +91,14 @@ fn main() {
         } else {
             "no_derivatives"
         };
+        let swap = if c.model.leg_swap.is_some() {
+            "leg_swap"
+        } else {
+            "no_leg_swap"
+        };
         writeln!(
             registry,
-            "dynamics_model::dyn_model!({}, {kind}, {derivs}, {:?});",
+            "dynamics_model::dyn_model!({}, {kind}, {derivs}, {swap}, {:?});",
             c.module,
             c.source.display().to_string()
         )

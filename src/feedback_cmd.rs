@@ -138,7 +138,7 @@ fn build(a: BuildArgs) -> Result<u8, String> {
     let r = robot(&a.model, "--model")?;
     let mut spec = GridSpec {
         points: a.points,
-        ..GridSpec::default()
+        ..GridSpec::for_robot(&r)
     };
     if let Some(radius) = a.radius {
         spec.radius = radius;
@@ -146,7 +146,7 @@ fn build(a: BuildArgs) -> Result<u8, String> {
     if let Some(dims) = a.dims {
         spec.dims = dims;
     }
-    spec.validate()
+    spec.validate(biped_model::off_orbit::section_dim(&r))
         .map_err(|e| format!("--radius/--dims: {e}"))?;
     let started = std::time::Instant::now();
     let (design, orbit) = design_orbit(&r, &GaitOptions::default())?;

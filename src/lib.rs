@@ -10,7 +10,7 @@ pub mod plots;
 pub mod robot_adapter;
 pub mod walk_cmd;
 
-pub use dynamics_model::{dyn_model, ContactDerivatives, DynamicsModel};
+pub use dynamics_model::{dyn_model, ContactDerivatives, DynamicsModel, LegSwap};
 
 /// The generated models (crate `biped-robots`, rebuilt only when a model changes).
 pub use biped_robots::{find_model, models};

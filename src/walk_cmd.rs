@@ -10,7 +10,7 @@ use crate::output_dir::OutputDir;
 use crate::plots::{
     animated_gif, animated_svg, write_charts, write_filmstrip, Chart, Frame, Series,
 };
-use crate::robot_adapter::GeneratedBiped;
+use crate::robot_adapter::{GeneratedBiped, Side};
 use biped_model::double_support::DoubleSupport;
 use biped_model::gait::StageReport;
 use biped_model::naive::naive_gait;
@@ -653,37 +653,30 @@ pub fn is_output(name: &str) -> bool {
         })
 }
 
-/// Leg colours: the stance leg of the first half step, the other leg, the torso.
+/// Leg colours: the stance leg of the first half step, the other leg, the rest of the body.
 const LEG_A: RGBColor = RGBColor(31, 119, 180);
 const LEG_B: RGBColor = RGBColor(214, 39, 40);
 const TORSO: RGBColor = RGBColor(40, 40, 40);
 
-/// The stick figure at configuration q, shifted by `dx`: leg A, leg B, the torso, always in this
-/// order and colour (the legs exchange the stance and swing roles every half step, so in the
-/// second of two half steps leg A is the swing leg).
+/// The stick figure at configuration q, shifted by `dx`: one line per drawn segment of a link
+/// (from the model's generated link placements), always in the same order and colour — the
+/// links of the first half step's stance side in leg A's, their partners in leg B's, the rest
+/// in the torso's. The legs exchange the stance and swing roles every half step, so in a
+/// `swapped` half step leg A is the swing leg: each line then follows its physical body.
 pub(crate) fn frame(robot: &GeneratedBiped, q: &[f64], dx: f64, swapped: bool) -> Frame {
-    let sk = robot.skeleton(q);
-    let shift = |p: &[f64; 2]| (p[0] + dx, p[1]);
-    let chain: Vec<(f64, f64)> = sk[0].iter().map(shift).collect();
-    let stance = chain[..3].to_vec();
-    let mut swing = chain[2..].to_vec();
-    // both legs drawn hip → foot, so a line keeps its point order when the roles change
-    swing.reverse();
-    let mut stance_hip_first = stance;
-    stance_hip_first.reverse();
-    let mut swing_hip_first = swing;
-    swing_hip_first.reverse();
-    let (a, b) = if swapped {
-        (swing_hip_first, stance_hip_first)
-    } else {
-        (stance_hip_first, swing_hip_first)
-    };
     Frame {
-        lines: vec![
-            (a, LEG_A),
-            (b, LEG_B),
-            (sk[1].iter().map(shift).collect(), TORSO),
-        ],
+        lines: robot
+            .figure(q, swapped)
+            .into_iter()
+            .map(|(line, side)| {
+                let colour = match side {
+                    Side::Stance => LEG_A,
+                    Side::Swing => LEG_B,
+                    Side::Body => TORSO,
+                };
+                (line.iter().map(|p| (p[0] + dx, p[1])).collect(), colour)
+            })
+            .collect(),
     }
 }
 

@@ -151,7 +151,7 @@ fn sharded_tables_merge_to_the_unsharded_one_and_the_centre_relaxes_the_orbit() 
     let spec = GridSpec {
         dims: vec![3],
         points: 2,
-        ..GridSpec::default()
+        ..GridSpec::for_robot(&r)
     };
     let whole = grid::build(&r, &f.design, &f.orbit, &spec, None, &|_| {}).unwrap();
     assert_eq!(whole.points.len(), 5);

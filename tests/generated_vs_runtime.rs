@@ -64,6 +64,13 @@ fn runtime_values(
             vec![rt::kinetic_energy(m, q, qd), rt::potential_energy(m, q)],
         ),
         ("com".into(), rt::center_of_mass(m, q).as_slice().to_vec()),
+        (
+            "placements".into(),
+            rt::link_placements(m, q)
+                .iter()
+                .flat_map(|(r, o)| [flat(r), o.as_slice().to_vec()].concat())
+                .collect(),
+        ),
     ];
     for c in 0..m.contacts.len() {
         out.push((
@@ -225,6 +232,13 @@ fn compiled_models_agree_with_runtime() {
                     vec![gm.kinetic_energy(&q, &qd), gm.potential_energy(&q)],
                 ),
                 ("com".into(), gm.center_of_mass(&q).as_slice().to_vec()),
+                (
+                    "placements".into(),
+                    gm.link_placements(&q)
+                        .iter()
+                        .flat_map(|(r, o)| [flat(r), o.as_slice().to_vec()].concat())
+                        .collect(),
+                ),
             ];
             let (pos, jac, drift) = (
                 gm.contact_positions(&q),
@@ -317,6 +331,7 @@ fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
         writeln!(s, "fn run_{module}() {{\n    use models::{module} as m;\n    for (q, qd, tau, _active) in STATES_{}.iter() {{", module.to_uppercase()).unwrap();
         s += "        let (q, qd, tau) = (SVector::from(*q), SVector::from(*qd), SVector::from(*tau));\n";
         s += "        pm(&m::mass_matrix(&q));\n        p(m::bias(&q, &qd).as_slice());\n        p(m::aba(&q, &qd, &tau).as_slice());\n        p(&[m::kinetic_energy(&q, &qd), m::potential_energy(&q)]);\n        p(m::center_of_mass(&q).as_slice());\n";
+        s += "        p(&m::link_placements(&q).iter().flat_map(|(r, o)| [rows(r), o.as_slice().to_vec()].concat()).collect::<Vec<f64>>());\n";
         if nc > 0 {
             s += "        let active = _active;\n        let (pos, jac, dr) = (m::contact_positions(&q), m::contact_jacobians(&q), m::contact_drifts(&q, &qd));\n";
             s += "        for c in 0..m::NC {\n            p(pos[c].as_slice());\n            pm(&jac[c]);\n            p(dr[c].as_slice());\n        }\n";

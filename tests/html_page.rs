@@ -72,15 +72,15 @@ fn output() -> &'static Path {
 fn animation_colours_follow_the_legs() {
     // The defect: each polyline kept the colour of the first frame while the polylines were the
     // stance and swing roles, so the legs swapped colours every half step. Bound to the legs,
-    // each coloured line's foot moves continuously through the whole loop (at a role change it
-    // would jump by a step length).
+    // each coloured line (a shin or a thigh) moves continuously through the whole loop, every
+    // point of it (at a role change a shin's foot would jump by a step length).
     let svg = std::fs::read_to_string(output().join("walking_animation.svg")).unwrap();
     let legs: Vec<&str> = svg
         .split("<polyline")
         .skip(1)
         .filter(|p| p.contains("#1f77b4") || p.contains("#d62728"))
         .collect();
-    assert_eq!(legs.len(), 2, "two leg polylines");
+    assert_eq!(legs.len(), 4, "a shin and a thigh per leg");
     for leg in legs {
         let values = leg
             .split("values=\"")
@@ -89,21 +89,28 @@ fn animation_colours_follow_the_legs() {
             .split('"')
             .next()
             .unwrap();
-        let feet: Vec<(f64, f64)> = values
+        let frames: Vec<Vec<(f64, f64)>> = values
             .split(';')
             .map(|frame| {
-                let last = frame.split_whitespace().last().unwrap();
-                let (x, y) = last.split_once(',').unwrap();
-                (x.parse().unwrap(), y.parse().unwrap())
+                frame
+                    .split_whitespace()
+                    .map(|p| {
+                        let (x, y) = p.split_once(',').unwrap();
+                        (x.parse().unwrap(), y.parse().unwrap())
+                    })
+                    .collect()
             })
             .collect();
-        assert!(feet.len() >= 40);
+        assert!(frames.len() >= 40);
         // 400 px per metre: a role change would move a foot by the step length (0.5 m, 200 px)
         // in one frame; a real foot moves at most about 4 m/s × 1/40 s = 0.1 m
-        let steps: Vec<f64> = (0..feet.len())
+        let steps: Vec<f64> = (0..frames.len())
             .map(|k| {
-                let (a, b) = (feet[k], feet[(k + 1) % feet.len()]);
-                ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
+                let (a, b) = (&frames[k], &frames[(k + 1) % frames.len()]);
+                a.iter()
+                    .zip(b)
+                    .map(|(a, b)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt())
+                    .fold(0.0, f64::max)
             })
             .collect();
         let (k, jump) =
@@ -113,7 +120,7 @@ fn animation_colours_follow_the_legs() {
                 .fold((0, 0.0f64), |m, (k, &j)| if j > m.1 { (k, j) } else { m });
         assert!(
             jump < 100.0,
-            "a leg's foot jumps {jump:.0} px between frames {k} and {}",
+            "a leg's line jumps {jump:.0} px between frames {k} and {}",
             k + 1
         );
     }

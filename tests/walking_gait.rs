@@ -1,13 +1,14 @@
 //! End to end on the generated models: the default gait solve converges from the naive starts
 //! with no user guess, its impact, periodicity and contact constraints hold on a fine grid, the
 //! independent re-integration agrees and improves with the grid, the naive gait costs far
-//! more, and a heavier torso in a copy of the YAML (compiled by build.rs) changes the gait.
+//! more, a heavier torso in a copy of the YAML (compiled by build.rs) changes the gait, and a
+//! biped of another topology (seven links: arms) walks from its YAML with no code of its own.
 
 use biped::robot_adapter::GeneratedBiped;
 use biped_model::naive::naive_gait;
 use biped_model::solve::{solve_gait, starts, GaitSolution, START_ITERATIONS};
 use biped_model::verification::Verification;
-use biped_model::GaitOptions;
+use biped_model::{GaitOptions, Robot};
 
 fn robot(name: &str) -> GeneratedBiped {
     GeneratedBiped::new(biped::find_model(name).unwrap()).unwrap()
@@ -170,6 +171,37 @@ fn a_heavier_torso_in_the_yaml_changes_the_gait() {
         .zip(b.state(t))
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     assert!(diff > 1e-3, "mid-swing states differ by {diff}");
+}
+
+#[test]
+fn a_seven_link_biped_with_arms_walks_from_its_yaml_alone() {
+    // models/seven_link_biped.yaml: the five links plus two arms hanging from the shoulders,
+    // paired in its `leg_swap`. Nothing in the walking layer names its joints.
+    let o = quiet(20, 5);
+    let (sol, v) = solve("seven_link_biped", &o);
+    assert!(v.passed && v.failures.is_empty(), "{}", v.summary());
+    let r = robot("seven_link_biped");
+    assert_eq!(r.nq(), 7);
+    // Reduced double support: every joint but the rear ankle and knee is integrated.
+    let ds = &sol.trajectory.phases[1];
+    assert_eq!(ds.state(0.0).len(), 2 * 5);
+    // The arms are used (they swing through a tenth of a radian or more) and stay within the
+    // shoulders' ±0.8 rad of the YAML.
+    let ss = &sol.trajectory.phases[0];
+    let shoulder: Vec<f64> = (0..=50)
+        .map(|k| ss.state(ss.duration * k as f64 / 50.0)[5])
+        .collect();
+    let (lo, hi) = shoulder
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    assert!(
+        hi - lo > 0.1 && lo >= -0.8 - 1e-6 && hi <= 0.8 + 1e-6,
+        "shoulder {lo}..{hi}"
+    );
+    // Periodic through the leg swap, which exchanges the arms.
+    assert!(v.periodicity_error < 1e-7, "{}", v.periodicity_error);
 }
 
 #[test]

@@ -1,6 +1,7 @@
-//! The hybrid walking model's physics on the generated five-link biped: the leg swap relabels
-//! the same posture, double support keeps the front foot still, the touch-down impact stops
-//! the foot without adding energy, and the ground reactions balance Newton's law.
+//! The hybrid walking model's physics on the generated five-link biped (and, where the code is
+//! topology-generic, on the seven-link biped with arms too): the leg swap relabels the same
+//! posture, double support keeps the front foot still, the touch-down impact stops the foot
+//! without adding energy, and the ground reactions balance Newton's law.
 
 // Index loops over parallel arrays read better than zipped iterators in numeric tests.
 #![allow(clippy::needless_range_loop)]
@@ -10,8 +11,15 @@ use biped_model::leg_swap::apply;
 use biped_model::{Foot, Robot};
 
 fn robot() -> GeneratedBiped {
-    GeneratedBiped::new(biped::find_model("five_link_biped").unwrap()).unwrap()
+    named("five_link_biped")
 }
+
+fn named(name: &str) -> GeneratedBiped {
+    GeneratedBiped::new(biped::find_model(name).unwrap()).unwrap()
+}
+
+/// The models of another topology checked beside the five-link biped.
+const BIPEDS: [&str; 2] = ["five_link_biped", "seven_link_biped"];
 
 /// Deterministic pseudo-random numbers in [−1, 1] (xorshift).
 fn samples(seed: u64, n: usize) -> Vec<f64> {
@@ -28,19 +36,20 @@ fn samples(seed: u64, n: usize) -> Vec<f64> {
 
 #[test]
 fn leg_swap_puts_the_new_swing_foot_where_the_old_stance_foot_was() {
-    let r = robot();
-    for seed in 0..20 {
-        let q = samples(seed, 5);
-        let p = r.foot_position(&q, Foot::Swing);
-        let qs = apply(&r.leg_swap(), &q);
-        let ps = r.foot_position(&qs, Foot::Swing);
-        assert!(
-            (ps[0] + p[0]).abs() < 1e-12 && (ps[1] + p[1]).abs() < 1e-12,
-            "{p:?} → {ps:?}"
-        );
-        // The same posture: the centre of mass relative to the stance foot moves with it.
-        let (c, cs) = (r.center_of_mass(&q), r.center_of_mass(&qs));
-        assert!((cs[0] - (c[0] - p[0])).abs() < 1e-12 && (cs[1] - (c[1] - p[1])).abs() < 1e-12);
+    for r in BIPEDS.map(named) {
+        for seed in 0..20 {
+            let q = samples(seed, r.nq());
+            let p = r.foot_position(&q, Foot::Swing);
+            let qs = apply(&r.leg_swap(), &q);
+            let ps = r.foot_position(&qs, Foot::Swing);
+            assert!(
+                (ps[0] + p[0]).abs() < 1e-12 && (ps[1] + p[1]).abs() < 1e-12,
+                "{p:?} → {ps:?}"
+            );
+            // The same posture: the centre of mass relative to the stance foot moves with it.
+            let (c, cs) = (r.center_of_mass(&q), r.center_of_mass(&qs));
+            assert!((cs[0] - (c[0] - p[0])).abs() < 1e-12 && (cs[1] - (c[1] - p[1])).abs() < 1e-12);
+        }
     }
 }
 
@@ -171,72 +180,75 @@ fn impact_stops_the_feet_balances_momentum_and_never_adds_energy() {
     // Both variants of the free robot's impact: with the rear foot held (double support
     // follows) and with the rear foot free to leave (instantaneous double support).
     use biped_model::double_support::com_velocity;
-    let r = robot();
-    let model = biped::find_model("five_link_biped").unwrap();
-    let m = r.total_mass();
-    for seed in 0..20 {
-        let q = samples(400 + seed, 5);
-        let qd: Vec<f64> = samples(500 + seed, 5).iter().map(|v| 3.0 * v).collect();
-        let held = r.impact(&q, &qd, true).unwrap();
-        let free = r.impact(&q, &qd, false).unwrap();
-        // Held: the pinned model's impact, and both feet at rest after it.
-        let (pinned_qd, pinned_imp) = model.impulse(&q, &qd, &[false, true]).unwrap();
-        for k in 0..5 {
-            assert!((held.value[k] - pinned_qd[k]).abs() < 1e-9 * (1.0 + pinned_qd[k].abs()));
-        }
-        for k in 0..2 {
-            assert!(
-                (held.extra[k] - pinned_imp[1][k]).abs() < 1e-9 * (1.0 + pinned_imp[1][k].abs())
-            );
-            assert!(held.value[5 + k].abs() < 1e-12, "held rear foot moves");
-            assert!(
-                free.extra[2 + k] == 0.0,
-                "a free rear foot takes an impulse"
-            );
-        }
-        let j = r.foot_jacobian(&q, Foot::Swing);
-        let v_com = com_velocity(&r, &q, &qd);
-        for (out, name) in [(&held, "held"), (&free, "free")] {
-            for row in 0..2 {
-                let v: f64 =
-                    (0..5).map(|k| j[row * 5 + k] * out.value[k]).sum::<f64>() + out.value[5 + row];
-                assert!(
-                    v.abs() < 1e-10,
-                    "{name}: front foot velocity after impact {v:e}"
-                );
+    for name in BIPEDS {
+        let r = named(name);
+        let model = biped::find_model(name).unwrap();
+        let (m, n) = (r.total_mass(), r.nq());
+        for seed in 0..20 {
+            let q = samples(400 + seed, n);
+            let qd: Vec<f64> = samples(500 + seed, n).iter().map(|v| 3.0 * v).collect();
+            let held = r.impact(&q, &qd, true).unwrap();
+            let free = r.impact(&q, &qd, false).unwrap();
+            // Held: the pinned model's impact, and both feet at rest after it.
+            let (pinned_qd, pinned_imp) = model.impulse(&q, &qd, &[false, true]).unwrap();
+            for k in 0..n {
+                assert!((held.value[k] - pinned_qd[k]).abs() < 1e-9 * (1.0 + pinned_qd[k].abs()));
             }
-            // Momentum balance: m Δv_com = Λ_front + Λ_rear (gravity gives no impulse). The
-            // free robot's COM velocity includes its base (rear foot) velocity.
-            let after = com_velocity(&r, &q, &out.value[..5]);
             for k in 0..2 {
-                let dp = m * (after[k] + out.value[5 + k] - v_com[k]);
-                let sum = out.extra[k] + out.extra[2 + k];
                 assert!(
-                    (dp - sum).abs() < 1e-6 * (1.0 + dp.abs()),
-                    "{name}, seed {seed}, axis {k}: m Δv_com = {dp}, impulses {sum}"
+                    (held.extra[k] - pinned_imp[1][k]).abs()
+                        < 1e-9 * (1.0 + pinned_imp[1][k].abs())
+                );
+                assert!(held.value[n + k].abs() < 1e-12, "held rear foot moves");
+                assert!(
+                    free.extra[2 + k] == 0.0,
+                    "a free rear foot takes an impulse"
                 );
             }
+            let j = r.foot_jacobian(&q, Foot::Swing);
+            let v_com = com_velocity(&r, &q, &qd);
+            for (out, name) in [(&held, "held"), (&free, "free")] {
+                for row in 0..2 {
+                    let v: f64 = (0..n).map(|k| j[row * n + k] * out.value[k]).sum::<f64>()
+                        + out.value[n + row];
+                    assert!(
+                        v.abs() < 1e-10,
+                        "{name}: front foot velocity after impact {v:e}"
+                    );
+                }
+                // Momentum balance: m Δv_com = Λ_front + Λ_rear (gravity gives no impulse). The
+                // free robot's COM velocity includes its base (rear foot) velocity.
+                let after = com_velocity(&r, &q, &out.value[..n]);
+                for k in 0..2 {
+                    let dp = m * (after[k] + out.value[n + k] - v_com[k]);
+                    let sum = out.extra[k] + out.extra[2 + k];
+                    assert!(
+                        (dp - sum).abs() < 1e-6 * (1.0 + dp.abs()),
+                        "{name}, seed {seed}, axis {k}: m Δv_com = {dp}, impulses {sum}"
+                    );
+                }
+            }
+            let e0 = model.kinetic_energy(&q, &qd);
+            let e_held = model.kinetic_energy(&q, &held.value[..n]);
+            let floating = r.floating;
+            let qf: Vec<f64> = [0.0, 0.0].iter().chain(&q).copied().collect();
+            let qdf: Vec<f64> = free.value[n..]
+                .iter()
+                .chain(&free.value[..n])
+                .copied()
+                .collect();
+            let e_free = floating.kinetic_energy(&qf, &qdf);
+            assert!(
+                e_held <= e0 * (1.0 + 1e-12),
+                "impact added energy: {e0} → {e_held}"
+            );
+            assert!(
+                e_free <= e0 * (1.0 + 1e-12),
+                "free impact added energy: {e0} → {e_free}"
+            );
+            // Holding the rear foot too can only take more energy out.
+            assert!(e_held <= e_free * (1.0 + 1e-12));
         }
-        let e0 = model.kinetic_energy(&q, &qd);
-        let e_held = model.kinetic_energy(&q, &held.value[..5]);
-        let floating = r.floating;
-        let qf: Vec<f64> = [0.0, 0.0].iter().chain(&q).copied().collect();
-        let qdf: Vec<f64> = free.value[5..]
-            .iter()
-            .chain(&free.value[..5])
-            .copied()
-            .collect();
-        let e_free = floating.kinetic_energy(&qf, &qdf);
-        assert!(
-            e_held <= e0 * (1.0 + 1e-12),
-            "impact added energy: {e0} → {e_held}"
-        );
-        assert!(
-            e_free <= e0 * (1.0 + 1e-12),
-            "free impact added energy: {e0} → {e_free}"
-        );
-        // Holding the rear foot too can only take more energy out.
-        assert!(e_held <= e_free * (1.0 + 1e-12));
     }
 }
 
@@ -272,53 +284,64 @@ fn naive_gait_meets_the_boundary_conditions() {
     // Touch-down at rest, so the impact is trivial, and the end of double support relabelled is
     // the start of single support.
     use biped_model::naive::naive_gait;
-    let r = robot();
-    let o = biped_model::GaitOptions::default();
-    let n = naive_gait(&r, &o, 200).unwrap();
-    let (ss, ds) = (&n.single_support, &n.double_support);
-    let foot = |x: &[f64]| r.foot_position(&x[..5], Foot::Swing);
-    let (a, b) = (foot(&ss.states[0]), foot(ss.states.last().unwrap()));
-    assert!(
-        (a[0] + 0.5).abs() < 1e-9 && a[1].abs() < 1e-9,
-        "lift-off at {a:?}"
-    );
-    assert!(
-        (b[0] - 0.5).abs() < 1e-9 && b[1].abs() < 1e-9,
-        "touch-down at {b:?}"
-    );
-    for x in &ds.states {
-        let p = foot(x);
+    for r in BIPEDS.map(named) {
+        let o = biped_model::GaitOptions::default();
+        let nq = r.nq();
+        let n = naive_gait(&r, &o, 200).unwrap();
+        let (ss, ds) = (&n.single_support, &n.double_support);
+        let foot = |x: &[f64]| r.foot_position(&x[..nq], Foot::Swing);
+        let (a, b) = (foot(&ss.states[0]), foot(ss.states.last().unwrap()));
         assert!(
-            (p[0] - 0.5).abs() < 1e-9 && p[1].abs() < 1e-9,
-            "front foot at {p:?}"
+            (a[0] + 0.5).abs() < 1e-9 && a[1].abs() < 1e-9,
+            "lift-off at {a:?}"
+        );
+        assert!(
+            (b[0] - 0.5).abs() < 1e-9 && b[1].abs() < 1e-9,
+            "touch-down at {b:?}"
+        );
+        for x in &ds.states {
+            let p = foot(x);
+            assert!(
+                (p[0] - 0.5).abs() < 1e-9 && p[1].abs() < 1e-9,
+                "front foot at {p:?}"
+            );
+        }
+        let peak = |s: &biped_model::naive::PhaseSamples| {
+            s.torques
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        };
+        // The knees bend the human way throughout, and the torques are those of walking, not of
+        // a jerk (an ankle torque of a few hundred N m at most).
+        let limits = r.joint_limits();
+        for x in ss.states.iter().chain(&ds.states) {
+            assert!(x[1] >= 0.0 && x[4] <= 0.0, "knees {x:?}");
+            for (v, [lo, hi]) in x.iter().zip(&limits) {
+                assert!(lo <= v && v <= hi, "{} out of its range: {x:?}", r.name());
+            }
+        }
+        assert!(peak(ss) < 500.0 && peak(ds) < 500.0);
+        let (last_ds, first_ss) = (ds.states.last().unwrap(), &ss.states[0]);
+        let swap = r.leg_swap();
+        let (q, qd) = (apply(&swap, &last_ds[..nq]), apply(&swap, &last_ds[nq..]));
+        for i in 0..nq {
+            assert!(
+                (q[i] - first_ss[i]).abs() < 1e-8 && (qd[i] - first_ss[nq + i]).abs() < 1e-6,
+                "periodicity {i}"
+            );
+        }
+        let x = ss.states.last().unwrap();
+        let jq: f64 = (0..nq)
+            .map(|k| r.foot_jacobian(&x[..nq], Foot::Swing)[nq + k] * x[nq + k])
+            .sum();
+        // (the rates come from a forward-difference task Jacobian: 1e-8 of that)
+        assert!(
+            jq.abs() < 1e-8,
+            "{}: touch-down vertical foot speed {jq}",
+            r.name()
         );
     }
-    let peak = |s: &biped_model::naive::PhaseSamples| {
-        s.torques
-            .iter()
-            .flatten()
-            .fold(0.0f64, |m, v| m.max(v.abs()))
-    };
-    // The knees bend the human way throughout, and the torques are those of walking, not of
-    // a jerk (an ankle torque of a few hundred N m at most).
-    for x in ss.states.iter().chain(&ds.states) {
-        assert!(x[1] >= 0.0 && x[4] <= 0.0, "knees {x:?}");
-    }
-    assert!(peak(ss) < 500.0 && peak(ds) < 500.0);
-    let (last_ds, first_ss) = (ds.states.last().unwrap(), &ss.states[0]);
-    let swap = r.leg_swap();
-    let (q, qd) = (apply(&swap, &last_ds[..5]), apply(&swap, &last_ds[5..]));
-    for i in 0..5 {
-        assert!(
-            (q[i] - first_ss[i]).abs() < 1e-8 && (qd[i] - first_ss[5 + i]).abs() < 1e-6,
-            "periodicity {i}"
-        );
-    }
-    let x = ss.states.last().unwrap();
-    let jq: f64 = (0..5)
-        .map(|k| r.foot_jacobian(&x[..5], Foot::Swing)[5 + k] * x[5 + k])
-        .sum();
-    assert!(jq.abs() < 1e-9, "touch-down vertical foot speed {jq}");
 }
 
 #[test]
@@ -328,72 +351,80 @@ fn reduced_dynamics_holds_the_front_foot_and_has_exact_derivatives() {
     use biped_model::double_support::DoubleSupport;
     use biped_model::reduced_dynamics::ReducedDoubleSupport;
     use optimizer::collocation::Phase;
-    let r = robot();
-    let l = 0.5;
-    let rds = ReducedDoubleSupport::new(DoubleSupport::new(&r, vec![1, 2, 3, 4], 0.8), l);
-    for seed in 0..10 {
-        let s = samples(700 + seed, 6);
-        // Independent joints near a double-support posture: torso over the rear thigh, front
-        // hip and knee.
-        let xi = vec![
-            -0.3 + 0.2 * s[0],
-            0.6 + 0.2 * s[1],
-            -0.2 + 0.1 * s[2],
-            s[3],
-            s[4],
-            s[5],
-        ];
-        let c = rds.complete(&xi).unwrap();
-        let (q, qd) = (&c.x[..5], &c.x[5..]);
-        let p = r.foot_position(q, Foot::Swing);
-        assert!(
-            (p[0] - l).abs() < 1e-12 && p[1].abs() < 1e-12,
-            "front foot at {p:?}"
+    for r in BIPEDS.map(named) {
+        let l = 0.5;
+        let (nq, m) = (r.nq(), r.nq() - 2);
+        let actuated: Vec<usize> = (1..nq).collect();
+        let rds = ReducedDoubleSupport::new(DoubleSupport::new(&r, actuated.clone(), 0.8), l);
+        assert_eq!(
+            rds.dependent,
+            [0, 1],
+            "{}: the rear ankle and knee",
+            r.name()
         );
-        let j = r.foot_jacobian(q, Foot::Swing);
-        for row in 0..2 {
-            let v: f64 = (0..5).map(|k| j[row * 5 + k] * qd[k]).sum();
-            assert!(v.abs() < 1e-12, "front foot moves at {v}");
-        }
-        assert!(r.skeleton(q)[0][1][1] > 0.0, "rear knee below the ground");
-        let h = 1e-6;
-        let shifted = |k: usize, d: f64| {
-            let mut x = xi.clone();
-            x[k] += d;
-            x
-        };
-        for k in 0..6 {
-            let (cp, cm) = (
-                rds.complete(&shifted(k, h)).unwrap(),
-                rds.complete(&shifted(k, -h)).unwrap(),
+        for seed in 0..10 {
+            let s = samples(700 + seed, 2 * m);
+            // Independent joints near a double-support posture: torso over the rear thigh, front
+            // hip and knee (the arms anywhere), and any rates.
+            let mut xi = vec![-0.3 + 0.2 * s[0], 0.6 + 0.2 * s[1], -0.2 + 0.1 * s[2]];
+            xi.extend((3..m).map(|k| 0.5 * s[k]));
+            xi.extend(&s[m..]);
+            let c = rds.complete(&xi).unwrap();
+            let (q, qd) = (&c.x[..nq], &c.x[nq..]);
+            let p = r.foot_position(q, Foot::Swing);
+            assert!(
+                (p[0] - l).abs() < 1e-12 && p[1].abs() < 1e-12,
+                "front foot at {p:?}"
             );
-            for i in 0..10 {
-                let fd = (cp.x[i] - cm.x[i]) / (2.0 * h);
-                let exact = c.jacobian[i * 6 + k];
-                assert!(
-                    (fd - exact).abs() < 1e-6 * (1.0 + fd.abs()),
-                    "∂x{i}/∂ξ{k}: exact {exact}, differences {fd}"
-                );
+            let j = r.foot_jacobian(q, Foot::Swing);
+            for row in 0..2 {
+                let v: f64 = (0..nq).map(|k| j[row * nq + k] * qd[k]).sum();
+                assert!(v.abs() < 1e-12, "front foot moves at {v}");
             }
-        }
-        let u = vec![5.0 * s[0], -3.0, 2.0 * s[2], 1.0];
-        let (mut fx, mut fu) = (vec![0.0; 36], vec![0.0; 24]);
-        rds.dynamics_jacobian(0.0, &xi, &u, &mut fx, &mut fu)
-            .unwrap();
-        let rates = |x: &[f64]| {
-            let mut xd = vec![0.0; 6];
-            rds.dynamics(0.0, x, &u, &mut xd).unwrap();
-            xd
-        };
-        for k in 0..6 {
-            let (fp, fm) = (rates(&shifted(k, h)), rates(&shifted(k, -h)));
-            for i in 0..6 {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let exact = fx[i * 6 + k];
-                assert!(
-                    (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
-                    "∂ξ̇{i}/∂ξ{k}: exact {exact}, differences {fd}"
+            assert!(
+                r.joint_position(q, 1)[1] > 0.0,
+                "rear knee below the ground"
+            );
+            let h = 1e-6;
+            let shifted = |k: usize, d: f64| {
+                let mut x = xi.clone();
+                x[k] += d;
+                x
+            };
+            for k in 0..2 * m {
+                let (cp, cm) = (
+                    rds.complete(&shifted(k, h)).unwrap(),
+                    rds.complete(&shifted(k, -h)).unwrap(),
                 );
+                for i in 0..2 * nq {
+                    let fd = (cp.x[i] - cm.x[i]) / (2.0 * h);
+                    let exact = c.jacobian[i * 2 * m + k];
+                    assert!(
+                        (fd - exact).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "∂x{i}/∂ξ{k}: exact {exact}, differences {fd}"
+                    );
+                }
+            }
+            let mut u = vec![5.0 * s[0], -3.0, 2.0 * s[2], 1.0];
+            u.resize(actuated.len(), 0.5);
+            let (mut fx, mut fu) = (vec![0.0; 4 * m * m], vec![0.0; 2 * m * actuated.len()]);
+            rds.dynamics_jacobian(0.0, &xi, &u, &mut fx, &mut fu)
+                .unwrap();
+            let rates = |x: &[f64]| {
+                let mut xd = vec![0.0; 2 * m];
+                rds.dynamics(0.0, x, &u, &mut xd).unwrap();
+                xd
+            };
+            for k in 0..2 * m {
+                let (fp, fm) = (rates(&shifted(k, h)), rates(&shifted(k, -h)));
+                for i in 0..2 * m {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let exact = fx[i * 2 * m + k];
+                    assert!(
+                        (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "∂ξ̇{i}/∂ξ{k}: exact {exact}, differences {fd}"
+                    );
+                }
             }
         }
     }
@@ -415,4 +446,155 @@ fn the_joint_ranges_come_from_the_model() {
             [-inf, 0.0]
         ]
     );
+}
+
+#[test]
+fn the_pictures_draw_each_link_at_its_length_and_follow_the_bodies_through_the_swap() {
+    use biped::robot_adapter::Side;
+    // Segment lengths from models/*.yaml: shins and thighs 0.5 m, the torso 0.72 m (the arms
+    // hang from 0.6 m up it), the arms 0.55 m.
+    for (name, expected) in [
+        ("five_link_biped", vec![0.5, 0.5, 0.72, 0.5, 0.5]),
+        (
+            "seven_link_biped",
+            vec![0.5, 0.5, 0.6, 0.72, 0.5, 0.5, 0.55, 0.55],
+        ),
+    ] {
+        let r = named(name);
+        let q = samples(31, r.nq());
+        let mut lengths: Vec<f64> = r
+            .figure(&q, false)
+            .iter()
+            .map(|(l, _)| (l[1][0] - l[0][0]).hypot(l[1][1] - l[0][1]))
+            .collect();
+        let mut want = expected.clone();
+        lengths.sort_by(f64::total_cmp);
+        want.sort_by(f64::total_cmp);
+        for (a, b) in lengths.iter().zip(&want) {
+            assert!(
+                (a - b).abs() < 1e-12,
+                "{name}: lengths {lengths:?}, YAML {want:?}"
+            );
+        }
+        assert_eq!(lengths.len(), want.len(), "{name}");
+        // Legs (and arms) in the two leg colours, as many of each; the torso apart.
+        let sides: Vec<Side> = r.figure(&q, false).iter().map(|l| l.1).collect();
+        let count = |s: Side| sides.iter().filter(|&&x| x == s).count();
+        assert_eq!(count(Side::Stance), count(Side::Swing), "{name}");
+        assert!(count(Side::Body) >= 1);
+        // At the swap the figure is the same: the swapped labelling, seen from the old swing
+        // foot, draws every line of the unswapped one point for point.
+        let p = r.foot_position(&q, Foot::Swing);
+        let before = r.figure(&q, false);
+        let after = r.figure(&apply(&r.leg_swap(), &q), true);
+        for ((a, sa), (b, sb)) in before.iter().zip(&after) {
+            assert_eq!(sa, sb);
+            for (u, v) in a.iter().zip(b) {
+                assert!(
+                    (u[0] - v[0] - p[0]).abs() < 1e-12 && (u[1] - v[1] - p[1]).abs() < 1e-12,
+                    "{name}: {a:?} drawn as {b:?} after the swap"
+                );
+            }
+        }
+    }
+}
+
+/// The five-link biped with its `leg_swap` or mass matrix replaced: for the symmetry check.
+struct Altered {
+    inner: &'static dyn biped::DynamicsModel,
+    pairs: Option<&'static [(usize, usize)]>,
+    heavier_swing_shin: f64,
+}
+
+macro_rules! forward {
+    ($($name:ident($($a:ident: $t:ty),*) -> $r:ty;)*) => {
+        $(fn $name(&self, $($a: $t),*) -> $r { self.inner.$name($($a),*) })*
+    };
+}
+
+impl biped::DynamicsModel for Altered {
+    forward! {
+        module() -> &'static str;
+        name() -> &'static str;
+        source() -> &'static str;
+        nq() -> usize;
+        total_mass() -> f64;
+        gravity() -> &'static [f64];
+        actuated() -> &'static [bool];
+        lower() -> &'static [f64];
+        upper() -> &'static [f64];
+        dim() -> usize;
+        joint_names() -> &'static [&'static str];
+        contact_names() -> &'static [&'static str];
+        link_names() -> &'static [&'static str];
+        link_parents() -> &'static [Option<usize>];
+        link_joints() -> &'static [Option<usize>];
+        contact_links() -> &'static [usize];
+        skeleton() -> &'static [(usize, [f64; 3], [f64; 3])];
+        link_placements(q: &[f64]) -> Vec<(nalgebra::DMatrix<f64>, nalgebra::DVector<f64>)>;
+        bias(q: &[f64], qd: &[f64]) -> nalgebra::DVector<f64>;
+        rnea(q: &[f64], qd: &[f64], qdd: &[f64]) -> nalgebra::DVector<f64>;
+        aba(q: &[f64], qd: &[f64], tau: &[f64]) -> nalgebra::DVector<f64>;
+        kinetic_energy(q: &[f64], qd: &[f64]) -> f64;
+        potential_energy(q: &[f64]) -> f64;
+        center_of_mass(q: &[f64]) -> nalgebra::DVector<f64>;
+        contact_positions(q: &[f64]) -> Vec<nalgebra::DVector<f64>>;
+        contact_velocities(q: &[f64], qd: &[f64]) -> Vec<nalgebra::DVector<f64>>;
+        contact_jacobians(q: &[f64]) -> Vec<nalgebra::DMatrix<f64>>;
+        contact_drifts(q: &[f64], qd: &[f64]) -> Vec<nalgebra::DVector<f64>>;
+        constrained_dynamics(q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)>;
+        impulse(q: &[f64], qd: &[f64], active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)>;
+        aba_derivatives(q: &[f64], qd: &[f64], tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)>;
+        contact_drift_derivatives(q: &[f64], qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>>;
+        constrained_dynamics_derivatives(q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<dynamics_model::ContactDerivatives>;
+        impulse_derivatives(q: &[f64], qd: &[f64], active: &[bool]) -> Option<dynamics_model::ContactDerivatives>;
+    }
+    fn leg_swap(&self) -> Option<dynamics_model::LegSwap> {
+        let mut s = self.inner.leg_swap()?;
+        if let Some(p) = self.pairs {
+            s.pairs = p;
+        }
+        Some(s)
+    }
+    fn mass_matrix(&self, q: &[f64]) -> nalgebra::DMatrix<f64> {
+        // More rotational inertia c on the swing shin: its absolute angle is q₁ + … + q₅, so
+        // it adds c 11ᵀ to M.
+        let mut m = self.inner.mass_matrix(q);
+        m.iter_mut().for_each(|v| *v += self.heavier_swing_shin);
+        m
+    }
+}
+
+#[test]
+fn a_leg_swap_that_is_no_symmetry_is_refused_with_what_differs() {
+    let five = biped::find_model("five_link_biped").unwrap();
+    let refused = |a: Altered| match GeneratedBiped::new(Box::leak(Box::new(a))) {
+        Ok(_) => panic!("accepted an asymmetric leg swap"),
+        Err(e) => e,
+    };
+    // The thighs left out of the pairs: each keeps its label, so the stance thigh would have
+    // to be drawn where the swing thigh was.
+    let e = refused(Altered {
+        inner: five,
+        pairs: Some(&[(0, 4)]),
+        heavier_swing_shin: 0.0,
+    });
+    assert!(
+        e.contains("`leg_swap` is not a symmetry") && e.contains("stance_thigh"),
+        "{e}"
+    );
+    // One shin heavier than the other: the kinetic energy changes with the labels.
+    let e = refused(Altered {
+        inner: five,
+        pairs: None,
+        heavier_swing_shin: 0.01,
+    });
+    assert!(e.contains("the kinetic energy changes"), "{e}");
+    // Unaltered, it is accepted.
+    assert!(GeneratedBiped::new(Box::leak(Box::new(Altered {
+        inner: five,
+        pairs: None,
+        heavier_swing_shin: 0.0,
+    })))
+    .is_ok());
 }

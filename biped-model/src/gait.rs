@@ -17,7 +17,7 @@ use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::off_orbit::{OffOrbitBoundary, OffOrbitEnds};
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
-use crate::reduced_dynamics::{ReducedDoubleSupport, INDEPENDENT};
+use crate::reduced_dynamics::{independent_joints, reduce, ReducedDoubleSupport};
 use crate::robot::Robot;
 use crate::single_support::{SingleSupport, SWING_HEIGHT_ROW};
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
@@ -115,9 +115,10 @@ impl Boundary for Periodicity<'_> {
                         }
                     }
                     Some(c) => {
-                        for k in 0..6 {
+                        let w = c.len() / (2 * nq);
+                        for k in 0..w {
                             jac[i * len + e.index(self.last, EndpointPart::FinalState, k)] =
-                                (0..2 * nq).map(|m| a(m) * c[m * 6 + k]).sum();
+                                (0..2 * nq).map(|m| a(m) * c[m * w + k]).sum();
                         }
                     }
                 }
@@ -319,13 +320,14 @@ pub fn with_transcription_for<R>(
         .linear_midpoint_controls(true)];
     if !instant {
         let g2 = guesses.next().ok_or("no double-support guess")?;
+        let independent = rds.independent.clone();
         let (g2, lo2, hi2) = if reduced {
             // ξ = (θ₁, θ̇₁): the independent joints of a full guess.
             let g2 = match g2 {
                 Guess::Function(f) => Guess::Function(Box::new(move |s| {
                     let (x, u) = f(s);
                     let xi = if x.len() == 2 * nq {
-                        ReducedDoubleSupport::reduce(&x, nq)
+                        reduce(&independent, &x)
                     } else {
                         x
                     };
@@ -335,8 +337,8 @@ pub fn with_transcription_for<R>(
             };
             (
                 g2,
-                ReducedDoubleSupport::reduce(&lo, nq),
-                ReducedDoubleSupport::reduce(&hi, nq),
+                reduce(&rds.independent, &lo),
+                reduce(&rds.independent, &hi),
             )
         } else {
             (g2, lo.clone(), hi.clone())
@@ -352,7 +354,7 @@ pub fn with_transcription_for<R>(
         );
     }
     let after_joints = if reduced {
-        INDEPENDENT.to_vec()
+        independent_joints(robot)
     } else {
         (0..nq).collect()
     };

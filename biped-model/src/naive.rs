@@ -55,59 +55,106 @@ pub struct NaiveGait {
     pub double_support: Arc<PhaseSamples>,
 }
 
-/// Newton's method on the task (hip position, torso angle, swing foot position) — five
-/// coordinates for the five joints — from `q`, with a forward-difference task Jacobian.
-fn inverse_kinematics(
-    robot: &dyn Robot,
-    mut q: Vec<f64>,
-    target: &[f64; 5],
-) -> Result<Vec<f64>, String> {
-    for _ in 0..50 {
-        let f = task(robot, &q);
-        let r: Vec<f64> = (0..5).map(|i| f[i] - target[i]).collect();
-        if r.iter().all(|v| v.abs() < 1e-12) {
-            return Ok(q);
-        }
-        let j = task_jacobian(robot, &q);
-        let dq = j
-            .lu()
-            .solve(&DVector::from_vec(r))
-            .ok_or("naive gait: singular pose (legs straight?)")?;
-        for k in 0..5 {
-            q[k] -= dq[k];
-        }
-    }
-    let f = task(robot, &q);
-    if (0..5).all(|i| (f[i] - target[i]).abs() < 1e-9) {
-        Ok(q)
-    } else {
-        Err(format!(
-            "naive gait: no pose reaches hip ({:.3}, {:.3}) and foot ({:.3}, {:.3})",
-            target[0], target[1], target[3], target[4]
-        ))
-    }
+/// The task coordinates of a pose: hip position, torso angle and swing-foot position, from
+/// the five joints of the leg chain (ankle, knee, hip, hip, knee), and every other joint (arms,
+/// an upper body) held at rest: one task coordinate per joint.
+struct Task {
+    chain: [usize; 5],
+    /// Joints off the chain and the angle each is held at.
+    held: Vec<(usize, f64)>,
 }
 
-/// (hip x, hip y, torso absolute angle, swing foot x, swing foot y) of the five-link biped.
-fn task(robot: &dyn Robot, q: &[f64]) -> [f64; 5] {
-    let hip = robot.skeleton(q)[0][2];
-    let foot = robot.foot_position(q, Foot::Swing);
-    [hip[0], hip[1], q[0] + q[1] + q[2], foot[0], foot[1]]
-}
+impl Task {
+    fn new(robot: &dyn Robot) -> Result<Self, String> {
+        let chain: [usize; 5] = robot.leg_chain().try_into().map_err(|c: Vec<usize>| {
+            format!(
+                "naive gait: the legs need an ankle, a knee and a hip each (the chain from the \
+                 stance foot to the swing foot has {} joints, not 5)",
+                c.len()
+            )
+        })?;
+        let limits = robot.joint_limits();
+        let held = (0..robot.nq())
+            .filter(|j| !chain.contains(j))
+            .map(|j| (j, 0.0f64.clamp(limits[j][0], limits[j][1])))
+            .collect();
+        Ok(Self { chain, held })
+    }
 
-fn task_jacobian(robot: &dyn Robot, q: &[f64]) -> DMatrix<f64> {
-    let f0 = task(robot, q);
-    let mut j = DMatrix::zeros(5, 5);
-    for k in 0..5 {
-        let mut qp = q.to_vec();
-        let h = 1e-7;
-        qp[k] += h;
-        let f = task(robot, &qp);
-        for i in 0..5 {
-            j[(i, k)] = (f[i] - f0[i]) / h;
+    /// (hip x, hip y, torso absolute angle, swing foot x, swing foot y, the held joints).
+    fn eval(&self, robot: &dyn Robot, q: &[f64]) -> Vec<f64> {
+        let hip = robot.joint_position(q, self.chain[2]);
+        let foot = robot.foot_position(q, Foot::Swing);
+        let torso: f64 = self.chain[..3].iter().map(|&j| q[j]).sum();
+        let mut f = vec![hip[0], hip[1], torso, foot[0], foot[1]];
+        f.extend(self.held.iter().map(|&(j, _)| q[j]));
+        f
+    }
+
+    /// The task's target from the five chain coordinates and their rates (held joints at rest).
+    fn target(&self, chain: [f64; 5], rates: [f64; 5]) -> (Vec<f64>, Vec<f64>) {
+        let mut x = chain.to_vec();
+        x.extend(self.held.iter().map(|&(_, v)| v));
+        let mut xd = rates.to_vec();
+        xd.extend(self.held.iter().map(|_| 0.0));
+        (x, xd)
+    }
+
+    /// Forward-difference task Jacobian.
+    fn jacobian(&self, robot: &dyn Robot, q: &[f64]) -> DMatrix<f64> {
+        let n = q.len();
+        let f0 = self.eval(robot, q);
+        let mut j = DMatrix::zeros(n, n);
+        for k in 0..n {
+            let mut qp = q.to_vec();
+            let h = 1e-7;
+            qp[k] += h;
+            let f = self.eval(robot, &qp);
+            for i in 0..n {
+                j[(i, k)] = (f[i] - f0[i]) / h;
+            }
+        }
+        j
+    }
+
+    /// Newton's method on the task from `q`.
+    fn inverse_kinematics(
+        &self,
+        robot: &dyn Robot,
+        mut q: Vec<f64>,
+        target: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let n = q.len();
+        let residual = |q: &[f64]| -> Vec<f64> {
+            self.eval(robot, q)
+                .iter()
+                .zip(target)
+                .map(|(f, t)| f - t)
+                .collect()
+        };
+        for _ in 0..50 {
+            let r = residual(&q);
+            if r.iter().all(|v| v.abs() < 1e-12) {
+                return Ok(q);
+            }
+            let dq = self
+                .jacobian(robot, &q)
+                .lu()
+                .solve(&DVector::from_vec(r))
+                .ok_or("naive gait: singular pose (legs straight?)")?;
+            for k in 0..n {
+                q[k] -= dq[k];
+            }
+        }
+        if residual(&q).iter().all(|v| v.abs() < 1e-9) {
+            Ok(q)
+        } else {
+            Err(format!(
+                "naive gait: no pose reaches hip ({:.3}, {:.3}) and foot ({:.3}, {:.3})",
+                target[0], target[1], target[3], target[4]
+            ))
         }
     }
-    j
 }
 
 /// The shape of a naive gait: how far the legs are extended at the widest stance, how the
@@ -149,8 +196,8 @@ pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<
     naive_gait_shaped(robot, o, NaiveShape::default(), samples)
 }
 
-/// The naive gait for the given options and shape; `samples` intervals per phase. Five-link
-/// topology.
+/// The naive gait for the given options and shape; `samples` intervals per phase. Any robot
+/// whose legs have an ankle, a knee and a hip ([`Task`]).
 ///
 /// The hip moves at the mean speed L/T at a constant height (legs `extension` extended at the
 /// widest stance), the torso keeps its `lean`, the swing foot follows a cycloid-like arc from
@@ -165,9 +212,7 @@ pub fn naive_gait_shaped(
     samples: usize,
 ) -> Result<NaiveGait, String> {
     let nq = robot.nq();
-    if nq != 5 {
-        return Err("naive gait: only the five-link topology is supported".into());
-    }
+    let task = Task::new(robot)?;
     let (l, t) = (o.step_length, o.duration);
     let [t1, t2] = o.phase_durations();
     let v = l / t;
@@ -184,32 +229,33 @@ pub fn naive_gait_shaped(
     let clearance = o.clearance.max(shape.lift * robot.leg_length());
     let two_pi = 2.0 * std::f64::consts::PI;
     // Targets and their rates at time t of each phase.
-    let ss_target = |t: f64| -> ([f64; 5], [f64; 5]) {
+    let ss_target = |t: f64| -> (Vec<f64>, Vec<f64>) {
         let s = t / t1;
         let x = -l + 2.0 * l * (s - (two_pi * s).sin() / two_pi);
         let xd = 2.0 * l * (1.0 - (two_pi * s).cos()) / t1;
         let y = 0.5 * clearance * (1.0 - (two_pi * s).cos());
         let yd = 0.5 * clearance * two_pi * (two_pi * s).sin() / t1;
-        (
+        task.target(
             [-a + v * t, height, shape.lean, x, y],
             [v, 0.0, 0.0, xd, yd],
         )
     };
-    let ds_target = |t: f64| -> ([f64; 5], [f64; 5]) {
-        (
+    let ds_target = |t: f64| -> (Vec<f64>, Vec<f64>) {
+        task.target(
             [a + v * t, height, shape.lean, l, 0.0],
             [v, 0.0, 0.0, 0.0, 0.0],
         )
     };
     let phase = |duration: f64,
-                 target: &dyn Fn(f64) -> ([f64; 5], [f64; 5]),
+                 target: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
                  mut q: Vec<f64>|
      -> Result<(Poses, Poses), String> {
         let (mut qs, mut qds) = (vec![], vec![]);
         for k in 0..=samples {
             let (x, xd) = target(duration * k as f64 / samples as f64);
-            q = inverse_kinematics(robot, q, &x)?;
-            let qd = task_jacobian(robot, &q)
+            q = task.inverse_kinematics(robot, q, &x)?;
+            let qd = task
+                .jacobian(robot, &q)
                 .lu()
                 .solve(&DVector::from_row_slice(&xd))
                 .ok_or("naive gait: singular pose")?;
@@ -218,7 +264,14 @@ pub fn naive_gait_shaped(
         }
         Ok((qs, qds))
     };
-    let bent = vec![0.1, 0.3, -0.4, 0.3, -0.4];
+    // Knees bent (stance knee forward, swing knee back), every other joint at rest.
+    let mut bent = vec![0.0; nq];
+    for (&j, v) in task.chain.iter().zip([0.1, 0.3, -0.4, 0.3, -0.4]) {
+        bent[j] = v;
+    }
+    for &(j, v) in &task.held {
+        bent[j] = v;
+    }
     let (q1, qd1) = phase(t1, &ss_target, bent.clone())?;
     // An instantaneous double support has no phase: its samples are the touch-down pose.
     let (q2, qd2) = if t2 > 0.0 {

@@ -17,7 +17,7 @@ use crate::double_support::DoubleSupport;
 use crate::gait::{normalized_meshes, solve_stage_for, Ends, Stage};
 use crate::leg_swap::relabel_state;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
-use crate::reduced_dynamics::ReducedDoubleSupport;
+use crate::reduced_dynamics::{independent_joints, reduce, ReducedDoubleSupport};
 use crate::robot::{Foot, Robot};
 use crate::solve::{verify_and_refine, GaitSolution, Verdict};
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
@@ -32,7 +32,7 @@ pub struct OffOrbitEnds {
     pub end: Vec<f64>,
 }
 
-/// Rows x(0) − x₀ (2 nq) and ξ(T) − ξ* (6), all = 0. The controls at both ends are free: the
+/// Rows x(0) − x₀ (2 nq) and ξ(T) − ξ* (2 nq − 4), all = 0. The controls at both ends are free: the
 /// law re-plans at every lift-off and the torques may jump there. (Fixing u(T) as well would
 /// over-determine the end: the rear foot's normal force vanishes at lift-off, a path row
 /// that is active at the orbit's end state and control.)
@@ -44,12 +44,14 @@ pub(crate) struct OffOrbitBoundary<'a> {
 
 impl<'a> OffOrbitBoundary<'a> {
     pub(crate) fn new(ends: &'a OffOrbitEnds, nq: usize, last: usize) -> Result<Self, String> {
-        if ends.start.len() != 2 * nq || ends.end.len() != 6 {
+        // ξ = (θ₁, θ̇₁): all joints but the rear ankle and knee
+        if ends.start.len() != 2 * nq || ends.end.len() + 4 != 2 * nq {
             return Err(format!(
-                "off-orbit ends have {} and {} entries (expected {} and 6)",
+                "off-orbit ends have {} and {} entries (expected {} and {})",
                 ends.start.len(),
                 ends.end.len(),
-                2 * nq
+                2 * nq,
+                2 * nq - 4
             ));
         }
         Ok(Self { ends, nq, last })
@@ -65,7 +67,7 @@ impl<'a> OffOrbitBoundary<'a> {
 
 impl Boundary for OffOrbitBoundary<'_> {
     fn num_constraints(&self) -> usize {
-        2 * self.nq + 6
+        2 * self.nq + self.ends.end.len()
     }
     fn bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         lower.fill(0.0);
@@ -110,7 +112,7 @@ pub struct Section<'r> {
 /// Names of the section's coordinates, for files and messages.
 pub fn section_names(robot: &dyn Robot) -> Vec<String> {
     let names = robot.joint_names();
-    let joints: Vec<&String> = crate::reduced_dynamics::INDEPENDENT
+    let joints: Vec<&String> = independent_joints(robot)
         .iter()
         .map(|&j| &names[j])
         .collect();
@@ -122,7 +124,10 @@ pub fn section_names(robot: &dyn Robot) -> Vec<String> {
         .collect()
 }
 
-pub const SECTION_DIM: usize = 7;
+/// dim z = 2 |θ₁| + 1 (7 for the five-link biped).
+pub fn section_dim(robot: &dyn Robot) -> usize {
+    2 * independent_joints(robot).len() + 1
+}
 
 impl<'r> Section<'r> {
     pub fn new(robot: &'r dyn Robot, o: &GaitOptions) -> Self {
@@ -137,7 +142,7 @@ impl<'r> Section<'r> {
     /// z of a full double-support state (front foot on the ground at (L, 0)).
     pub fn coordinates(&self, x: &[f64]) -> Vec<f64> {
         let nq = self.robot.nq();
-        let mut z = ReducedDoubleSupport::reduce(x, nq);
+        let mut z = reduce(&independent_joints(self.robot), x);
         z.push(self.robot.foot_position(&x[..nq], Foot::Swing)[0]);
         z
     }
@@ -145,8 +150,9 @@ impl<'r> Section<'r> {
     /// The full double-support state of z.
     pub fn state(&self, z: &[f64]) -> Result<Vec<f64>, String> {
         let ds = DoubleSupport::new(self.robot, self.actuated.clone(), self.friction);
-        let rds = ReducedDoubleSupport::new(ds, z[6]).human_knees(self.human_knees);
-        Ok(rds.complete(&z[..6]).map_err(|e| e.to_string())?.x)
+        let n = z.len() - 1;
+        let rds = ReducedDoubleSupport::new(ds, z[n]).human_knees(self.human_knees);
+        Ok(rds.complete(&z[..n]).map_err(|e| e.to_string())?.x)
     }
 
     /// The single-support state that starts the next half step from z (legs relabelled).
@@ -231,7 +237,7 @@ pub fn solve_off_orbit(
     };
     let ends = OffOrbitEnds {
         start,
-        end: orbit.section[..6].to_vec(),
+        end: orbit.section[..orbit.section.len() - 1].to_vec(),
     };
     let mut quiet = o.clone();
     quiet.solver.print_level = 0;

@@ -38,8 +38,13 @@ pub trait Robot: Sync {
     fn gravity(&self) -> f64;
     /// Leg swap: q' = A q (row-major nq × nq) relabels stance and swing legs.
     fn leg_swap(&self) -> Vec<f64>;
+    /// The joints from the stance foot to the swing foot, in order: the stance ankle (the
+    /// root), its knee, …, the swing knee. The first two are the rear leg's ankle and knee.
+    fn leg_chain(&self) -> Vec<usize>;
     /// Length of one leg (hip to foot, straight).
     fn leg_length(&self) -> f64;
+    /// World position of joint `j`'s axis.
+    fn joint_position(&self, q: &[f64], j: usize) -> [f64; 2];
     fn foot_position(&self, q: &[f64], foot: Foot) -> [f64; 2];
     /// ∂(foot position)/∂q, 2 × nq.
     fn foot_jacobian(&self, q: &[f64], foot: Foot) -> Vec<f64>;
@@ -48,7 +53,7 @@ pub trait Robot: Sync {
     /// half of it is ∂(J v)/∂q.
     fn foot_drift(&self, q: &[f64], qd: &[f64], foot: Foot) -> WithDerivatives;
     fn center_of_mass(&self, q: &[f64]) -> [f64; 2];
-    /// Points of the stick figure (joint and end positions) for pictures, as polylines.
+    /// The stick figure, as polylines (the links from their generated placements).
     fn skeleton(&self, q: &[f64]) -> Vec<Vec<[f64; 2]>>;
     /// Joint torques τ = M(q) q̈ + h(q, q̇) of the open chain (RNEA).
     fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64>;

@@ -21,7 +21,7 @@ use crate::gait::Ends;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::options::{GaitOptions, KneeConstraint, Tolerances};
-use crate::reduced_dynamics::ReducedDoubleSupport;
+use crate::reduced_dynamics::{independent_joints, reduce};
 use crate::robot::{Foot, Robot};
 use crate::single_support::SingleSupport;
 use optimizer::collocation::verification::{check_segments, open_loop_drift};
@@ -325,7 +325,7 @@ pub fn verify_for(
     let mut periodicity_error = 0.0f64;
     if let (Ends::OffOrbit(ends), Some(p2)) = (ends, p2) {
         // The given start, and the orbit's state at the end.
-        let xe = ReducedDoubleSupport::reduce(p2.states.last().unwrap(), nq);
+        let xe = reduce(&independent_joints(robot), p2.states.last().unwrap());
         let pairs = [
             (&p1.states[0][..], &ends.start[..]),
             (&xe[..], &ends.end[..]),

@@ -88,6 +88,8 @@ impl Model {
             contacts,
             nq: self.nq + 2,
             joint_names,
+            // the relabelling is of the pinned robot's coordinates (the base x, y are not angles)
+            leg_swap: None,
             ..self.clone()
         })
     }

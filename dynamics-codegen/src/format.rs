@@ -16,6 +16,20 @@ pub struct RawModel {
     pub links: Vec<RawLink>,
     #[serde(default)]
     pub contacts: Vec<RawContact>,
+    /// `{ feet: [STANCE, SWING], links: [[A, B], …] }`: how the labels move when two legs
+    /// exchange roles (the walking layer's relabelling, checked in [`crate::model`]).
+    #[serde(default)]
+    pub leg_swap: Option<RawLegSwap>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLegSwap {
+    /// The contacts of the stance and swing feet.
+    pub feet: Vec<String>,
+    /// Pairs (stance side, swing side) of links that exchange labels; the rest keep theirs.
+    #[serde(default)]
+    pub links: Vec<Vec<String>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -253,7 +253,75 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { DIM }, outs)),
     });
+    let m7b = model.clone();
+    let (d, nl) = (model.contact_dim(), model.links.len());
+    let nl_l = Literal::usize_unsuffixed(nl);
+    specs.push(FnSpec {
+        name: "link_placements",
+        doc: " Each link's placement (Pinocchio's `oMi`): rotation link → world, frame origin."
+            .into(),
+        args: vec![("q", vq.clone())],
+        ret: quote! { [(nalgebra::SMatrix<f64, DIM, DIM>, nalgebra::SVector<f64, DIM>); #nl_l] },
+        build: Box::new(move || {
+            let q = inputs(&m7b, "q");
+            let fr = kinematics::frames(&m7b, &q);
+            let d = m7b.contact_dim();
+            // i_X_0 rotates world into link coordinates: oRi = Eᵀ
+            fr.x0
+                .iter()
+                .flat_map(|x| {
+                    let mut v: Vec<Expr> = (0..d)
+                        .flat_map(|r| (0..d).map(move |c| x.e[c][r]))
+                        .collect();
+                    v.extend_from_slice(&x.r[..d]);
+                    v
+                })
+                .collect()
+        }),
+        finish: Box::new(move |outs, _| {
+            let per = d * d + d;
+            let links = (0..nl).map(|l| {
+                let o = &outs[l * per..(l + 1) * per];
+                let (rot, pos) = (&o[..d * d], &o[d * d..]);
+                let p = vector_ctor(quote! { DIM }, pos);
+                quote! { (Rotation::from_row_slice(&[#(#rot),*]), #p) }
+            });
+            quote! {
+                type Rotation = nalgebra::SMatrix<f64, DIM, DIM>;
+                [#(#links),*]
+            }
+        }),
+    });
     specs
+}
+
+/// Segments (link, from, to) in link coordinates that draw the robot as a stick figure: from
+/// each link's joint to its children's joints, its contact points and the far end of a uniform
+/// body hung from the joint (twice the centre of mass: a `shape`'s end).
+pub fn skeleton_segments(model: &Model) -> Vec<(usize, [f64; 3], [f64; 3])> {
+    let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|k| (a[k] - b[k]).abs() < 1e-9);
+    let mut out = Vec::new();
+    for (i, l) in model.links.iter().enumerate() {
+        let children = model
+            .links
+            .iter()
+            .filter(|c| c.parent == Some(i))
+            .map(|c| c.joint.origin.pos);
+        let contacts = model
+            .contacts
+            .iter()
+            .filter(|c| c.link == i)
+            .map(|c| c.point);
+        let end = (l.inertia.mass > 0.0).then(|| l.inertia.com.map(|x| 2.0 * x));
+        let mut ends: Vec<[f64; 3]> = Vec::new();
+        for p in children.chain(contacts).chain(end) {
+            if !near(p, [0.0; 3]) && !ends.iter().any(|e| near(*e, p)) {
+                ends.push(p);
+            }
+        }
+        out.extend(ends.into_iter().map(|p| (i, [0.0; 3], p)));
+    }
+    out
 }
 
 /// The contact functions (models with contact points): positions, velocities, Jacobians,
@@ -503,6 +571,56 @@ pub fn generate_module_with(
     let (velocity, effort) = (limit_list(&|l| l.velocity), limit_list(&|l| l.effort));
     let link_names: Vec<&String> = model.links.iter().map(|l| &l.name).collect();
     let nl = link_names.len();
+    let option = |o: Option<usize>| match o {
+        Some(i) => {
+            let i = Literal::usize_unsuffixed(i);
+            quote! { Some(#i) }
+        }
+        None => quote! { None },
+    };
+    let link_parents = model.links.iter().map(|l| option(l.parent));
+    let link_joints = model.links.iter().map(|l| option(l.joint.index));
+    let contact_links = model
+        .contacts
+        .iter()
+        .map(|c| Literal::usize_unsuffixed(c.link));
+    let point = |p: [f64; 3]| {
+        let p = p.map(|x| Literal::f64_unsuffixed(x + 0.0));
+        quote! { [#(#p),*] }
+    };
+    let segments = skeleton_segments(model);
+    let ns_l = Literal::usize_unsuffixed(segments.len());
+    let segments = segments.iter().map(|&(l, a, b)| {
+        let (l, a, b) = (Literal::usize_unsuffixed(l), point(a), point(b));
+        quote! { (#l, #a, #b) }
+    });
+    let leg_swap = model.leg_swap.as_ref().map(|s| {
+        let a = model
+            .leg_swap_matrix()
+            .expect("a model with leg_swap has its matrix");
+        let rows = a.chunks(nq).map(|r| {
+            let r = r.iter().map(|x| Literal::f64_unsuffixed(*x + 0.0));
+            quote! { [#(#r),*] }
+        });
+        let [f0, f1] = s.feet.map(Literal::usize_unsuffixed);
+        let np = Literal::usize_unsuffixed(s.pairs.len());
+        let pairs = s.pairs.iter().map(|&(a, b)| {
+            let (a, b) = (Literal::usize_unsuffixed(a), Literal::usize_unsuffixed(b));
+            quote! { (#a, #b) }
+        });
+        quote! {
+            /// The YAML's `leg_swap`: the relabelling when the legs exchange roles.
+            pub mod leg_swap {
+                use super::NQ;
+                /// q' = A q, q̇' = A q̇ (and τ' = A⁻ᵀ τ).
+                pub const A: [[f64; NQ]; NQ] = [#(#rows),*];
+                /// Contact indices of the stance foot and the swing foot.
+                pub const FEET: [usize; 2] = [#f0, #f1];
+                /// Link pairs (stance side, swing side) that exchange labels.
+                pub const PAIRS: [(usize, usize); #np] = [#(#pairs),*];
+            }
+        }
+    });
     let contact_consts = model.contacts.iter().enumerate().map(|(i, c)| {
         let id = format_ident!("{}", c.name.to_uppercase());
         let i = Literal::usize_unsuffixed(i);
@@ -570,6 +688,16 @@ pub fn generate_module_with(
             /// Link names in topological order (parent before child).
             pub const LINK_NAMES: [&str; #nl_l] = [#(#link_names),*];
             pub const CONTACT_NAMES: [&str; NC] = [#(#contact_names),*];
+            /// Each link's parent link (`None`: the world).
+            pub const LINK_PARENTS: [Option<usize>; #nl_l] = [#(#link_parents),*];
+            /// Each link's joint, as an index into q.
+            pub const LINK_JOINTS: [Option<usize>; #nl_l] = [#(#link_joints),*];
+            /// The link each contact point is on.
+            pub const CONTACT_LINKS: [usize; NC] = [#(#contact_links),*];
+            /// A stick figure: segments (link, from, to) in link coordinates (place them with
+            /// [`link_placements`]).
+            pub const SKELETON: [(usize, [f64; 3], [f64; 3]); #ns_l] = [#(#segments),*];
+            #leg_swap
             /// Index of each joint in q.
             pub mod joint { #(#joint_consts)* }
             /// Index of each contact point.

@@ -188,6 +188,36 @@ pub struct Model {
     pub joint_names: Vec<String>,
     /// Links welded into others by fixed joints: (welded link, the link it now belongs to).
     pub welded: Vec<(String, String)>,
+    /// The YAML's `leg_swap`, resolved: how labels move when the legs exchange roles.
+    pub leg_swap: Option<LegSwap>,
+}
+
+/// The relabelling of a walking robot when its legs exchange the stance and swing roles
+/// (DESIGN §2): the swing foot becomes the stance foot, and each paired link takes its
+/// partner's label. Only for planar models whose joints are all revolute: then each link's
+/// absolute angle θ is a sum of joint angles, θ = T q, and the swap is linear, q' = A q with
+/// A = T⁻¹ Π T (Π exchanges the paired links' angles). The walking layer also needs the stance
+/// foot at the root joint (a re-rooted model names its feet the other way round).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegSwap {
+    /// Contact indices of the stance foot and the swing foot.
+    pub feet: [usize; 2],
+    /// Link pairs (stance side, swing side); links in no pair keep their label.
+    pub pairs: Vec<(usize, usize)>,
+}
+
+impl LegSwap {
+    /// The link whose label `link` takes after the swap (itself if unpaired).
+    pub fn partner(&self, link: usize) -> usize {
+        self.pairs
+            .iter()
+            .find_map(|&(a, b)| match link {
+                l if l == a => Some(b),
+                l if l == b => Some(a),
+                _ => None,
+            })
+            .unwrap_or(link)
+    }
 }
 
 impl Model {
@@ -219,6 +249,36 @@ impl Model {
             }
         }
         a
+    }
+
+    /// The leg swap q' = A q (row-major nq × nq) of the model's `leg_swap`.
+    ///
+    /// Row of link ℓ's joint: qℓ' = θ'ℓ − θ'parent(ℓ) with θ'ℓ = θpartner(ℓ), and θk is the sum
+    /// of the joint angles from the root to k.
+    pub fn leg_swap_matrix(&self) -> Option<Vec<f64>> {
+        let swap = self.leg_swap.as_ref()?;
+        let n = self.nq;
+        let ancestors = |link: Option<usize>| -> Vec<f64> {
+            let mut row = vec![0.0; n];
+            let mut cur = link;
+            while let Some(k) = cur {
+                if let Some(j) = self.links[k].joint.index {
+                    row[j] += 1.0;
+                }
+                cur = self.links[k].parent;
+            }
+            row
+        };
+        let mut a = vec![0.0; n * n];
+        for (l, link) in self.links.iter().enumerate() {
+            let Some(j) = link.joint.index else { continue };
+            let theta = ancestors(Some(swap.partner(l)));
+            let parent = ancestors(link.parent.map(|p| swap.partner(p)));
+            for k in 0..n {
+                a[j * n + k] = theta[k] - parent[k];
+            }
+        }
+        Some(a)
     }
 
     /// The link that moves with q index `i`.
@@ -967,6 +1027,10 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
         }
     }
     let sorted = reorder(&links, &mut contacts, &order);
+    let leg_swap = match &raw.leg_swap {
+        Some(r) => Some(leg_swap(r, raw, &sorted, &contacts, &welded, ctx)?),
+        None => None,
+    };
     let g = &raw.gravity;
     Ok(Model {
         name: raw.name.clone(),
@@ -978,7 +1042,125 @@ fn finish(tree: Tree, raw: &RawModel, ctx: &Ctx) -> Result<Model, ModelError> {
         nq,
         joint_names,
         welded,
+        leg_swap,
     })
+}
+
+/// `leg_swap` resolved against the finished tree, every mistake located at its key.
+fn leg_swap(
+    r: &crate::format::RawLegSwap,
+    raw: &RawModel,
+    links: &[Link],
+    contacts: &[Contact],
+    welded: &[(String, String)],
+    ctx: &Ctx,
+) -> Result<LegSwap, ModelError> {
+    if !raw.planar {
+        return Err(ctx.err(
+            "leg_swap",
+            "a leg swap needs a planar model (its relabelling is linear only in the plane)",
+        ));
+    }
+    if let Some(l) = links.iter().find(|l| l.joint.kind != JointKind::Revolute) {
+        return Err(ctx.err(
+            "leg_swap",
+            format!(
+                "a leg swap needs revolute joints only (joint `{}` is prismatic)",
+                l.joint.name
+            ),
+        ));
+    }
+    if links.iter().filter(|l| l.parent.is_none()).count() != 1 {
+        return Err(ctx.err(
+            "leg_swap",
+            "a leg swap needs one link attached to the world (the stance leg)",
+        ));
+    }
+    if r.feet.len() != 2 {
+        return Err(ctx.err(
+            "leg_swap.feet",
+            format!(
+                "name two contacts, the stance foot and the swing foot (got {})",
+                r.feet.len()
+            ),
+        ));
+    }
+    let mut feet = [0; 2];
+    for (k, name) in r.feet.iter().enumerate() {
+        feet[k] = contacts
+            .iter()
+            .position(|c| &c.name == name)
+            .ok_or_else(|| {
+                ctx.err(
+                    &format!("leg_swap.feet[{k}]"),
+                    format!("unknown contact `{name}`"),
+                )
+            })?;
+    }
+    if feet[0] == feet[1] {
+        return Err(ctx.err(
+            "leg_swap.feet[1]",
+            "the two feet must be different contacts",
+        ));
+    }
+    let link_index = |at: &str, name: &str| -> Result<usize, ModelError> {
+        if let Some((_, into)) = welded.iter().find(|(w, _)| w == name) {
+            return Err(ctx.err(
+                at,
+                format!("link `{name}` is welded into `{into}` by a fixed joint; name `{into}`"),
+            ));
+        }
+        links
+            .iter()
+            .position(|l| l.name == name)
+            .ok_or_else(|| ctx.err(at, format!("unknown link `{name}`")))
+    };
+    let mut pairs = Vec::new();
+    let mut seen: Vec<usize> = Vec::new();
+    for (k, pair) in r.links.iter().enumerate() {
+        let at = format!("leg_swap.links[{k}]");
+        if pair.len() != 2 {
+            return Err(ctx.err(
+                &at,
+                format!(
+                    "a pair is two links [stance side, swing side] (got {})",
+                    pair.len()
+                ),
+            ));
+        }
+        let a = link_index(&format!("{at}[0]"), &pair[0])?;
+        let b = link_index(&format!("{at}[1]"), &pair[1])?;
+        if a == b {
+            return Err(ctx.err(
+                &at,
+                format!(
+                    "`{}` paired with itself (unpaired links keep their label)",
+                    pair[0]
+                ),
+            ));
+        }
+        for (i, l) in [a, b].into_iter().enumerate() {
+            if seen.contains(&l) {
+                return Err(ctx.err(
+                    &format!("{at}[{i}]"),
+                    format!("link `{}` is in two pairs", links[l].name),
+                ));
+            }
+            seen.push(l);
+        }
+        pairs.push((a, b));
+    }
+    let (stance, swing) = (contacts[feet[0]].link, contacts[feet[1]].link);
+    if !pairs.contains(&(stance, swing)) {
+        return Err(ctx.err(
+            "leg_swap.links",
+            format!(
+                "the feet's links must be a pair, [{}, {}]: the swing foot becomes the stance foot",
+                links[stance].name, links[swing].name
+            ),
+        ));
+    }
+    Ok(LegSwap { feet, pairs })
 }
 
 /// The links in `order` (old indices), with parents and contacts renumbered.

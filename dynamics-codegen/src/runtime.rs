@@ -49,6 +49,21 @@ pub fn center_of_mass(model: &Model, q: &[f64]) -> DVector<f64> {
     dv(c[..model.contact_dim()].to_vec())
 }
 
+/// Each link's placement: rotation link → world (DIM × DIM) and frame origin (DIM).
+pub fn link_placements(model: &Model, q: &[f64]) -> Vec<(DMatrix<f64>, DVector<f64>)> {
+    let d = model.contact_dim();
+    kinematics::frames(model, q)
+        .x0
+        .iter()
+        .map(|x| {
+            (
+                DMatrix::from_fn(d, d, |r, c| x.e[c][r]),
+                dv(x.r[..d].to_vec()),
+            )
+        })
+        .collect()
+}
+
 pub fn contact_position(model: &Model, q: &[f64], contact: usize) -> DVector<f64> {
     let fr = kinematics::frames(model, q);
     let p = kinematics::contact_position(&fr, &model.contacts[contact]);

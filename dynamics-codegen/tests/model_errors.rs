@@ -386,3 +386,103 @@ fn joint_limits_out_of_order_or_not_positive() {
     assert_eq!(l.effort, f64::INFINITY);
     assert_eq!(m.limits()[0], dynamics_codegen::model::Limits::NONE);
 }
+
+#[test]
+fn leg_swap_mistakes_are_located_at_their_key() {
+    let swap = "  links: [[stance_shin, swing_shin], [stance_thigh, swing_thigh]]";
+    let cases: [(&str, &str, &str, &str, &str); 6] = [
+        (
+            "  feet: [stance_foot, swing_foot]",
+            "  feet: [stance_foot, swing_fot]",
+            "leg_swap.feet[1]",
+            "unknown contact `swing_fot`",
+            "feet:",
+        ),
+        (
+            "  feet: [stance_foot, swing_foot]",
+            "  feet: [stance_foot]",
+            "leg_swap.feet",
+            "name two contacts",
+            "feet:",
+        ),
+        (
+            swap,
+            "  links: [[stance_shin, swing_shin], [stance_thigh, swing_thig]]",
+            "leg_swap.links[1][1]",
+            "unknown link `swing_thig`",
+            "links: [[",
+        ),
+        (
+            swap,
+            "  links: [[stance_shin, swing_shin], [stance_thigh, swing_shin]]",
+            "leg_swap.links[1][1]",
+            "link `swing_shin` is in two pairs",
+            "links: [[",
+        ),
+        (
+            swap,
+            "  links: [[stance_shin, swing_shin], [torso]]",
+            "leg_swap.links[1]",
+            "a pair is two links",
+            "links: [[",
+        ),
+        (
+            swap,
+            "  links: [[stance_shin, swing_thigh], [stance_thigh, swing_shin]]",
+            "leg_swap.links",
+            "the feet's links must be a pair, [stance_shin, swing_shin]",
+            "links: [[",
+        ),
+    ];
+    for (from, to, field, reason, line) in cases {
+        let y = biped_with(from, to);
+        check(&err(&y), &y, line, field, reason);
+    }
+    // A prismatic joint has no angle to relabel.
+    let y = biped_with(
+        "joint: { name: stance_hip, type: revolute, origin: [0.0, 0.5] }",
+        "joint: { name: stance_hip, type: prismatic, origin: [0.0, 0.5], axis: [0.0, 1.0] }",
+    );
+    // (a mapping's position is that of its first key)
+    check(
+        &err(&y),
+        &y,
+        "  feet:",
+        "leg_swap",
+        "revolute joints only (joint `stance_hip` is prismatic)",
+    );
+}
+
+#[test]
+fn the_leg_swap_is_design_s_matrix_and_an_involution() {
+    let m = Model::from_yaml(BIPED, "models/five_link_biped.yaml").unwrap();
+    let a = m.leg_swap_matrix().unwrap();
+    // DESIGN §2
+    let design = [
+        1., 1., 1., 1., 1., 0., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0., -1., 0., 0., 0., -1.,
+        0., 0., 0.,
+    ];
+    assert_eq!(a, design);
+    // The seven-link biped's arms: each takes the other's shoulder angle; A² = I.
+    let seven = include_str!("../../models/seven_link_biped.yaml");
+    let m = Model::from_yaml(seven, "models/seven_link_biped.yaml").unwrap();
+    let a = m.leg_swap_matrix().unwrap();
+    let n = m.nq;
+    for i in 0..n {
+        for j in 0..n {
+            let aa: f64 = (0..n).map(|k| a[i * n + k] * a[k * n + j]).sum();
+            assert_eq!(aa, if i == j { 1.0 } else { 0.0 }, "A² at ({i}, {j})");
+        }
+    }
+    let (s, w) = (5, 6);
+    assert_eq!(m.joint_names[s], "stance_shoulder");
+    assert_eq!(a[w * n + s], 1.0);
+    assert_eq!(a[s * n + w], 1.0);
+    // Without the key there is none, and the floating-base variant has none either.
+    let plain = BIPED.split("leg_swap:").next().unwrap();
+    assert!(Model::from_yaml(plain, "x.yaml")
+        .unwrap()
+        .leg_swap
+        .is_none());
+    assert!(m.with_floating_base().unwrap().leg_swap.is_none());
+}

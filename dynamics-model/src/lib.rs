@@ -24,6 +24,19 @@ pub trait DynamicsModel: Sync {
     fn dim(&self) -> usize;
     fn joint_names(&self) -> &'static [&'static str];
     fn contact_names(&self) -> &'static [&'static str];
+    /// Link names in topological order, each link's parent (`None`: the world) and its joint
+    /// (an index into q).
+    fn link_names(&self) -> &'static [&'static str];
+    fn link_parents(&self) -> &'static [Option<usize>];
+    fn link_joints(&self) -> &'static [Option<usize>];
+    /// The link each contact point is on.
+    fn contact_links(&self) -> &'static [usize];
+    /// Stick-figure segments (link, from, to) in link coordinates (z = 0 in planar models).
+    fn skeleton(&self) -> &'static [(usize, [f64; 3], [f64; 3])];
+    /// Each link's placement (Pinocchio's `oMi`): rotation link → world and origin, DIM-sized.
+    fn link_placements(&self, q: &[f64]) -> Vec<(DMatrix<f64>, DVector<f64>)>;
+    /// The model's `leg_swap` (walking robots), if it declares one.
+    fn leg_swap(&self) -> Option<LegSwap>;
     fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64>;
     fn bias(&self, q: &[f64], qd: &[f64]) -> DVector<f64>;
     fn rnea(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> DVector<f64>;
@@ -76,6 +89,17 @@ pub trait DynamicsModel: Sync {
     ) -> Option<ContactDerivatives>;
 }
 
+/// The relabelling when a walking robot's legs exchange roles (a generated `leg_swap` module).
+#[derive(Clone, Debug)]
+pub struct LegSwap {
+    /// q' = A q.
+    pub a: DMatrix<f64>,
+    /// Contact indices of the stance foot and the swing foot.
+    pub feet: [usize; 2],
+    /// Link pairs (stance side, swing side) that exchange labels.
+    pub pairs: &'static [(usize, usize)],
+}
+
 /// (value, forces or impulses stacked per row, [∂value/∂x…], [∂forces/∂x…]).
 pub type ContactDerivatives = (
     DVector<f64>,
@@ -99,6 +123,9 @@ pub fn dv<const R: usize>(v: &nalgebra::SVector<f64, R>) -> DVector<f64> {
 #[macro_export]
 macro_rules! dyn_model {
     ($m:ident, $kind:ident, $derivs:ident, $src:expr) => {
+        $crate::dyn_model!($m, $kind, $derivs, no_leg_swap, $src);
+    };
+    ($m:ident, $kind:ident, $derivs:ident, $swap:ident, $src:expr) => {
         impl $m::Handle {
             fn v(x: &[f64]) -> nalgebra::SVector<f64, { $m::NQ }> {
                 nalgebra::SVector::<f64, { $m::NQ }>::from_column_slice(x)
@@ -117,6 +144,18 @@ macro_rules! dyn_model {
             fn dim(&self) -> usize { $m::DIM }
             fn joint_names(&self) -> &'static [&'static str] { &$m::JOINT_NAMES }
             fn contact_names(&self) -> &'static [&'static str] { &$m::CONTACT_NAMES }
+            fn link_names(&self) -> &'static [&'static str] { &$m::LINK_NAMES }
+            fn link_parents(&self) -> &'static [Option<usize>] { &$m::LINK_PARENTS }
+            fn link_joints(&self) -> &'static [Option<usize>] { &$m::LINK_JOINTS }
+            fn contact_links(&self) -> &'static [usize] { &$m::CONTACT_LINKS }
+            fn skeleton(&self) -> &'static [(usize, [f64; 3], [f64; 3])] { &$m::SKELETON }
+            fn link_placements(&self, q: &[f64]) -> Vec<(nalgebra::DMatrix<f64>, nalgebra::DVector<f64>)> {
+                $m::link_placements(&Self::v(q))
+                    .iter()
+                    .map(|(r, p)| ($crate::dm(r), $crate::dv(p)))
+                    .collect()
+            }
+            $crate::dyn_model!(@swap $m, $swap);
             fn mass_matrix(&self, q: &[f64]) -> nalgebra::DMatrix<f64> {
                 let m = $m::mass_matrix(&Self::v(q));
                 nalgebra::DMatrix::from_column_slice($m::NQ, $m::NQ, m.as_slice())
@@ -137,6 +176,18 @@ macro_rules! dyn_model {
             }
             $crate::dyn_model!(@contacts $m, $kind);
             $crate::dyn_model!(@derivs $m, $kind, $derivs);
+        }
+    };
+    (@swap $m:ident, no_leg_swap) => {
+        fn leg_swap(&self) -> Option<$crate::LegSwap> { None }
+    };
+    (@swap $m:ident, leg_swap) => {
+        fn leg_swap(&self) -> Option<$crate::LegSwap> {
+            Some($crate::LegSwap {
+                a: nalgebra::DMatrix::from_fn($m::NQ, $m::NQ, |i, j| $m::leg_swap::A[i][j]),
+                feet: $m::leg_swap::FEET,
+                pairs: &$m::leg_swap::PAIRS,
+            })
         }
     };
     (@derivs $m:ident, $kind:ident, no_derivatives) => {

@@ -8,7 +8,7 @@
 //! the coordinate's radius, plus the centre. A law interpolates along each axis and adds the
 //! axes' corrections (first-order accurate in the deviation, like a gain; exact on the axes).
 
-use crate::off_orbit::{section_names, solve_off_orbit, OffOrbitStep, Orbit, SECTION_DIM};
+use crate::off_orbit::{section_dim, section_names, solve_off_orbit, OffOrbitStep, Orbit};
 use crate::options::GaitOptions;
 use crate::robot::Robot;
 use rayon::prelude::*;
@@ -22,36 +22,39 @@ pub struct GridSpec {
     pub dims: Vec<usize>,
     /// Offsets on each side of the centre, per coordinate.
     pub points: usize,
-    /// Largest offset per section coordinate (all SECTION_DIM of them).
+    /// Largest offset per section coordinate (one for each of them).
     pub radius: Vec<f64>,
 }
 
-impl Default for GridSpec {
-    fn default() -> Self {
+impl GridSpec {
+    /// Every coordinate of the robot's section, two points a side: 0.02 rad on the joint
+    /// angles, 0.1 rad/s on their rates, 1 cm on the feet's separation.
+    pub fn for_robot(robot: &dyn Robot) -> Self {
+        let dim = section_dim(robot);
+        let m = (dim - 1) / 2;
+        let mut radius = vec![0.02; m];
+        radius.extend(vec![0.1; m]);
+        radius.push(0.01);
         Self {
-            dims: (0..SECTION_DIM).collect(),
+            dims: (0..dim).collect(),
             points: 2,
-            // Joint angles [rad], joint rates [rad/s], the feet's separation [m].
-            radius: vec![0.02, 0.02, 0.02, 0.1, 0.1, 0.1, 0.01],
+            radius,
         }
     }
-}
 
-impl GridSpec {
-    pub fn validate(&self) -> Result<(), String> {
-        if self.radius.len() != SECTION_DIM {
+    /// The spec fits a section of `dim` coordinates.
+    pub fn validate(&self, dim: usize) -> Result<(), String> {
+        if self.radius.len() != dim {
             return Err(format!(
-                "the grid needs a radius for each of the {SECTION_DIM} section coordinates (got {})",
+                "the grid needs a radius for each of the {dim} section coordinates (got {})",
                 self.radius.len()
             ));
         }
         if let Some(r) = self.radius.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
             return Err(format!("grid radii must be positive and finite (got {r})"));
         }
-        if let Some(d) = self.dims.iter().find(|&&d| d >= SECTION_DIM) {
-            return Err(format!(
-                "grid coordinate {d} does not exist (0..{SECTION_DIM})"
-            ));
+        if let Some(d) = self.dims.iter().find(|&&d| d >= dim) {
+            return Err(format!("grid coordinate {d} does not exist (0..{dim})"));
         }
         if self.points == 0 || self.points > 50 {
             return Err(format!(
@@ -64,11 +67,12 @@ impl GridSpec {
 
     /// Every point's offset from z*: the centre first, then each axis from −r to r.
     pub fn offsets(&self) -> Vec<Vec<f64>> {
-        let mut out = vec![vec![0.0; SECTION_DIM]];
+        let dim = self.radius.len();
+        let mut out = vec![vec![0.0; dim]];
         for &d in &self.dims {
             let n = self.points as i64;
             for k in (-n..=n).filter(|&k| k != 0) {
-                let mut o = vec![0.0; SECTION_DIM];
+                let mut o = vec![0.0; dim];
                 o[d] = self.radius[d] * k as f64 / n as f64;
                 out.push(o);
             }
@@ -138,7 +142,7 @@ pub fn build(
     shard: Option<[usize; 2]>,
     progress: &(dyn Fn(&GridPoint) + Sync),
 ) -> Result<FeedbackTable, String> {
-    grid.validate()?;
+    grid.validate(section_dim(robot))?;
     if let Some([i, n]) = shard {
         if n == 0 || i >= n {
             return Err(format!("shard {i}/{n}: need 0 ≤ I < N"));

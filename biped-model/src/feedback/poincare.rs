@@ -5,15 +5,21 @@
 
 use super::simulation::{simulate, SimOptions};
 use super::{Clock, FeedbackLaw};
-use crate::off_orbit::{Orbit, SECTION_DIM};
+use crate::off_orbit::Orbit;
 use crate::options::GaitOptions;
 use crate::robot::Robot;
 use nalgebra::{Complex, DMatrix};
 
-/// Difference steps per section coordinate: angles, rates, the feet's separation.
-pub const STEPS: [f64; SECTION_DIM] = [1e-5, 1e-5, 1e-5, 1e-4, 1e-4, 1e-4, 1e-5];
+/// Difference steps for a section of `dim` coordinates: 1e-5 on the angles, 1e-4 on the
+/// rates, 1e-5 on the feet's separation.
+pub fn steps(dim: usize) -> Vec<f64> {
+    let m = (dim - 1) / 2;
+    (0..dim)
+        .map(|k| if k >= m && k < 2 * m { 1e-4 } else { 1e-5 })
+        .collect()
+}
 
-/// ∂P/∂z at `z` (SECTION_DIM square), or why a simulated step failed.
+/// ∂P/∂z at `z` (square, of z's dimension), or why a simulated step failed.
 pub fn step_map_jacobian(
     plant: &dyn Robot,
     o: &GaitOptions,
@@ -38,14 +44,16 @@ pub fn step_map_jacobian(
             )),
         }
     };
-    let mut j = DMatrix::zeros(SECTION_DIM, SECTION_DIM);
-    for c in 0..SECTION_DIM {
+    let dim = z.len();
+    let h = steps(dim);
+    let mut j = DMatrix::zeros(dim, dim);
+    for c in 0..dim {
         let (mut zp, mut zm) = (z.to_vec(), z.to_vec());
-        zp[c] += STEPS[c];
-        zm[c] -= STEPS[c];
+        zp[c] += h[c];
+        zm[c] -= h[c];
         let (p, m) = (step(zp)?, step(zm)?);
-        for r in 0..SECTION_DIM {
-            j[(r, c)] = (p[r] - m[r]) / (2.0 * STEPS[c]);
+        for r in 0..dim {
+            j[(r, c)] = (p[r] - m[r]) / (2.0 * h[c]);
         }
     }
     Ok(j)

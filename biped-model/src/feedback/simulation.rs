@@ -137,10 +137,15 @@ impl Plant<'_> {
 
     /// The body (every skeleton point but the feet) above the ground.
     fn body_down(&self, x: &[f64]) -> Option<String> {
-        for (l, line) in self.robot.skeleton(&x[..self.nq()]).iter().enumerate() {
+        let q = &x[..self.nq()];
+        let feet = [Foot::Stance, Foot::Swing].map(|f| self.robot.foot_position(q, f));
+        let is_foot = |p: &[f64; 2]| {
+            feet.iter()
+                .any(|f| (f[0] - p[0]).abs() < 1e-9 && (f[1] - p[1]).abs() < 1e-9)
+        };
+        for (l, line) in self.robot.skeleton(q).iter().enumerate() {
             for (i, p) in line.iter().enumerate() {
-                let foot = l == 0 && (i == 0 || i + 1 == line.len());
-                if !foot && p[1] < 0.0 {
+                if !is_foot(p) && p[1] < 0.0 {
                     return Some(format!(
                         "the body touches the ground (point {i} of line {l})"
                     ));
