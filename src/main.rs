@@ -25,7 +25,7 @@ enum Command {
         /// JSON file with a list of states {q, qd?, tau?, active?} (a conformance cases.json works).
         #[arg(long, conflicts_with_all = ["q", "qd", "tau"])]
         states: Option<PathBuf>,
-        /// Joint positions, comma-separated (default: a sample walking pose).
+        /// Joint positions, comma-separated (default: a generic pose inside the joint ranges).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = biped::cli_values::finite)]
         q: Option<Vec<f64>>,
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = biped::cli_values::finite)]
@@ -86,18 +86,15 @@ fn run(cli: Cli) -> Result<u8, String> {
                     })?
                 }
                 None => {
-                    let n = m.nq();
-                    // a mid-stride pose of the five-link biped; zeros for other models
-                    let sample = if n == 5 {
-                        vec![0.15, 0.3, -0.25, -0.2, -0.5]
-                    } else {
-                        vec![0.1; n]
-                    };
-                    let sample_qd = if n == 5 {
-                        vec![-0.8, 0.2, 0.3, 1.0, -0.5]
-                    } else {
-                        vec![0.0; n]
-                    };
+                    // A generic state (no special angles, inside the joints' ranges), the
+                    // same for every model of the same size.
+                    let (lo, hi) = (m.lower(), m.upper());
+                    let sample: Vec<f64> = (0..m.nq())
+                        .map(|i| (0.3 * (1.7 * i as f64 + 0.5).sin()).clamp(lo[i], hi[i]))
+                        .collect();
+                    let sample_qd: Vec<f64> = (0..m.nq())
+                        .map(|i| 0.8 * (1.3 * i as f64 + 0.2).cos())
+                        .collect();
                     vec![State {
                         model: None,
                         expect: None,

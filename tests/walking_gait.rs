@@ -183,8 +183,10 @@ fn a_seven_link_biped_with_arms_walks_from_its_yaml_alone() {
     let r = robot("seven_link_biped");
     assert_eq!(r.nq(), 7);
     // Reduced double support: every joint but the rear ankle and knee is integrated.
-    let ds = &sol.trajectory.phases[1];
-    assert_eq!(ds.state(0.0).len(), 2 * 5);
+    assert_eq!(
+        biped_model::reduced_dynamics::independent_joints(&r),
+        [2, 3, 4, 5, 6]
+    );
     // The arms are used (they swing through a tenth of a radian or more) and stay within the
     // shoulders' ±0.8 rad of the YAML.
     let ss = &sol.trajectory.phases[0];
@@ -196,8 +198,9 @@ fn a_seven_link_biped_with_arms_walks_from_its_yaml_alone() {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
             (a.min(x), b.max(x))
         });
+    let slack = biped_model::Tolerances::default().limits;
     assert!(
-        hi - lo > 0.1 && lo >= -0.8 - 1e-6 && hi <= 0.8 + 1e-6,
+        hi - lo > 0.1 && lo >= -0.8 - slack && hi <= 0.8 + slack,
         "shoulder {lo}..{hi}"
     );
     // Periodic through the leg swap, which exchanges the arms.

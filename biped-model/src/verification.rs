@@ -370,7 +370,8 @@ pub fn verify_for(
     // (d) The fine grid.
     let mut peak_joint_speeds = vec![0.0f64; nq];
     let joint_limits = robot.joint_limits();
-    let mut knee_violation: (f64, Vec<(usize, f64)>) = (0.0, vec![]);
+    // (worst excess, its joint, where)
+    let mut range_violation: (f64, usize, Vec<(usize, f64)>) = (0.0, 0, vec![]);
     let mut speed_violation: Vec<(usize, f64)> = vec![];
     let mut limits = |phase: usize, t: f64, x: &[f64]| {
         for j in 0..nq {
@@ -380,15 +381,17 @@ pub fn verify_for(
             }
         }
         if o.knees == KneeConstraint::Human {
-            // How far a joint is outside the model's range (the human knees).
-            let worst = joint_limits
+            // How far a joint is outside the model's range (the human knees, shoulders …).
+            let (joint, worst) = joint_limits
                 .iter()
                 .enumerate()
-                .map(|(j, [l, u])| (l - x[j]).max(x[j] - u))
-                .fold(f64::NEG_INFINITY, f64::max);
+                .map(|(j, [l, u])| (j, (l - x[j]).max(x[j] - u)))
+                .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
             if worst > tol.limits {
-                knee_violation.0 = knee_violation.0.max(worst);
-                knee_violation.1.push((phase, t));
+                if worst > range_violation.0 {
+                    (range_violation.0, range_violation.1) = (worst, joint);
+                }
+                range_violation.2.push((phase, t));
             }
         }
     };
@@ -499,15 +502,16 @@ pub fn verify_for(
             );
         }
     }
-    if !knee_violation.1.is_empty() {
+    if !range_violation.2.is_empty() {
         v.fail(
-            "knees",
+            "joint ranges",
             format!(
-                "a knee bends backwards by {:.3e} rad at {} points",
-                knee_violation.0,
-                knee_violation.1.len()
+                "joints leave the model's range at {} points, by up to {:.3e} ({})",
+                range_violation.2.len(),
+                range_violation.0,
+                robot.joint_names()[range_violation.1]
             ),
-            knee_violation.1,
+            range_violation.2,
         );
     }
     if !speed_violation.is_empty() {

@@ -8,8 +8,16 @@
 //!
 //! The graph lives in a thread-local so that [`Expr`] can implement the arithmetic operators and
 //! the recursive algorithms can be written once, generic over [`crate::scalar::Scalar`].
+//!
+//! Constants fold exactly: each keeps an exact rational value beside its f64 — the decimal the
+//! model wrote (the shortest decimal that rounds to the number) and the exact sums, products
+//! and quotients of those — so `20 × 0.36` is emitted as `7.2`, not `7.199999999999999`, and a
+//! cancellation the algebra makes exact (`(a + b) − a − b`) folds to 0 instead of `8.9e-16`.
 
 use crate::scalar::Scalar;
+use num_bigint::BigInt;
+use num_rational::BigRational;
+use num_traits::{ToPrimitive, Zero};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -42,6 +50,32 @@ pub struct Graph {
     pub inputs: Vec<(String, String)>,
     /// Optional readable names for nodes (first hint wins), used by the emitter.
     pub names: HashMap<u32, String>,
+    /// The exact value of constant nodes (absent where it would grow too long).
+    exact: HashMap<u32, BigRational>,
+}
+
+/// Exact values longer than this many bits (numerator or denominator) are dropped: the
+/// constant then folds in f64 from there on.
+const EXACT_BITS: u64 = 1024;
+
+/// The shortest decimal that rounds to `v`, as an exact rational (`None` for ±∞ and NaN).
+fn decimal(v: f64) -> Option<BigRational> {
+    if !v.is_finite() {
+        return None;
+    }
+    // `{:e}` prints the shortest round-trip digits: d.ddde±x
+    let text = format!("{v:e}");
+    let (mantissa, exponent) = text.split_once('e')?;
+    let exponent: i32 = exponent.parse().ok()?;
+    let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    let digits: BigInt = format!("{int}{frac}").parse().ok()?;
+    let shift = exponent - frac.len() as i32;
+    let ten = BigInt::from(10);
+    Some(if shift >= 0 {
+        BigRational::from_integer(digits * num_traits::pow(ten, shift as usize))
+    } else {
+        BigRational::new(digits, num_traits::pow(ten, (-shift) as usize))
+    })
 }
 
 thread_local! {
@@ -95,6 +129,10 @@ impl Graph {
         self.nodes[e.0 as usize]
     }
 
+    fn exact_of(&self, e: Expr) -> Option<BigRational> {
+        self.exact.get(&e.0).cloned()
+    }
+
     pub fn constant_value(&self, e: Expr) -> Option<f64> {
         match self.node(e) {
             Node::Const(bits) => Some(f64::from_bits(bits)),
@@ -120,7 +158,45 @@ impl Expr {
 
     pub fn constant(v: f64) -> Expr {
         let v = if v == 0.0 { 0.0 } else { v };
-        with_graph(|g| g.intern(Node::Const(v.to_bits())))
+        with_graph(|g| {
+            let e = g.intern(Node::Const(v.to_bits()));
+            if !g.exact.contains_key(&e.0) {
+                if let Some(r) = decimal(v) {
+                    g.exact.insert(e.0, r);
+                }
+            }
+            e
+        })
+    }
+
+    /// The constant of exact value `r` (its f64 the nearest to r).
+    fn exact(r: BigRational) -> Expr {
+        let v = r.to_f64().unwrap_or(f64::NAN);
+        if r.numer().bits() > EXACT_BITS || r.denom().bits() > EXACT_BITS || !v.is_finite() {
+            return Expr::constant(v);
+        }
+        let v = if v == 0.0 { 0.0 } else { v };
+        with_graph(|g| {
+            let e = g.intern(Node::Const(v.to_bits()));
+            g.exact.entry(e.0).or_insert(r);
+            e
+        })
+    }
+
+    /// `op` of two constants: exactly when both are exact, else in f64.
+    fn fold(
+        a: Expr,
+        b: Expr,
+        exact: impl Fn(&BigRational, &BigRational) -> Option<BigRational>,
+        float: impl Fn(f64, f64) -> f64,
+    ) -> Expr {
+        let (ea, eb) = with_graph(|g| (g.exact_of(a), g.exact_of(b)));
+        if let (Some(x), Some(y)) = (ea, eb) {
+            if let Some(r) = exact(&x, &y) {
+                return Expr::exact(r);
+            }
+        }
+        Expr::constant(float(a.value().unwrap(), b.value().unwrap()))
     }
 
     pub fn node(self) -> Node {
@@ -177,21 +253,21 @@ impl Add for Expr {
     fn add(self, b: Expr) -> Expr {
         let a = self;
         match (a.value(), b.value()) {
-            (Some(x), Some(y)) => return Expr::constant(x + y),
+            (Some(_), Some(_)) => return Expr::fold(a, b, |x, y| Some(x + y), |x, y| x + y),
             (Some(0.0), _) => return b,
             (_, Some(0.0)) => return a,
             _ => {}
         }
         // gather constants: c + (d + x) = (c + d) + x, c + (x − d) = (c − d) + x
         for (c, other) in [(a, b), (b, a)] {
-            if let (Some(cv), Some((dv, x))) = (c.value(), other.constant_term()) {
-                return Expr::constant(cv + dv) + x;
+            if let (Some(_), Some((d, x))) = (c.value(), other.constant_term()) {
+                return (c + d) + x;
             }
         }
         // x + (−c) is written x − c
         match (a.value(), b.value()) {
-            (Some(c), _) if c < 0.0 => return Expr::make(Node::Sub(b, Expr::constant(-c))),
-            (_, Some(c)) if c < 0.0 => return Expr::make(Node::Sub(a, Expr::constant(-c))),
+            (Some(c), _) if c < 0.0 => return Expr::make(Node::Sub(b, -a)),
+            (_, Some(c)) if c < 0.0 => return Expr::make(Node::Sub(a, -b)),
             _ => {}
         }
         if let Some(nb) = b.neg_of() {
@@ -207,14 +283,14 @@ impl Add for Expr {
 
 impl Expr {
     /// `(d, x)` when this node is `d + x` or `x − d` (as `−d + x`) with a constant d.
-    fn constant_term(self) -> Option<(f64, Expr)> {
+    fn constant_term(self) -> Option<(Expr, Expr)> {
         match self.node() {
             Node::Add(p, q) => match (p.value(), q.value()) {
-                (Some(d), None) => Some((d, q)),
-                (None, Some(d)) => Some((d, p)),
+                (Some(_), None) => Some((p, q)),
+                (None, Some(_)) => Some((q, p)),
                 _ => None,
             },
-            Node::Sub(p, q) => q.value().filter(|_| p.value().is_none()).map(|d| (-d, p)),
+            Node::Sub(p, q) => q.value().filter(|_| p.value().is_none()).map(|_| (-q, p)),
             _ => None,
         }
     }
@@ -228,15 +304,15 @@ impl Sub for Expr {
             return Expr::constant(0.0);
         }
         match (a.value(), b.value()) {
-            (Some(x), Some(y)) => return Expr::constant(x - y),
+            (Some(_), Some(_)) => return Expr::fold(a, b, |x, y| Some(x - y), |x, y| x - y),
             (Some(0.0), _) => return -b,
             (_, Some(0.0)) => return a,
-            (_, Some(y)) if y < 0.0 => return a + Expr::constant(-y),
+            (_, Some(y)) if y < 0.0 => return a + (-b),
             _ => {}
         }
         // (d + x) − c = (d − c) + x
-        if let (Some(cv), Some((dv, x))) = (b.value(), a.constant_term()) {
-            return Expr::constant(dv - cv) + x;
+        if let (Some(_), Some((d, x))) = (b.value(), a.constant_term()) {
+            return (d - b) + x;
         }
         if let Some(nb) = b.neg_of() {
             return a + nb;
@@ -253,14 +329,14 @@ impl Mul for Expr {
     fn mul(self, b: Expr) -> Expr {
         let a = self;
         match (a.value(), b.value()) {
-            (Some(x), Some(y)) => return Expr::constant(x * y),
+            (Some(_), Some(_)) => return Expr::fold(a, b, |x, y| Some(x * y), |x, y| x * y),
             (Some(0.0), _) | (_, Some(0.0)) => return Expr::constant(0.0),
             (Some(1.0), _) => return b,
             (_, Some(1.0)) => return a,
             (Some(-1.0), _) => return -b,
             (_, Some(-1.0)) => return -a,
-            (Some(x), _) if x < 0.0 => return -(Expr::constant(-x) * b),
-            (_, Some(y)) if y < 0.0 => return -(a * Expr::constant(-y)),
+            (Some(x), _) if x < 0.0 => return -((-a) * b),
+            (_, Some(y)) if y < 0.0 => return -(a * (-b)),
             _ => {}
         }
         // x · (c / x) = c: the articulated-inertia projection I − U D⁻¹ Uᵀ along the joint axis
@@ -287,7 +363,9 @@ impl Div for Expr {
     fn div(self, b: Expr) -> Expr {
         let a = self;
         match (a.value(), b.value()) {
-            (Some(x), Some(y)) if y != 0.0 => return Expr::constant(x / y),
+            (Some(_), Some(y)) if y != 0.0 => {
+                return Expr::fold(a, b, |x, y| (!y.is_zero()).then(|| x / y), |x, y| x / y)
+            }
             (Some(0.0), _) => return Expr::constant(0.0),
             (_, Some(1.0)) => return a,
             (_, Some(-1.0)) => return -a,
@@ -310,7 +388,10 @@ impl Neg for Expr {
     type Output = Expr;
     fn neg(self) -> Expr {
         if let Some(v) = self.value() {
-            return Expr::constant(-v);
+            return match with_graph(|g| g.exact_of(self)) {
+                Some(r) => Expr::exact(-r),
+                None => Expr::constant(-v),
+            };
         }
         match self.node() {
             Node::Neg(x) => x,
@@ -413,6 +494,28 @@ mod tests {
             "one addition of 4"
         );
         assert!(matches!(g.node(b), Node::Sub(_, q) if g.constant_value(q) == Some(2.0)));
+    }
+
+    #[test]
+    fn constants_fold_in_exact_decimal_arithmetic() {
+        let ((a, b, c), g) = record(|| {
+            let x = Expr::input("x", "x");
+            // 20 × 0.36 is 7.199999999999999 in f64; the model means 7.2
+            let a = Expr::constant(20.0) * Expr::constant(0.36);
+            // (0.1 + 0.2) − 0.3 is 5.6e-17 in f64
+            let b = (Expr::constant(0.1) + Expr::constant(0.2)) - Expr::constant(0.3);
+            // gathered constants too: (0.1 + x) + 0.2 − 0.3 = x
+            let c = ((Expr::constant(0.1) + x) + Expr::constant(0.2)) - Expr::constant(0.3);
+            (a, b, c)
+        });
+        assert_eq!(g.constant_value(a), Some(7.2));
+        assert_eq!(g.constant_value(b), Some(0.0));
+        assert_eq!(g.node(c), Node::Input(0));
+        // the f64 of an exact quotient is the nearest one
+        let (d, g) = record(|| Expr::constant(1.0) / Expr::constant(3.0));
+        assert_eq!(g.constant_value(d), Some(1.0 / 3.0));
+        assert_eq!(decimal(1e-300).unwrap().to_f64(), Some(1e-300));
+        assert_eq!(decimal(-2.5e20).unwrap().to_f64(), Some(-2.5e20));
     }
 
     #[test]
