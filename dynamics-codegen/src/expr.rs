@@ -160,9 +160,9 @@ impl Expr {
         let v = if v == 0.0 { 0.0 } else { v };
         with_graph(|g| {
             let e = g.intern(Node::Const(v.to_bits()));
-            if !g.exact.contains_key(&e.0) {
+            if let std::collections::hash_map::Entry::Vacant(slot) = g.exact.entry(e.0) {
                 if let Some(r) = decimal(v) {
-                    g.exact.insert(e.0, r);
+                    slot.insert(r);
                 }
             }
             e
