@@ -30,8 +30,11 @@ pub fn jacobian(outputs: &[Expr], vars: &[Expr]) -> Vec<Vec<Expr>> {
         }
     }
     let zero = Expr::constant(0.0);
+    let first_tangent = crate::expr::node_count();
     let mut result = vec![vec![zero; vars.len()]; outputs.len()];
     for (j, var) in vars.iter().enumerate() {
+        let var_name = crate::expr::label(*var);
+        crate::expr::section(&format!("Tangents d/d{var_name} (forward accumulation)"));
         let mut t: Vec<Expr> = vec![zero; n];
         for id in 0..n {
             if !needed[id] {
@@ -41,7 +44,14 @@ pub fn jacobian(outputs: &[Expr], vars: &[Expr]) -> Vec<Vec<Expr>> {
             t[id] = if e == *var {
                 Expr::constant(1.0)
             } else {
-                tangent(e, nodes[id], &t)
+                let d = tangent(e, nodes[id], &t);
+                // (a tangent that is a node of the function itself keeps that node's name)
+                match crate::expr::hint(e) {
+                    Some(h) if d.0 as usize >= first_tangent => {
+                        d.named(|| format!("d{h}_d{var_name}"))
+                    }
+                    _ => d,
+                }
             };
         }
         for (i, o) in outputs.iter().enumerate() {

@@ -59,7 +59,9 @@ fn children(n: Node) -> [Option<Expr>; 2] {
     }
 }
 
-pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
+/// Lowers `outputs`; a pass's banner becomes the marker `__section!(k)`, k its title's index
+/// in `titles` (appended to as needed), for [`banners_to_comments`].
+pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Body, String> {
     let n = outputs.iter().map(|e| e.0 as usize + 1).max().unwrap_or(0);
     let mut reach = vec![false; n];
     for o in outputs {
@@ -171,11 +173,28 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
     let mut stmts = Vec::new();
     let mut used_args = HashSet::new();
     let mut done_trig: HashSet<u32> = HashSet::new();
+    let mut section = 0u32;
     for id in 0..n {
         if !reach[id] || !low.bound[id] || done_trig.contains(&(id as u32)) {
             continue;
         }
         let name = &low.names[&(id as u32)];
+        // A banner where a pass begins (inputs and their sines come first, in no pass).
+        let s = g.node_section.get(id).copied().unwrap_or(0);
+        if s != section && !matches!(g.nodes[id], Node::Input(_) | Node::Sin(_) | Node::Cos(_)) {
+            section = s;
+            if let Some(title) = g.sections.get(s as usize).filter(|t| !t.is_empty()) {
+                let k = match titles.iter().position(|t| t == title) {
+                    Some(k) => k,
+                    None => {
+                        titles.push(title.clone());
+                        titles.len() - 1
+                    }
+                };
+                let k = Literal::usize_unsuffixed(k);
+                stmts.push(quote! { __section!(#k); });
+            }
+        }
         match g.nodes[id] {
             Node::Input(k) => {
                 let src = &g.inputs[k as usize].0;
@@ -228,13 +247,40 @@ pub fn lower(g: &Graph, outputs: &[Expr]) -> Result<Body, String> {
         .iter()
         .map(|o| low.render(*o, Prec::Add).0)
         .collect();
-    let lets = stmts.len();
+    let lets = stmts.len() - stmts.iter().filter(|t| is_banner(t)).count();
     Ok(Body {
         stmts,
         outs,
         used_args,
         lets,
     })
+}
+
+fn is_banner(t: &TokenStream) -> bool {
+    t.to_string().starts_with("__section !")
+}
+
+/// Turns the `__section!(k);` markers of formatted code into `// <titles[k]>` comments.
+pub fn banners_to_comments(code: &str, titles: &[String]) -> String {
+    let mut out = String::with_capacity(code.len());
+    for line in code.lines() {
+        let t = line.trim_start();
+        let title = t
+            .strip_prefix("__section!(")
+            .and_then(|r| r.strip_suffix(");"))
+            .and_then(|k| k.parse::<usize>().ok())
+            .and_then(|k| titles.get(k));
+        match title {
+            Some(title) => {
+                out.push_str(&line[..line.len() - t.len()]);
+                out.push_str("// ");
+                out.push_str(title);
+            }
+            None => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    out
 }
 
 fn wrap(t: TokenStream, p: Prec, min: Prec) -> TokenStream {

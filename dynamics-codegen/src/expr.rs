@@ -52,6 +52,45 @@ pub struct Graph {
     pub names: HashMap<u32, String>,
     /// The exact value of constant nodes (absent where it would grow too long).
     exact: HashMap<u32, BigRational>,
+    /// Titles of the algorithms' passes ([`section`]) and the pass each node was made in.
+    pub sections: Vec<String>,
+    pub node_section: Vec<u32>,
+    current: u32,
+}
+
+/// A readable label of a node: an input's name (`q_stance_knee`), else `e<id>`.
+pub fn label(e: Expr) -> String {
+    with_graph(|g| match g.node(e) {
+        Node::Input(k) => g.inputs[k as usize].1.clone(),
+        _ => format!("e{}", e.0),
+    })
+}
+
+/// Nodes in the graph so far (a node made later has an id at least this).
+pub fn node_count() -> usize {
+    with_graph(|g| g.nodes.len())
+}
+
+/// The name hint given to a node, if any.
+pub fn hint(e: Expr) -> Option<String> {
+    with_graph(|g| g.names.get(&e.0).cloned())
+}
+
+/// Starts a pass: the nodes made from now on belong to it (the emitter writes its title as a
+/// banner comment before the first statement of the pass).
+pub fn section(title: &str) {
+    with_graph(|g| {
+        if g.sections.is_empty() {
+            g.sections.push(String::new());
+        }
+        g.current = match g.sections.iter().position(|t| t == title) {
+            Some(k) => k as u32,
+            None => {
+                g.sections.push(title.to_string());
+                (g.sections.len() - 1) as u32
+            }
+        };
+    })
 }
 
 /// Exact values longer than this many bits (numerator or denominator) are dropped: the
@@ -121,6 +160,7 @@ impl Graph {
         }
         let id = self.nodes.len() as u32;
         self.nodes.push(node);
+        self.node_section.push(self.current);
         self.map.insert(node, id);
         Expr(id)
     }
@@ -410,6 +450,12 @@ impl std::fmt::Debug for Expr {
 impl Scalar for Expr {
     fn constant(v: f64) -> Self {
         Expr::constant(v)
+    }
+    fn named(self, name: &dyn Fn() -> String) -> Self {
+        Expr::named(self, name)
+    }
+    fn section(title: &str) {
+        section(title)
     }
     fn sin(self) -> Self {
         match self.value() {

@@ -22,6 +22,14 @@ pub trait Scalar:
     fn cos(self) -> Self;
     fn sqrt(self) -> Self;
 
+    /// A readable name for this value in generated code (`v_torso_wz`); numbers ignore it.
+    fn named(self, _name: &dyn Fn() -> String) -> Self {
+        self
+    }
+    /// Starts a pass of an algorithm: generated code gets a banner comment before the first
+    /// statement computed in it. Numbers ignore it.
+    fn section(_title: &str) {}
+
     fn zero() -> Self {
         Self::constant(0.0)
     }
@@ -43,4 +51,23 @@ impl Scalar for f64 {
     fn sqrt(self) -> Self {
         f64::sqrt(self)
     }
+}
+
+/// Names the six components of a spatial motion vector (ω; v) `{base}_wx` … `{base}_vz`.
+pub fn name_motion<S: Scalar>(v: [S; 6], base: &str) -> [S; 6] {
+    name_components(v, base, ["wx", "wy", "wz", "vx", "vy", "vz"])
+}
+
+/// Names the six components of a spatial force vector (n; f) `{base}_nx` … `{base}_fz`.
+pub fn name_force<S: Scalar>(f: [S; 6], base: &str) -> [S; 6] {
+    name_components(f, base, ["nx", "ny", "nz", "fx", "fy", "fz"])
+}
+
+fn name_components<S: Scalar>(v: [S; 6], base: &str, parts: [&str; 6]) -> [S; 6] {
+    let mut k = 0;
+    v.map(|x| {
+        let part = parts[k];
+        k += 1;
+        x.named(&|| format!("{base}_{part}"))
+    })
 }

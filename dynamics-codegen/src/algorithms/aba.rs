@@ -7,7 +7,7 @@
 use super::kinematics::{dof, Frames};
 use super::rnea::{gravity_acceleration, link_inertias};
 use crate::model::Model;
-use crate::scalar::Scalar;
+use crate::scalar::{name_force, name_motion, Scalar};
 use crate::spatial::*;
 
 /// The velocity-independent part of pass 2.
@@ -27,14 +27,17 @@ pub fn articulated<S: Scalar>(model: &Model, fr: &Frames<S>) -> Articulated<S> {
     let mut ia_pass = vec![[[S::zero(); 6]; 6]; n];
     let mut u = vec![zero6::<S>(); n];
     let mut d_inv = vec![S::zero(); n];
+    S::section("ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i");
     for i in (0..n).rev() {
-        let ui = mat6_vec(&ia[i], &fr.s[i]);
+        let name = &model.links[i].name;
+        let ui = name_force(mat6_vec(&ia[i], &fr.s[i]), &format!("ias_{name}"));
         let di = dot6(&fr.s[i], &ui);
-        let dinv = S::one() / di;
+        let dinv = (S::one() / di).named(&|| format!("d_inv_{name}"));
         let mut pass = ia[i];
         for r in 0..6 {
             for col in 0..6 {
-                pass[r][col] = ia[i][r][col] - ui[r] * dinv * ui[col];
+                pass[r][col] = (ia[i][r][col] - ui[r] * dinv * ui[col])
+                    .named(&|| format!("ia_{name}_{r}{col}"));
             }
         }
         if let Some(p) = model.links[i].parent {
@@ -53,7 +56,9 @@ pub fn articulated<S: Scalar>(model: &Model, fr: &Frames<S>) -> Articulated<S> {
 }
 
 /// The bias part of pass 2 and pass 3: q̈ for generalized forces `tau`, velocity-product
-/// accelerations `c_i`, bias forces `p_i` and base acceleration `a0`.
+/// accelerations `c_i`, bias forces `p_i` and base acceleration `a0`. `passes`: the banner of
+/// a use other than forward dynamics (M⁻¹ times a column), whose locals are left unnamed.
+#[allow(clippy::too_many_arguments)]
 pub fn solve<S: Scalar>(
     model: &Model,
     fr: &Frames<S>,
@@ -62,11 +67,21 @@ pub fn solve<S: Scalar>(
     mut pa: Vec<Vec6<S>>,
     tau: &[S],
     a0: Vec6<S>,
+    passes: Option<&str>,
 ) -> Vec<S> {
     let n = model.links.len();
     let mut u_small = vec![S::zero(); n];
+    let named = passes.is_none();
+    S::section(passes.unwrap_or("ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i"));
     for i in (0..n).rev() {
-        let ui = dof(tau, model, i) - dot6(&fr.s[i], &pa[i]);
+        let name = &model.links[i].name;
+        if named {
+            pa[i] = name_force(pa[i], &format!("pa_{name}"));
+        }
+        let mut ui = dof(tau, model, i) - dot6(&fr.s[i], &pa[i]);
+        if named {
+            ui = ui.named(&|| format!("u_{name}"));
+        }
         u_small[i] = ui;
         if let Some(p) = model.links[i].parent {
             let pass = add6(
@@ -79,17 +94,25 @@ pub fn solve<S: Scalar>(
     }
     let mut qdd = vec![S::zero(); model.nq];
     let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
+    if named {
+        S::section("ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)");
+    }
     for (i, l) in model.links.iter().enumerate() {
         let ap = match l.parent {
             Some(p) => fr.x_up[i].apply_motion(&a[p]),
             None => fr.x_up[i].apply_motion(&a0),
         };
         let ai = add6(&ap, &c_acc[i]);
-        let qddi = art.d_inv[i] * (u_small[i] - dot6(&art.u[i], &ai));
+        let mut qddi = art.d_inv[i] * (u_small[i] - dot6(&art.u[i], &ai));
+        let mut ai = add6(&ai, &scale6(qddi, &fr.s[i]));
+        if named {
+            qddi = qddi.named(&|| format!("qdd_{}", l.joint.name));
+            ai = name_motion(ai, &format!("a_{}", l.name));
+        }
         if let Some(k) = l.joint.index {
             qdd[k] = qddi;
         }
-        a.push(add6(&ai, &scale6(qddi, &fr.s[i])));
+        a.push(ai);
     }
     qdd
 }
@@ -100,6 +123,7 @@ pub fn velocity_terms<S: Scalar>(
     fr: &Frames<S>,
     qd: &[S],
 ) -> (Vec<Vec6<S>>, Vec<Vec6<S>>) {
+    S::section("ABA pass 1: velocities v_i, velocity products c_i, bias forces p_i");
     let inertia = link_inertias::<S>(model);
     let n = model.links.len();
     let mut v: Vec<Vec6<S>> = Vec::with_capacity(n);
@@ -111,7 +135,11 @@ pub fn velocity_terms<S: Scalar>(
             Some(p) => add6(&fr.x_up[i].apply_motion(&v[p]), &vj),
             None => vj,
         };
-        c_acc.push(cross_motion(&vi, &vj));
+        let vi = name_motion(vi, &format!("v_{}", l.name));
+        c_acc.push(name_motion(
+            cross_motion(&vi, &vj),
+            &format!("c_{}", l.name),
+        ));
         pa.push(cross_force(&vi, &inertia[i].apply(&vi)));
         v.push(vi);
     }
@@ -127,15 +155,26 @@ pub fn aba<S: Scalar>(
     tau: &[S],
 ) -> Vec<S> {
     let (c_acc, pa) = velocity_terms(model, fr, qd);
-    solve(model, fr, art, &c_acc, pa, tau, gravity_acceleration(model))
+    solve(
+        model,
+        fr,
+        art,
+        &c_acc,
+        pa,
+        tau,
+        gravity_acceleration(model),
+        None,
+    )
 }
 
-/// M⁻¹ τ (no velocity, no gravity), reusing the articulated inertias.
+/// M⁻¹ τ (no velocity, no gravity), reusing the articulated inertias; `title` heads its
+/// passes in generated code.
 pub fn minv_times<S: Scalar>(
     model: &Model,
     fr: &Frames<S>,
     art: &Articulated<S>,
     tau: &[S],
+    title: &str,
 ) -> Vec<S> {
     let n = model.links.len();
     solve(
@@ -146,5 +185,6 @@ pub fn minv_times<S: Scalar>(
         vec![zero6(); n],
         tau,
         zero6(),
+        Some(title),
     )
 }

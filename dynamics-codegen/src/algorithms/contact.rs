@@ -26,17 +26,32 @@ pub fn operational<S: Scalar>(
     art: &Articulated<S>,
 ) -> Operational<S> {
     let dim = model.contact_dim();
+    let axes = ["x", "y", "z"];
+    S::section("Contact Jacobians J_c (world frame), one row per contact component");
     let mut jac = Vec::new();
+    let mut rows = Vec::new();
     for c in &model.contacts {
         let cols = contact_jacobian(model, fr, c);
         for k in 0..dim {
-            jac.push(cols.iter().map(|col| col[k]).collect::<Vec<S>>());
+            let row = format!("{}_{}", c.name, axes[k]);
+            jac.push(
+                cols.iter()
+                    .enumerate()
+                    .map(|(j, col)| col[k].named(&|| format!("j_{row}_{}", model.joint_names[j])))
+                    .collect::<Vec<S>>(),
+            );
+            rows.push(row);
         }
     }
     let minv_jt: Vec<Vec<S>> = jac
         .iter()
-        .map(|row| minv_times(model, fr, art, row))
+        .zip(&rows)
+        .map(|(row, name)| {
+            let title = format!("M⁻¹ J_cᵀ, column {name}: ABA passes 2–3 on the row");
+            minv_times(model, fr, art, row, &title)
+        })
         .collect();
+    S::section("Ω = J_c M⁻¹ J_cᵀ (the inverse operational-space inertia)");
     let omega = jac
         .iter()
         .map(|row| minv_jt.iter().map(|col| dot(row, col)).collect())
@@ -55,6 +70,7 @@ pub fn dot<S: Scalar>(a: &[S], b: &[S]) -> S {
 /// J̇ q̇ of every contact row: the contact points' accelerations at q̈ = 0 without gravity.
 pub fn drift<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S]) -> Vec<S> {
     let (v, a) = velocities_accelerations(model, fr, qd, None);
+    S::section("Contact drifts J̇_c q̇: the points' accelerations at q̈ = 0, no gravity");
     let dim = model.contact_dim();
     model
         .contacts

@@ -9,6 +9,7 @@ use crate::spatial::*;
 
 /// M(q) as rows; entries of non-ancestor pairs are exactly zero.
 pub fn crba<S: Scalar>(model: &Model, fr: &Frames<S>) -> Vec<Vec<S>> {
+    S::section("CRBA backward pass: composite inertias I^c_λ(i) += λ(i)_X_i* I^c_i i_X_λ(i)");
     let n = model.links.len();
     let mut ic = link_inertias::<S>(model);
     for i in (0..n).rev() {
@@ -17,6 +18,7 @@ pub fn crba<S: Scalar>(model: &Model, fr: &Frames<S>) -> Vec<Vec<S>> {
             ic[p] = ic[p].add(&moved);
         }
     }
+    S::section("CRBA: M_ij = S_jᵀ j_X_i* I^c_i S_i along each link's ancestors");
     let mut m = vec![vec![S::zero(); model.nq]; model.nq];
     for i in 0..n {
         let Some(ki) = model.links[i].joint.index else {

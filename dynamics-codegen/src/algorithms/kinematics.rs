@@ -2,7 +2,7 @@
 //! kinematics (position, velocity, Jacobian J_c and drift J̇_c q̇).
 
 use crate::model::{Contact, Joint, JointKind, Model};
-use crate::scalar::Scalar;
+use crate::scalar::{name_motion, Scalar};
 use crate::spatial::*;
 
 /// Transforms of one configuration (Pinocchio's `data.liMi` and `data.oMi`).
@@ -40,6 +40,7 @@ pub fn joint_transform<S: Scalar>(joint: &Joint, q: S) -> Transform<S> {
 }
 
 pub fn frames<S: Scalar>(model: &Model, q: &[S]) -> Frames<S> {
+    S::section("Kinematics: each link's placement in the world, i_X_0 = i_X_λ(i) λ(i)_X_0");
     let n = model.links.len();
     let mut x_up = Vec::with_capacity(n);
     let mut x0: Vec<Transform<S>> = Vec::with_capacity(n);
@@ -47,10 +48,16 @@ pub fn frames<S: Scalar>(model: &Model, q: &[S]) -> Frames<S> {
     for l in &model.links {
         let qi = l.joint.index.map_or(S::zero(), |k| q[k]);
         let x = joint_transform(&l.joint, qi);
-        let xw = match l.parent {
+        let mut xw = match l.parent {
             Some(p) => x.compose(&x0[p]),
             None => x,
         };
+        for r in 0..3 {
+            for c in 0..3 {
+                xw.e[r][c] = xw.e[r][c].named(&|| format!("rot_{}_{r}{c}", l.name));
+            }
+            xw.r[r] = xw.r[r].named(&|| format!("pos_{}_{}", l.name, ["x", "y", "z"][r]));
+        }
         x_up.push(x);
         x0.push(xw);
         s.push(motion_subspace(&l.joint));
@@ -80,6 +87,7 @@ pub fn velocities_accelerations_from<S: Scalar>(
     qdd: Option<&[S]>,
     a0: Vec6<S>,
 ) -> (Vec<Vec6<S>>, Vec<Vec6<S>>) {
+    S::section("Forward pass: link velocities v_i and accelerations a_i");
     let n = model.links.len();
     let mut v: Vec<Vec6<S>> = Vec::with_capacity(n);
     let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
@@ -97,8 +105,8 @@ pub fn velocities_accelerations_from<S: Scalar>(
         if let Some(qdd) = qdd {
             ai = add6(&ai, &scale6(dof(qdd, model, i), &fr.s[i]));
         }
-        v.push(vi);
-        a.push(ai);
+        v.push(name_motion(vi, &format!("v_{}", l.name)));
+        a.push(name_motion(ai, &format!("a_{}", l.name)));
     }
     (v, a)
 }

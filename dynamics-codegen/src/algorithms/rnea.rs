@@ -2,7 +2,7 @@
 
 use super::kinematics::{velocities_accelerations_from, Frames};
 use crate::model::Model;
-use crate::scalar::Scalar;
+use crate::scalar::{name_force, Scalar};
 use crate::spatial::*;
 
 /// Spatial inertia of each link in its own frame.
@@ -38,6 +38,7 @@ pub fn rnea<S: Scalar>(
     };
     // forward pass: velocities, accelerations, body forces
     let (v, a) = velocities_accelerations_from(model, fr, qd, Some(qdd), a0);
+    S::section("RNEA forward pass: body forces f_i = I_i a_i + v_i ×* I_i v_i");
     let mut f: Vec<Vec6<S>> = (0..n)
         .map(|i| {
             add6(
@@ -46,9 +47,10 @@ pub fn rnea<S: Scalar>(
             )
         })
         .collect();
-    // backward pass: joint forces
+    S::section("RNEA backward pass: joint forces f_λ(i) += λ(i)_X_i* f_i, τ_i = S_iᵀ f_i");
     let mut tau = vec![S::zero(); model.nq];
     for i in (0..n).rev() {
+        f[i] = name_force(f[i], &format!("f_{}", model.links[i].name));
         if let Some(k) = model.links[i].joint.index {
             tau[k] = dot6(&fr.s[i], &f[i]);
         }

@@ -59,6 +59,7 @@ pub mod pendulum_cart {
     ) -> nalgebra::SMatrix<f64, NQ, NQ> {
         let q_hinge = q[1];
         let c_hinge = q_hinge.cos();
+        // CRBA backward pass: composite inertias I^c_λ(i) += λ(i)_X_i* I^c_i i_X_λ(i)
         let t1 = c_hinge * 0.25;
         let mut m = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
         m[(0, 0)] = 2.5;
@@ -76,18 +77,21 @@ pub mod pendulum_cart {
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = qd_slide * c_hinge;
-        let t2 = qd_slide * s_hinge;
-        let t3 = s_hinge * 9.81 - qd_hinge * t2;
-        let t4 = 0.5 * t2;
-        let t5 = 0.5 * t1 + qd_hinge * 0.25;
+        // Forward pass: link velocities v_i and accelerations a_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t1 = qd_slide * s_hinge;
+        let a_pole_vx = s_hinge * 9.81 - qd_hinge * t1;
+        // RNEA forward pass: body forces f_i = I_i a_i + v_i ×* I_i v_i
+        let t2 = 0.5 * t1;
+        let t3 = 0.5 * v_pole_vx + qd_hinge * 0.25;
         nalgebra::SVector::<
             f64,
             NQ,
         >::from([
-            c_hinge * (0.5 * t3 + qd_hinge * t4)
-                - s_hinge * (0.5 * (c_hinge * 9.81 - qd_hinge * t1) + qd_hinge * t5),
-            t3 * 0.25 + (t2 * t5 - t1 * t4),
+            c_hinge * (0.5 * a_pole_vx + qd_hinge * t2)
+                - s_hinge
+                    * (0.5 * (c_hinge * 9.81 - qd_hinge * v_pole_vx) + qd_hinge * t3),
+            a_pole_vx * 0.25 + (t1 * t3 - v_pole_vx * t2),
         ])
     }
     /// Inverse dynamics τ = M(q) q̈ + h(q, q̇) (RNEA).
@@ -102,21 +106,25 @@ pub mod pendulum_cart {
         let qdd_slide = qdd[0];
         let qdd_hinge = qdd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = qd_slide * c_hinge;
-        let t2 = qd_slide * s_hinge;
-        let t3 = qdd_slide * c_hinge + s_hinge * 9.81 - qd_hinge * t2;
-        let t4 = 0.5 * t2;
-        let t5 = 0.5 * t1 + qd_hinge * 0.25;
-        let t6 = c_hinge * (0.5 * t3 + qdd_hinge * 0.25 + qd_hinge * t4)
+        // Forward pass: link velocities v_i and accelerations a_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t1 = qd_slide * s_hinge;
+        let a_pole_vx = qdd_slide * c_hinge + s_hinge * 9.81 - qd_hinge * t1;
+        // RNEA forward pass: body forces f_i = I_i a_i + v_i ×* I_i v_i
+        let t2 = 0.5 * t1;
+        let t3 = 0.5 * v_pole_vx + qd_hinge * 0.25;
+        // RNEA backward pass: joint forces f_λ(i) += λ(i)_X_i* f_i, τ_i = S_iᵀ f_i
+        let t4 = c_hinge * (0.5 * a_pole_vx + qdd_hinge * 0.25 + qd_hinge * t2)
             - s_hinge
-                * (0.5 * (c_hinge * 9.81 - qdd_slide * s_hinge - qd_hinge * t1)
-                    + qd_hinge * t5);
+                * (0.5 * (c_hinge * 9.81 - qdd_slide * s_hinge - qd_hinge * v_pole_vx)
+                    + qd_hinge * t3);
         nalgebra::SVector::<
             f64,
             NQ,
         >::from([
-            qdd_slide * 2.0 + t6,
-            qdd_hinge * 0.16666666666666666 + t3 * 0.25 + (t2 * t5 - t1 * t4),
+            qdd_slide * 2.0 + t4,
+            qdd_hinge * 0.16666666666666666 + a_pole_vx * 0.25
+                + (t1 * t3 - v_pole_vx * t2),
         ])
     }
     /// Forward dynamics q̈ = M⁻¹(τ − h) by the articulated-body algorithm, O(N).
@@ -131,22 +139,28 @@ pub mod pendulum_cart {
         let tau_slide = tau[0];
         let tau_hinge = tau[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = qd_slide * c_hinge;
-        let t2 = qd_slide * s_hinge;
-        let t3 = qd_hinge * t2;
-        let t4 = 0.5 * t2;
-        let t5 = 0.5 * t1 + qd_hinge * 0.25;
-        let t6 = tau_hinge - (t2 * t5 - t1 * t4);
-        let t7 = tau_slide
-            - (c_hinge * (qd_hinge * t4 - 0.125 * t3 + 0.25 * (6.0 * t6))
-                - s_hinge * (qd_hinge * t5 - 0.5 * (qd_hinge * t1)))
+        // ABA pass 1: velocities v_i, velocity products c_i, bias forces p_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t1 = qd_slide * s_hinge;
+        let t2 = qd_hinge * t1;
+        let t3 = 0.5 * t1;
+        let t4 = 0.5 * v_pole_vx + qd_hinge * 0.25;
+        // ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i
+        let u_pole = tau_hinge - (t1 * t4 - v_pole_vx * t3);
+        // ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)
+        let t5 = tau_slide
+            - (c_hinge * (qd_hinge * t3 - 0.125 * t2 + 0.25 * (6.0 * u_pole))
+                - s_hinge * (qd_hinge * t4 - 0.5 * (qd_hinge * v_pole_vx)))
             - (c_hinge * (s_hinge * 0.125) - s_hinge * (c_hinge * 0.5)) * 9.81;
-        let t8 = 1.0 / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)))
-            * t7;
+        let qdd_slide = 1.0
+            / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5))) * t5;
         nalgebra::SVector::<
             f64,
             NQ,
-        >::from([t8, 6.0 * (t6 - 0.25 * (c_hinge * t8 + s_hinge * 9.81 - t3))])
+        >::from([
+            qdd_slide,
+            6.0 * (u_pole - 0.25 * (c_hinge * qdd_slide + s_hinge * 9.81 - t2)),
+        ])
     }
     /// Kinetic energy ½ q̇ᵀ M q̇.
     pub fn kinetic_energy(
@@ -157,13 +171,15 @@ pub mod pendulum_cart {
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = qd_slide * c_hinge;
-        let t2 = qd_slide * s_hinge;
-        let t3 = 0.5
+        // Forward pass: link velocities v_i and accelerations a_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t1 = qd_slide * s_hinge;
+        let t2 = 0.5
             * (qd_slide * (qd_slide * 2.0)
-                + (qd_hinge * (qd_hinge * 0.16666666666666666 + t1 * 0.25)
-                    + t1 * (t1 * 0.5 + qd_hinge * 0.25) + t2 * (t2 * 0.5)));
-        t3
+                + (qd_hinge * (qd_hinge * 0.16666666666666666 + v_pole_vx * 0.25)
+                    + v_pole_vx * (v_pole_vx * 0.5 + qd_hinge * 0.25)
+                    + t1 * (t1 * 0.5)));
+        t2
     }
     /// Potential energy −Σ mᵢ g·cᵢ (zero at the world origin).
     pub fn potential_energy(q: &nalgebra::SVector<f64, NQ>) -> f64 {
@@ -223,6 +239,7 @@ pub mod pendulum_cart {
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
+        // Forward pass: link velocities v_i and accelerations a_i
         let t1 = qd_slide * s_hinge;
         let t2 = qd_hinge + qd_slide * c_hinge;
         [
@@ -254,9 +271,11 @@ pub mod pendulum_cart {
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = qd_slide * c_hinge;
-        let t2 = qd_hinge * (qd_hinge + t1) - qd_hinge * t1;
-        [nalgebra::SVector::<f64, DIM>::from([-(s_hinge * t2), c_hinge * t2])]
+        // Forward pass: link velocities v_i and accelerations a_i
+        let v_pole_vx = qd_slide * c_hinge;
+        // Contact drifts J̇_c q̇: the points' accelerations at q̈ = 0, no gravity
+        let t1 = qd_hinge * (qd_hinge + v_pole_vx) - qd_hinge * v_pole_vx;
+        [nalgebra::SVector::<f64, DIM>::from([-(s_hinge * t1), c_hinge * t1])]
     }
     /// Terms of the contact algorithm for all contact rows (paper eq. 4): the free acceleration q̈_f, M⁻¹J_cᵀ, Ω = J_c M⁻¹ J_cᵀ and J_c q̈_f + J̇_c q̇.
     pub fn contact_terms(
@@ -271,41 +290,54 @@ pub mod pendulum_cart {
         let tau_slide = tau[0];
         let tau_hinge = tau[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = 1.0 / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)));
-        let t2 = qd_slide * c_hinge;
-        let t3 = qd_slide * s_hinge;
-        let t4 = qd_hinge * t3;
-        let t5 = qd_hinge * t2;
-        let t6 = 0.5 * t3;
-        let t7 = 0.5 * t2 + qd_hinge * 0.25;
-        let t8 = tau_hinge - (t3 * t7 - t2 * t6);
-        let t9 = tau_slide
-            - (c_hinge * (qd_hinge * t6 - 0.125 * t4 + 0.25 * (6.0 * t8))
-                - s_hinge * (qd_hinge * t7 - 0.5 * t5))
+        // ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i
+        let d_inv_cart = 1.0
+            / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)));
+        // ABA pass 1: velocities v_i, velocity products c_i, bias forces p_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t1 = qd_slide * s_hinge;
+        let t2 = qd_hinge * t1;
+        let t3 = qd_hinge * v_pole_vx;
+        let t4 = 0.5 * t1;
+        let t5 = 0.5 * v_pole_vx + qd_hinge * 0.25;
+        // ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i
+        let u_pole = tau_hinge - (t1 * t5 - v_pole_vx * t4);
+        // ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)
+        let t6 = tau_slide
+            - (c_hinge * (qd_hinge * t4 - 0.125 * t2 + 0.25 * (6.0 * u_pole))
+                - s_hinge * (qd_hinge * t5 - 0.5 * t3))
             - (c_hinge * (s_hinge * 0.125) - s_hinge * (c_hinge * 0.5)) * 9.81;
-        let t10 = t1 * t9;
-        let t11 = 6.0 * (t8 - 0.25 * (c_hinge * t10 + s_hinge * 9.81 - t4));
-        let t12 = q_slide + s_hinge - q_slide;
-        let t13 = t1 * (1.0 - c_hinge * (0.25 * (c_hinge * 6.0)));
-        let t14 = 6.0 * (c_hinge - 0.25 * (c_hinge * t13));
-        let t15 = t1 * (c_hinge * (0.25 * (6.0 * t12)));
-        let t16 = 6.0 * (t12 + 0.25 * (c_hinge * t15));
-        let t17 = qd_hinge * (qd_hinge + t2) - t5;
-        let qdd_free = nalgebra::SVector::<f64, NQ>::from([t10, t11]);
+        let qdd_slide = d_inv_cart * t6;
+        let qdd_hinge = 6.0
+            * (u_pole - 0.25 * (c_hinge * qdd_slide + s_hinge * 9.81 - t2));
+        // Contact Jacobians J_c (world frame), one row per contact component
+        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
+        // M⁻¹ J_cᵀ, column tip_x: ABA passes 2–3 on the row
+        let t7 = d_inv_cart * (1.0 - c_hinge * (0.25 * (c_hinge * 6.0)));
+        let t8 = 6.0 * (c_hinge - 0.25 * (c_hinge * t7));
+        // M⁻¹ J_cᵀ, column tip_y: ABA passes 2–3 on the row
+        let t9 = d_inv_cart * (c_hinge * (0.25 * (6.0 * j_tip_y_hinge)));
+        let t10 = 6.0 * (j_tip_y_hinge + 0.25 * (c_hinge * t9));
+        // Contact drifts J̇_c q̇: the points' accelerations at q̈ = 0, no gravity
+        let t11 = qd_hinge * (qd_hinge + v_pole_vx) - t3;
+        let qdd_free = nalgebra::SVector::<f64, NQ>::from([qdd_slide, qdd_hinge]);
         let mut minv_jt = nalgebra::SMatrix::<f64, NQ, NR>::zeros();
-        minv_jt[(0, 0)] = t13;
-        minv_jt[(0, 1)] = -t15;
-        minv_jt[(1, 0)] = t14;
-        minv_jt[(1, 1)] = t16;
+        minv_jt[(0, 0)] = t7;
+        minv_jt[(0, 1)] = -t9;
+        minv_jt[(1, 0)] = t8;
+        minv_jt[(1, 1)] = t10;
         let mut omega = nalgebra::SMatrix::<f64, NR, NR>::zeros();
-        omega[(0, 0)] = t13 + c_hinge * t14;
-        omega[(0, 1)] = c_hinge * t16 - t15;
-        omega[(1, 0)] = t12 * t14;
-        omega[(1, 1)] = t12 * t16;
+        omega[(0, 0)] = t7 + c_hinge * t8;
+        omega[(0, 1)] = c_hinge * t10 - t9;
+        omega[(1, 0)] = j_tip_y_hinge * t8;
+        omega[(1, 1)] = j_tip_y_hinge * t10;
         let rhs = nalgebra::SVector::<
             f64,
             NR,
-        >::from([t10 + c_hinge * t11 - s_hinge * t17, c_hinge * t17 + t11 * t12]);
+        >::from([
+            qdd_slide + c_hinge * qdd_hinge - s_hinge * t11,
+            c_hinge * t11 + qdd_hinge * j_tip_y_hinge,
+        ]);
         ContactTerms {
             qdd_free,
             minv_jt,
@@ -323,26 +355,31 @@ pub mod pendulum_cart {
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = 1.0 / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)));
-        let t2 = q_slide + s_hinge - q_slide;
-        let t3 = t1 * (1.0 - c_hinge * (0.25 * (c_hinge * 6.0)));
-        let t4 = 6.0 * (c_hinge - 0.25 * (c_hinge * t3));
-        let t5 = t1 * (c_hinge * (0.25 * (6.0 * t2)));
-        let t6 = 6.0 * (t2 + 0.25 * (c_hinge * t5));
+        // ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i
+        let d_inv_cart = 1.0
+            / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)));
+        // Contact Jacobians J_c (world frame), one row per contact component
+        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
+        // M⁻¹ J_cᵀ, column tip_x: ABA passes 2–3 on the row
+        let t1 = d_inv_cart * (1.0 - c_hinge * (0.25 * (c_hinge * 6.0)));
+        let t2 = 6.0 * (c_hinge - 0.25 * (c_hinge * t1));
+        // M⁻¹ J_cᵀ, column tip_y: ABA passes 2–3 on the row
+        let t3 = d_inv_cart * (c_hinge * (0.25 * (6.0 * j_tip_y_hinge)));
+        let t4 = 6.0 * (j_tip_y_hinge + 0.25 * (c_hinge * t3));
         let mut minv_jt = nalgebra::SMatrix::<f64, NQ, NR>::zeros();
-        minv_jt[(0, 0)] = t3;
-        minv_jt[(0, 1)] = -t5;
-        minv_jt[(1, 0)] = t4;
-        minv_jt[(1, 1)] = t6;
+        minv_jt[(0, 0)] = t1;
+        minv_jt[(0, 1)] = -t3;
+        minv_jt[(1, 0)] = t2;
+        minv_jt[(1, 1)] = t4;
         let mut omega = nalgebra::SMatrix::<f64, NR, NR>::zeros();
-        omega[(0, 0)] = t3 + c_hinge * t4;
-        omega[(0, 1)] = c_hinge * t6 - t5;
-        omega[(1, 0)] = t2 * t4;
-        omega[(1, 1)] = t2 * t6;
+        omega[(0, 0)] = t1 + c_hinge * t2;
+        omega[(0, 1)] = c_hinge * t4 - t3;
+        omega[(1, 0)] = j_tip_y_hinge * t2;
+        omega[(1, 1)] = j_tip_y_hinge * t4;
         let rhs = nalgebra::SVector::<
             f64,
             NR,
-        >::from([qd_slide + qd_hinge * c_hinge, qd_hinge * t2]);
+        >::from([qd_slide + qd_hinge * c_hinge, qd_hinge * j_tip_y_hinge]);
         ImpulseTerms {
             minv_jt,
             omega,
@@ -361,6 +398,7 @@ pub mod pendulum_cart {
         let tau_slide = tau[0];
         let tau_hinge = tau[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
+        // ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i
         let t1 = c_hinge * 0.125;
         let t2 = s_hinge * 0.125;
         let t3 = s_hinge * 0.5;
@@ -369,58 +407,76 @@ pub mod pendulum_cart {
         let t6 = s_hinge * t3;
         let t7 = c_hinge * t2;
         let t8 = s_hinge * t4;
-        let t9 = 2.0 + (t5 + t6);
-        let t10 = 1.0 / t9;
-        let t11 = qd_slide * c_hinge;
-        let t12 = qd_slide * s_hinge;
-        let t13 = qd_hinge * t12;
-        let t14 = qd_hinge * t11;
-        let t15 = 0.5 * t11;
-        let t16 = 0.5 * t12;
-        let t17 = qd_hinge * 0.25;
-        let t18 = t15 + t17;
-        let t19 = qd_hinge * t16;
-        let t20 = tau_hinge - (t12 * t18 - t11 * t16);
-        let t21 = qd_hinge * t18 - 0.5 * t14;
-        let t22 = t19 - 0.125 * t13 + 0.25 * (6.0 * t20);
-        let t23 = tau_slide - (c_hinge * t22 - s_hinge * t21) - (t7 - t8) * 9.81;
-        let t24 = t10 * t23;
-        let t25 = t12 * t16;
-        let t26 = t11 * t15 - t25 - (t11 * t18 - t25);
-        let t27 = c_hinge * t21 + s_hinge * (0.5 * t13 - t19)
-            - (c_hinge * (qd_hinge * t15 - 0.125 * t14 + 0.25 * (6.0 * t26))
-                - s_hinge * t22) - 9.81 * (t5 - s_hinge * t2 - (c_hinge * t4 - t6));
-        let t28 = t10 * t27
-            - t23 * (t10 * (t8 + c_hinge * t3 - (t7 + s_hinge * t1)) / t9);
-        let t29 = 6.0
-            * (t26 - 0.25 * (c_hinge * 9.81 + (c_hinge * t28 - s_hinge * t24) - t14));
-        let t30 = qd_hinge * s_hinge;
-        let t31 = c_hinge * t16 + t3 * t11 - (s_hinge * t18 + t4 * t12);
-        let t32 = t10
+        let ias_cart_fx = 2.0 + (t5 + t6);
+        let d_inv_cart = 1.0 / ias_cart_fx;
+        // ABA pass 1: velocities v_i, velocity products c_i, bias forces p_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t9 = qd_slide * s_hinge;
+        let t10 = qd_hinge * t9;
+        let t11 = qd_hinge * v_pole_vx;
+        let t12 = 0.5 * v_pole_vx;
+        let t13 = 0.5 * t9;
+        let t14 = qd_hinge * 0.25;
+        let t15 = t12 + t14;
+        let pa_pole_fx = qd_hinge * t13;
+        // ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i
+        let u_pole = tau_hinge - (t9 * t15 - v_pole_vx * t13);
+        let t16 = qd_hinge * t15 - 0.5 * t11;
+        let t17 = pa_pole_fx - 0.125 * t10 + 0.25 * (6.0 * u_pole);
+        // ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)
+        let t18 = tau_slide - (c_hinge * t17 - s_hinge * t16) - (t7 - t8) * 9.81;
+        let qdd_slide = d_inv_cart * t18;
+        // Tangents d/dq_hinge (forward accumulation)
+        let t19 = t9 * t13;
+        let du_pole_dq_hinge = v_pole_vx * t12 - t19 - (v_pole_vx * t15 - t19);
+        let t20 = c_hinge * t16 + s_hinge * (0.5 * t10 - pa_pole_fx)
+            - (c_hinge * (qd_hinge * t12 - 0.125 * t11 + 0.25 * (6.0 * du_pole_dq_hinge))
+                - s_hinge * t17) - 9.81 * (t5 - s_hinge * t2 - (c_hinge * t4 - t6));
+        let dqdd_slide_dq_hinge = d_inv_cart * t20
+            - t18
+                * (d_inv_cart * (t8 + c_hinge * t3 - (t7 + s_hinge * t1)) / ias_cart_fx);
+        let dqdd_hinge_dq_hinge = 6.0
+            * (du_pole_dq_hinge
+                - 0.25
+                    * (c_hinge * 9.81
+                        + (c_hinge * dqdd_slide_dq_hinge - s_hinge * qdd_slide) - t11));
+        // Tangents d/dqd_slide (forward accumulation)
+        let t21 = qd_hinge * s_hinge;
+        let du_pole_dqd_slide = c_hinge * t13 + t3 * v_pole_vx
+            - (s_hinge * t15 + t4 * t9);
+        let dqdd_slide_dqd_slide = d_inv_cart
             * (s_hinge * (qd_hinge * t4 - 0.5 * (qd_hinge * c_hinge))
-                - c_hinge * (qd_hinge * t3 - 0.125 * t30 + 0.25 * (6.0 * t31)));
-        let t33 = 0.25 * t12;
-        let t34 = t10
-            * (s_hinge * (t17 + t18 - t15)
-                - c_hinge * (t16 - 0.125 * t12 - 0.25 * (6.0 * t33)));
-        let t35 = t10 * (c_hinge * 1.5);
+                - c_hinge
+                    * (qd_hinge * t3 - 0.125 * t21 + 0.25 * (6.0 * du_pole_dqd_slide)));
+        // Tangents d/dqd_hinge (forward accumulation)
+        let dpa_pole_nz_dqd_hinge = 0.25 * t9;
+        let dqdd_slide_dqd_hinge = d_inv_cart
+            * (s_hinge * (t14 + t15 - t12)
+                - c_hinge * (t13 - 0.125 * t9 - 0.25 * (6.0 * dpa_pole_nz_dqd_hinge)));
+        // Tangents d/dtau_hinge (forward accumulation)
+        let t22 = d_inv_cart * (c_hinge * 1.5);
         let qdd = nalgebra::SVector::<
             f64,
             NQ,
-        >::from([t24, 6.0 * (t20 - 0.25 * (c_hinge * t24 + s_hinge * 9.81 - t13))]);
+        >::from([
+            qdd_slide,
+            6.0 * (u_pole - 0.25 * (c_hinge * qdd_slide + s_hinge * 9.81 - t10)),
+        ]);
         let mut dq = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dq[(0, 1)] = t28;
-        dq[(1, 1)] = t29;
+        dq[(0, 1)] = dqdd_slide_dq_hinge;
+        dq[(1, 1)] = dqdd_hinge_dq_hinge;
         let mut dqd = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dqd[(0, 0)] = t32;
-        dqd[(0, 1)] = t34;
-        dqd[(1, 0)] = 6.0 * (t31 - 0.25 * (c_hinge * t32 - t30));
-        dqd[(1, 1)] = -(6.0 * (t33 + 0.25 * (c_hinge * t34 - t12)));
+        dqd[(0, 0)] = dqdd_slide_dqd_slide;
+        dqd[(0, 1)] = dqdd_slide_dqd_hinge;
+        dqd[(1, 0)] = 6.0
+            * (du_pole_dqd_slide - 0.25 * (c_hinge * dqdd_slide_dqd_slide - t21));
+        dqd[(1, 1)] = -(6.0
+            * (dpa_pole_nz_dqd_hinge + 0.25 * (c_hinge * dqdd_slide_dqd_hinge - t9)));
         let mut dtau = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dtau[(0, 0)] = t10;
-        dtau[(0, 1)] = -t35;
-        dtau[(1, 0)] = -(6.0 * (0.25 * (c_hinge * t10)));
-        dtau[(1, 1)] = 6.0 * (1.0 + 0.25 * (c_hinge * t35));
+        dtau[(0, 0)] = d_inv_cart;
+        dtau[(0, 1)] = -t22;
+        dtau[(1, 0)] = -(6.0 * (0.25 * (c_hinge * d_inv_cart)));
+        dtau[(1, 1)] = 6.0 * (1.0 + 0.25 * (c_hinge * t22));
         AbaDerivatives {
             qdd,
             dq,
@@ -437,16 +493,19 @@ pub mod pendulum_cart {
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        let t1 = qd_slide * c_hinge;
-        let t2 = qd_hinge + t1;
-        let t3 = qd_hinge * t2 - qd_hinge * t1;
-        let t4 = qd_hinge + t2 - t1;
+        // Forward pass: link velocities v_i and accelerations a_i
+        let v_pole_vx = qd_slide * c_hinge;
+        // Contact drifts J̇_c q̇: the points' accelerations at q̈ = 0, no gravity
+        let t1 = qd_hinge + v_pole_vx;
+        let t2 = qd_hinge * t1 - qd_hinge * v_pole_vx;
+        // Tangents d/dqd_hinge (forward accumulation)
+        let t3 = qd_hinge + t1 - v_pole_vx;
         let mut dq = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
-        dq[(0, 1)] = -(c_hinge * t3);
-        dq[(1, 1)] = -(s_hinge * t3);
+        dq[(0, 1)] = -(c_hinge * t2);
+        dq[(1, 1)] = -(s_hinge * t2);
         let mut dqd = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
-        dqd[(0, 1)] = -(s_hinge * t4);
-        dqd[(1, 1)] = c_hinge * t4;
+        dqd[(0, 1)] = -(s_hinge * t3);
+        dqd[(1, 1)] = c_hinge * t3;
         (dq, dqd)
     }
     /// ∂F/∂(q, q̇, τ) and ∂G/∂(q, q̇, τ) at fixed λ for F = Ω λ + J q̈_f + J̇ q̇ and G = q̈_f + M⁻¹Jᵀ λ (the contact algorithm's implicit derivatives).
@@ -465,6 +524,7 @@ pub mod pendulum_cart {
         let lambda_0 = lambda[0];
         let lambda_1 = lambda[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
+        // ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i
         let t1 = c_hinge * 0.125;
         let t2 = s_hinge * 0.125;
         let t3 = s_hinge * 0.5;
@@ -473,93 +533,116 @@ pub mod pendulum_cart {
         let t6 = s_hinge * t3;
         let t7 = c_hinge * t2;
         let t8 = s_hinge * t4;
-        let t9 = 2.0 + (t5 + t6);
-        let t10 = 1.0 / t9;
-        let t11 = qd_slide * c_hinge;
-        let t12 = qd_slide * s_hinge;
-        let t13 = qd_hinge * t12;
-        let t14 = qd_hinge * t11;
-        let t15 = 0.5 * t11;
-        let t16 = 0.5 * t12;
-        let t17 = qd_hinge * 0.25;
-        let t18 = t15 + t17;
-        let t19 = qd_hinge * t16;
-        let t20 = tau_hinge - (t12 * t18 - t11 * t16);
-        let t21 = qd_hinge * t18 - 0.5 * t14;
-        let t22 = t19 - 0.125 * t13 + 0.25 * (6.0 * t20);
-        let t23 = tau_slide - (c_hinge * t22 - s_hinge * t21) - (t7 - t8) * 9.81;
-        let t24 = t10 * t23;
-        let t25 = 6.0 * (t20 - 0.25 * (c_hinge * t24 + s_hinge * 9.81 - t13));
-        let t26 = q_slide + s_hinge - q_slide;
-        let t27 = 0.25 * (c_hinge * 6.0);
-        let t28 = c_hinge * t27;
-        let t29 = 1.0 - t28;
-        let t30 = t10 * t29;
-        let t31 = 6.0 * (c_hinge - 0.25 * (c_hinge * t30));
-        let t32 = 0.25 * (6.0 * t26);
-        let t33 = c_hinge * t32;
-        let t34 = t10 * t33;
-        let t35 = 6.0 * (t26 + 0.25 * (c_hinge * t34));
-        let t36 = qd_hinge + t11;
-        let t37 = qd_hinge * t36 - t14;
-        let t38 = t10 * (t8 + c_hinge * t3 - (t7 + s_hinge * t1)) / t9;
-        let t39 = t12 * t16;
-        let t40 = t11 * t15 - t39 - (t11 * t18 - t39);
-        let t41 = c_hinge * t21 + s_hinge * (0.5 * t13 - t19)
-            - (c_hinge * (qd_hinge * t15 - 0.125 * t14 + 0.25 * (6.0 * t40))
-                - s_hinge * t22) - 9.81 * (t5 - s_hinge * t2 - (c_hinge * t4 - t6));
-        let t42 = t10 * t41 - t23 * t38;
-        let t43 = 6.0
-            * (t40 - 0.25 * (c_hinge * 9.81 + (c_hinge * t42 - s_hinge * t24) - t14));
-        let t44 = t10 * (s_hinge * t27 + c_hinge * (0.25 * (s_hinge * 6.0))) - t29 * t38;
-        let t45 = 6.0 * (s_hinge + 0.25 * (c_hinge * t44 - s_hinge * t30));
-        let t46 = t10 * (t28 - s_hinge * t32) - t33 * t38;
-        let t47 = 6.0 * (c_hinge + 0.25 * (c_hinge * t46 - s_hinge * t34));
-        let t48 = qd_hinge * s_hinge;
-        let t49 = c_hinge * t16 + t3 * t11 - (s_hinge * t18 + t4 * t12);
-        let t50 = t10
+        let ias_cart_fx = 2.0 + (t5 + t6);
+        let d_inv_cart = 1.0 / ias_cart_fx;
+        // ABA pass 1: velocities v_i, velocity products c_i, bias forces p_i
+        let v_pole_vx = qd_slide * c_hinge;
+        let t9 = qd_slide * s_hinge;
+        let t10 = qd_hinge * t9;
+        let t11 = qd_hinge * v_pole_vx;
+        let t12 = 0.5 * v_pole_vx;
+        let t13 = 0.5 * t9;
+        let t14 = qd_hinge * 0.25;
+        let t15 = t12 + t14;
+        let pa_pole_fx = qd_hinge * t13;
+        // ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i
+        let u_pole = tau_hinge - (t9 * t15 - v_pole_vx * t13);
+        let t16 = qd_hinge * t15 - 0.5 * t11;
+        let t17 = pa_pole_fx - 0.125 * t10 + 0.25 * (6.0 * u_pole);
+        // ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)
+        let t18 = tau_slide - (c_hinge * t17 - s_hinge * t16) - (t7 - t8) * 9.81;
+        let qdd_slide = d_inv_cart * t18;
+        let qdd_hinge = 6.0
+            * (u_pole - 0.25 * (c_hinge * qdd_slide + s_hinge * 9.81 - t10));
+        // Contact Jacobians J_c (world frame), one row per contact component
+        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
+        // M⁻¹ J_cᵀ, column tip_x: ABA passes 2–3 on the row
+        let t19 = 0.25 * (c_hinge * 6.0);
+        let t20 = c_hinge * t19;
+        let t21 = 1.0 - t20;
+        let t22 = d_inv_cart * t21;
+        let t23 = 6.0 * (c_hinge - 0.25 * (c_hinge * t22));
+        // M⁻¹ J_cᵀ, column tip_y: ABA passes 2–3 on the row
+        let t24 = 0.25 * (6.0 * j_tip_y_hinge);
+        let t25 = c_hinge * t24;
+        let t26 = d_inv_cart * t25;
+        let t27 = 6.0 * (j_tip_y_hinge + 0.25 * (c_hinge * t26));
+        // Contact drifts J̇_c q̇: the points' accelerations at q̈ = 0, no gravity
+        let t28 = qd_hinge + v_pole_vx;
+        let t29 = qd_hinge * t28 - t11;
+        // Tangents d/dq_hinge (forward accumulation)
+        let t30 = d_inv_cart * (t8 + c_hinge * t3 - (t7 + s_hinge * t1)) / ias_cart_fx;
+        let t31 = t9 * t13;
+        let du_pole_dq_hinge = v_pole_vx * t12 - t31 - (v_pole_vx * t15 - t31);
+        let t32 = c_hinge * t16 + s_hinge * (0.5 * t10 - pa_pole_fx)
+            - (c_hinge * (qd_hinge * t12 - 0.125 * t11 + 0.25 * (6.0 * du_pole_dq_hinge))
+                - s_hinge * t17) - 9.81 * (t5 - s_hinge * t2 - (c_hinge * t4 - t6));
+        let dqdd_slide_dq_hinge = d_inv_cart * t32 - t18 * t30;
+        let dqdd_hinge_dq_hinge = 6.0
+            * (du_pole_dq_hinge
+                - 0.25
+                    * (c_hinge * 9.81
+                        + (c_hinge * dqdd_slide_dq_hinge - s_hinge * qdd_slide) - t11));
+        let t33 = d_inv_cart * (s_hinge * t19 + c_hinge * (0.25 * (s_hinge * 6.0)))
+            - t21 * t30;
+        let t34 = 6.0 * (s_hinge + 0.25 * (c_hinge * t33 - s_hinge * t22));
+        let t35 = d_inv_cart * (t20 - s_hinge * t24) - t25 * t30;
+        let t36 = 6.0 * (c_hinge + 0.25 * (c_hinge * t35 - s_hinge * t26));
+        // Tangents d/dqd_slide (forward accumulation)
+        let t37 = qd_hinge * s_hinge;
+        let du_pole_dqd_slide = c_hinge * t13 + t3 * v_pole_vx
+            - (s_hinge * t15 + t4 * t9);
+        let dqdd_slide_dqd_slide = d_inv_cart
             * (s_hinge * (qd_hinge * t4 - 0.5 * (qd_hinge * c_hinge))
-                - c_hinge * (qd_hinge * t3 - 0.125 * t48 + 0.25 * (6.0 * t49)));
-        let t51 = 6.0 * (t49 - 0.25 * (c_hinge * t50 - t48));
-        let t52 = 0.25 * t12;
-        let t53 = t10
-            * (s_hinge * (t17 + t18 - t15)
-                - c_hinge * (t16 - 0.125 * t12 - 0.25 * (6.0 * t52)));
-        let t54 = 6.0 * (t52 + 0.25 * (c_hinge * t53 - t12));
-        let t55 = qd_hinge + t36 - t11;
-        let t56 = 6.0 * (0.25 * (c_hinge * t10));
-        let t57 = t10 * (c_hinge * 1.5);
-        let t58 = 6.0 * (1.0 + 0.25 * (c_hinge * t57));
+                - c_hinge
+                    * (qd_hinge * t3 - 0.125 * t37 + 0.25 * (6.0 * du_pole_dqd_slide)));
+        let dqdd_hinge_dqd_slide = 6.0
+            * (du_pole_dqd_slide - 0.25 * (c_hinge * dqdd_slide_dqd_slide - t37));
+        // Tangents d/dqd_hinge (forward accumulation)
+        let dpa_pole_nz_dqd_hinge = 0.25 * t9;
+        let dqdd_slide_dqd_hinge = d_inv_cart
+            * (s_hinge * (t14 + t15 - t12)
+                - c_hinge * (t13 - 0.125 * t9 - 0.25 * (6.0 * dpa_pole_nz_dqd_hinge)));
+        let t38 = 6.0
+            * (dpa_pole_nz_dqd_hinge + 0.25 * (c_hinge * dqdd_slide_dqd_hinge - t9));
+        let t39 = qd_hinge + t28 - v_pole_vx;
+        // Tangents d/dtau_slide (forward accumulation)
+        let t40 = 6.0 * (0.25 * (c_hinge * d_inv_cart));
+        // Tangents d/dtau_hinge (forward accumulation)
+        let t41 = d_inv_cart * (c_hinge * 1.5);
+        let dqdd_hinge_dtau_hinge = 6.0 * (1.0 + 0.25 * (c_hinge * t41));
         let mut df_dq = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
-        df_dq[(0, 1)] = t42 + (c_hinge * t43 - s_hinge * t25) - c_hinge * t37
-            + (lambda_0 * (t44 - (s_hinge * t31 + c_hinge * t45))
-                + lambda_1 * (c_hinge * t47 - s_hinge * t35 - t46));
-        df_dq[(1, 1)] = c_hinge * t25 + t26 * t43 - s_hinge * t37
-            + (lambda_0 * (c_hinge * t31 - t26 * t45)
-                + lambda_1 * (c_hinge * t35 + t26 * t47));
+        df_dq[(0, 1)] = dqdd_slide_dq_hinge
+            + (c_hinge * dqdd_hinge_dq_hinge - s_hinge * qdd_hinge) - c_hinge * t29
+            + (lambda_0 * (t33 - (s_hinge * t23 + c_hinge * t34))
+                + lambda_1 * (c_hinge * t36 - s_hinge * t27 - t35));
+        df_dq[(1, 1)] = c_hinge * qdd_hinge + j_tip_y_hinge * dqdd_hinge_dq_hinge
+            - s_hinge * t29
+            + (lambda_0 * (c_hinge * t23 - j_tip_y_hinge * t34)
+                + lambda_1 * (c_hinge * t27 + j_tip_y_hinge * t36));
         let mut dg_dq = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dg_dq[(0, 1)] = t42 + lambda_0 * t44 - lambda_1 * t46;
-        dg_dq[(1, 1)] = t43 - lambda_0 * t45 + lambda_1 * t47;
+        dg_dq[(0, 1)] = dqdd_slide_dq_hinge + lambda_0 * t33 - lambda_1 * t35;
+        dg_dq[(1, 1)] = dqdd_hinge_dq_hinge - lambda_0 * t34 + lambda_1 * t36;
         let mut df_dqd = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
-        df_dqd[(0, 0)] = t50 + c_hinge * t51;
-        df_dqd[(0, 1)] = t53 - c_hinge * t54 - s_hinge * t55;
-        df_dqd[(1, 0)] = t26 * t51;
-        df_dqd[(1, 1)] = c_hinge * t55 - t26 * t54;
+        df_dqd[(0, 0)] = dqdd_slide_dqd_slide + c_hinge * dqdd_hinge_dqd_slide;
+        df_dqd[(0, 1)] = dqdd_slide_dqd_hinge - c_hinge * t38 - s_hinge * t39;
+        df_dqd[(1, 0)] = j_tip_y_hinge * dqdd_hinge_dqd_slide;
+        df_dqd[(1, 1)] = c_hinge * t39 - j_tip_y_hinge * t38;
         let mut dg_dqd = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dg_dqd[(0, 0)] = t50;
-        dg_dqd[(0, 1)] = t53;
-        dg_dqd[(1, 0)] = t51;
-        dg_dqd[(1, 1)] = -t54;
+        dg_dqd[(0, 0)] = dqdd_slide_dqd_slide;
+        dg_dqd[(0, 1)] = dqdd_slide_dqd_hinge;
+        dg_dqd[(1, 0)] = dqdd_hinge_dqd_slide;
+        dg_dqd[(1, 1)] = -t38;
         let mut df_dtau = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
-        df_dtau[(0, 0)] = t10 - c_hinge * t56;
-        df_dtau[(0, 1)] = c_hinge * t58 - t57;
-        df_dtau[(1, 0)] = -(t26 * t56);
-        df_dtau[(1, 1)] = t26 * t58;
+        df_dtau[(0, 0)] = d_inv_cart - c_hinge * t40;
+        df_dtau[(0, 1)] = c_hinge * dqdd_hinge_dtau_hinge - t41;
+        df_dtau[(1, 0)] = -(j_tip_y_hinge * t40);
+        df_dtau[(1, 1)] = j_tip_y_hinge * dqdd_hinge_dtau_hinge;
         let mut dg_dtau = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dg_dtau[(0, 0)] = t10;
-        dg_dtau[(0, 1)] = -t57;
-        dg_dtau[(1, 0)] = -t56;
-        dg_dtau[(1, 1)] = t58;
+        dg_dtau[(0, 0)] = d_inv_cart;
+        dg_dtau[(0, 1)] = -t41;
+        dg_dtau[(1, 0)] = -t40;
+        dg_dtau[(1, 1)] = dqdd_hinge_dtau_hinge;
         ContactPartials {
             df_dq,
             dg_dq,
@@ -581,40 +664,46 @@ pub mod pendulum_cart {
         let lambda_0 = lambda[0];
         let lambda_1 = lambda[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
+        // ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i
         let t1 = c_hinge * 0.125;
         let t2 = s_hinge * 0.5;
-        let t3 = 2.0 + (c_hinge * t1 + s_hinge * t2);
-        let t4 = 1.0 / t3;
-        let t5 = q_slide + s_hinge - q_slide;
-        let t6 = 0.25 * (c_hinge * 6.0);
-        let t7 = c_hinge * t6;
-        let t8 = 1.0 - t7;
-        let t9 = t4 * t8;
-        let t10 = 6.0 * (c_hinge - 0.25 * (c_hinge * t9));
-        let t11 = 0.25 * (6.0 * t5);
-        let t12 = c_hinge * t11;
-        let t13 = t4 * t12;
-        let t14 = 6.0 * (t5 + 0.25 * (c_hinge * t13));
-        let t15 = t4
+        let ias_cart_fx = 2.0 + (c_hinge * t1 + s_hinge * t2);
+        let d_inv_cart = 1.0 / ias_cart_fx;
+        // Contact Jacobians J_c (world frame), one row per contact component
+        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
+        // M⁻¹ J_cᵀ, column tip_x: ABA passes 2–3 on the row
+        let t3 = 0.25 * (c_hinge * 6.0);
+        let t4 = c_hinge * t3;
+        let t5 = 1.0 - t4;
+        let t6 = d_inv_cart * t5;
+        let t7 = 6.0 * (c_hinge - 0.25 * (c_hinge * t6));
+        // M⁻¹ J_cᵀ, column tip_y: ABA passes 2–3 on the row
+        let t8 = 0.25 * (6.0 * j_tip_y_hinge);
+        let t9 = c_hinge * t8;
+        let t10 = d_inv_cart * t9;
+        let t11 = 6.0 * (j_tip_y_hinge + 0.25 * (c_hinge * t10));
+        // Tangents d/dq_hinge (forward accumulation)
+        let t12 = d_inv_cart
             * (s_hinge * (c_hinge * 0.5) + c_hinge * t2
-                - (c_hinge * (s_hinge * 0.125) + s_hinge * t1)) / t3;
-        let t16 = t4 * (s_hinge * t6 + c_hinge * (0.25 * (s_hinge * 6.0))) - t8 * t15;
-        let t17 = 6.0 * (s_hinge + 0.25 * (c_hinge * t16 - s_hinge * t9));
-        let t18 = t4 * (t7 - s_hinge * t11) - t12 * t15;
-        let t19 = 6.0 * (c_hinge + 0.25 * (c_hinge * t18 - s_hinge * t13));
+                - (c_hinge * (s_hinge * 0.125) + s_hinge * t1)) / ias_cart_fx;
+        let t13 = d_inv_cart * (s_hinge * t3 + c_hinge * (0.25 * (s_hinge * 6.0)))
+            - t5 * t12;
+        let t14 = 6.0 * (s_hinge + 0.25 * (c_hinge * t13 - s_hinge * t6));
+        let t15 = d_inv_cart * (t4 - s_hinge * t8) - t9 * t12;
+        let t16 = 6.0 * (c_hinge + 0.25 * (c_hinge * t15 - s_hinge * t10));
         let mut df_dq = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
-        df_dq[(0, 1)] = lambda_0 * (t16 - (s_hinge * t10 + c_hinge * t17))
-            + lambda_1 * (c_hinge * t19 - s_hinge * t14 - t18) - qd_hinge * s_hinge;
+        df_dq[(0, 1)] = lambda_0 * (t13 - (s_hinge * t7 + c_hinge * t14))
+            + lambda_1 * (c_hinge * t16 - s_hinge * t11 - t15) - qd_hinge * s_hinge;
         df_dq[(1, 1)] = qd_hinge * c_hinge
-            + (lambda_0 * (c_hinge * t10 - t5 * t17)
-                + lambda_1 * (c_hinge * t14 + t5 * t19));
+            + (lambda_0 * (c_hinge * t7 - j_tip_y_hinge * t14)
+                + lambda_1 * (c_hinge * t11 + j_tip_y_hinge * t16));
         let mut dg_dq = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-        dg_dq[(0, 1)] = lambda_0 * t16 - lambda_1 * t18;
-        dg_dq[(1, 1)] = lambda_1 * t19 - lambda_0 * t17;
+        dg_dq[(0, 1)] = lambda_0 * t13 - lambda_1 * t15;
+        dg_dq[(1, 1)] = lambda_1 * t16 - lambda_0 * t14;
         let mut df_dqd = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
         df_dqd[(0, 0)] = 1.0;
         df_dqd[(0, 1)] = c_hinge;
-        df_dqd[(1, 1)] = t5;
+        df_dqd[(1, 1)] = j_tip_y_hinge;
         let mut dg_dqd = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
         dg_dqd[(0, 0)] = 1.0;
         dg_dqd[(1, 1)] = 1.0;
