@@ -379,7 +379,10 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
     let nalgebra_req = "0.35";
     std::fs::write(
         dir.join("Cargo.toml"),
-        format!("[package]\nname = \"random-models\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\n\n[workspace]\n\n[profile.release]\nopt-level = 1\ndebug = false\n"),
+        format!(
+            "[package]\nname = \"random-models\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n\n[profile.release]\nopt-level = 1\ndebug = false\n",
+            manifest().join("dynamics-model")
+        ),
     )
     .unwrap();
     let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));

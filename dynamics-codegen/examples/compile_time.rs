@@ -27,7 +27,8 @@ fn build(dir: &PathBuf) -> f64 {
 fn main() {
     let dir = std::env::temp_dir().join("dynamics-codegen-compile-time");
     std::fs::create_dir_all(dir.join("src")).unwrap();
-    std::fs::write(dir.join("Cargo.toml"), "[package]\nname = \"ct\"\nversion = \"0.0.0\"\nedition = \"2021\"\n[dependencies]\nnalgebra = \"0.35\"\n[workspace]\n[profile.release]\ndebug = false\n").unwrap();
+    let runtime = concat!(env!("CARGO_MANIFEST_DIR"), "/../dynamics-model");
+    std::fs::write(dir.join("Cargo.toml"), format!("[package]\nname = \"ct\"\nversion = \"0.0.0\"\nedition = \"2021\"\n[dependencies]\nnalgebra = \"0.35\"\ndynamics-model = {{ path = {runtime:?} }}\n[workspace]\n[profile.release]\ndebug = false\n")).unwrap();
     std::fs::write(dir.join("src/lib.rs"), "pub fn warm() {}\n").unwrap();
     build(&dir); // nalgebra, once
                  // `--derivatives` adds the derivative functions (n = 5 and 10 only: at n = 20 the module

@@ -53,6 +53,10 @@ fn the_embedding_readme_builds_word_for_word() {
                 "/path/to/biped/dynamics-codegen",
                 &here.display().to_string(),
             );
+            text = text.replace(
+                "/path/to/biped/dynamics-model",
+                &here.join("../dynamics-model").display().to_string(),
+            );
         }
         let path = crate_dir.join(&name);
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
