@@ -737,60 +737,8 @@ pub mod pendulum_cart {
         pub omega: nalgebra::SMatrix<f64, NR, NR>,
         pub rhs: nalgebra::SVector<f64, NR>,
     }
-    /// Cholesky factor of Ω restricted to the active contacts' rows (identity on the
-    /// others); `None` if the active contacts are degenerate (Ω_A not positive definite).
-    pub fn masked_cholesky(
-        omega: &nalgebra::SMatrix<f64, NR, NR>,
-        active: &[bool; NC],
-    ) -> Option<nalgebra::Cholesky<f64, nalgebra::Const<NR>>> {
-        let mut a = *omega;
-        let mut scale: f64 = 0.0;
-        for r in 0..NR {
-            if active[r / DIM] {
-                scale = scale.max(a[(r, r)].abs());
-            } else {
-                for k in 0..NR {
-                    a[(r, k)] = 0.0;
-                    a[(k, r)] = 0.0;
-                }
-                a[(r, r)] = 1.0;
-            }
-        }
-        let chol = nalgebra::Cholesky::new(a)?;
-        for r in 0..NR {
-            if active[r / DIM] && chol.l_dirty()[(r, r)].powi(2) <= 1e-12 * scale {
-                return None;
-            }
-        }
-        Some(chol)
-    }
-    /// Zeroes the rows of inactive contacts.
-    pub fn mask_rows<const C: usize>(
-        mut m: nalgebra::SMatrix<f64, NR, C>,
-        active: &[bool; NC],
-    ) -> nalgebra::SMatrix<f64, NR, C> {
-        for r in 0..NR {
-            if !active[r / DIM] {
-                m.row_mut(r).fill(0.0);
-            }
-        }
-        m
-    }
-    /// λ = −Ω_A⁻¹ rhs_A on the rows of the active contacts (zero elsewhere); `None` if the
-    /// active contacts are degenerate.
-    pub fn solve_active(
-        omega: &nalgebra::SMatrix<f64, NR, NR>,
-        rhs: &nalgebra::SVector<f64, NR>,
-        active: &[bool; NC],
-    ) -> Option<nalgebra::SVector<f64, NR>> {
-        let chol = masked_cholesky(omega, active)?;
-        Some(-chol.solve(&mask_rows(*rhs, active)))
-    }
-    pub fn split(
-        lambda: &nalgebra::SVector<f64, NR>,
-    ) -> [nalgebra::SVector<f64, DIM>; NC] {
-        core::array::from_fn(|c| lambda.fixed_rows::<DIM>(c * DIM).into_owned())
-    }
+    /// The active-set solve, shared by every generated module (crate `dynamics-model`).
+    pub use dynamics_model::contact::{mask_rows, masked_cholesky, solve_active, split};
     /// The contact algorithm (paper eqs. 4–5): q̈ with the active contacts held, and their
     /// forces on the robot (zero for inactive contacts), M q̈ + h = τ + Σ J_iᵀ f_i.
     pub fn constrained_dynamics(
