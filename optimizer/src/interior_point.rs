@@ -17,14 +17,17 @@
 //! the filter (`filter.rs`) judges (θ, φ_μ) with second-order corrections (§2.4); a line
 //! search that fails hands over to the SQP's feasibility restoration (`restoration.rs`).
 
+use crate::bfgs::BlockBfgs;
 use crate::filter::{Acceptance, Filter};
 use crate::kkt::KktSystem;
+use crate::nlp::EvalError;
 use crate::nlp::Nlp;
 use crate::qp_interior_point::inf_norm;
 use crate::restoration::{self, Target};
+use crate::scaling::Scaled;
 use crate::solver::{
     bfgs_update, eval_point, initial_multipliers, kkt_errors, set_up, termination, IterationInfo,
-    Setup, SolveResult, SolverOptions, Status,
+    KktErrors, Run, Setup, SolveResult, SolverOptions, Status,
 };
 use std::time::Instant;
 
@@ -196,475 +199,721 @@ struct Iterate {
 }
 
 /// Solves the NLP by the interior-point method (selected by [`crate::Algorithm`]); the same
-/// options, result and log conventions as the SQP.
+/// options, result and log conventions as the SQP. Each iteration is IPOPT's: optimality
+/// test, barrier update, search direction, filter line search, then the step or the
+/// feasibility restoration.
 pub fn solve_with_observer<P: Nlp + ?Sized>(
     nlp: &P,
     opts: &SolverOptions,
     observer: &mut dyn FnMut(&IterationInfo) -> bool,
 ) -> SolveResult {
-    let start = Instant::now();
-    let header = (
-        "Interior point (filter line search, faer LDLᵀ)",
-        "iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls",
-    );
-    let (setup, mut run) = match set_up(nlp, opts, start, header) {
-        Ok(s) => s,
+    let mut ip = match InteriorPoint::new(nlp, opts) {
+        Ok(ip) => ip,
         Err(failure) => return *failure,
     };
-    let Setup {
-        n,
-        m,
-        xl,
-        xu,
-        cl,
-        cu,
-        x,
-        jac_structure,
-        hess_structure,
-        mut bfgs,
-        mut sp,
-    } = setup;
-    let rows: Vec<Row> = (0..m)
-        .map(|i| {
-            if cl[i] == cu[i] {
-                Row::Equality
-            } else if cl[i].is_infinite() && cu[i].is_infinite() {
-                Row::Free
-            } else {
-                Row::Slack
+    loop {
+        let (err, z) = ip.optimality_errors();
+        let go_on = ip.log(&err, observer);
+        if let Err((status, msg)) = ip.iteration(&err, go_on, observer) {
+            return ip.result(status, msg, &z, &err);
+        }
+    }
+}
+
+/// Why the iterations end: the status and its detail.
+type Stop = (Status, String);
+
+/// The interior point's state between iterations.
+struct InteriorPoint<'a, 'o, P: Nlp + ?Sized> {
+    nlp: &'a P,
+    opts: &'o SolverOptions,
+    start: Instant,
+    run: Run<'o>,
+    sp: Scaled<'a, P>,
+    n: usize,
+    m: usize,
+    xl: Vec<f64>,
+    xu: Vec<f64>,
+    cl: Vec<f64>,
+    cu: Vec<f64>,
+    rows: Vec<Row>,
+    it: Iterate,
+    kkt: KktSystem,
+    bfgs: Option<BlockBfgs>,
+    hess: Vec<f64>,
+    /// f, ∇f, c and J at the iterate (scaled).
+    f: f64,
+    g: Vec<f64>,
+    c: Vec<f64>,
+    jac: Vec<f64>,
+    mu: f64,
+    mu_min: f64,
+    /// θ at the start: a new barrier problem's filter starts from it.
+    theta0: f64,
+    filter: Filter,
+    regularisation: Regularisation,
+    acceptable_count: usize,
+    tiny_steps: usize,
+    iter: usize,
+    last: LogLine,
+}
+
+/// The Newton direction of one iteration and what its line search needs.
+struct Direction {
+    dp: Vec<f64>,
+    dy: Vec<f64>,
+    /// ∇φ_μ of (x, s), the rows' residuals, Σₛ.
+    bgrad: Vec<f64>,
+    residual_rows: Vec<f64>,
+    sigma_s: Vec<f64>,
+    delta_w: f64,
+    /// Fraction to the boundary (eq. 15).
+    tau: f64,
+}
+
+/// What a line search found: the accepted trial (none: the filter took no step), how the
+/// filter accepted it, the backtracks, the log's flag, θ and φ_μ where it started, and the
+/// rows at the last trial evaluated.
+struct Search {
+    accepted: Option<Accepted>,
+    acceptance: Option<Acceptance>,
+    ls: usize,
+    flag: char,
+    theta_cur: f64,
+    phi_cur: f64,
+    c_trial: Vec<f64>,
+    /// ‖dx‖∞ of the direction.
+    dnorm: f64,
+}
+
+impl<'a, 'o, P: Nlp + ?Sized> InteriorPoint<'a, 'o, P> {
+    /// Set-up, slacks and bounds (relaxed), multipliers, the first evaluation.
+    fn new(nlp: &'a P, opts: &'o SolverOptions) -> Result<Self, Box<SolveResult>> {
+        let start = Instant::now();
+        let header = (
+            "Interior point (filter line search, faer LDLᵀ)",
+            "iter    objective    inf_pr   inf_du lg(mu)  ||d||  lg(rg) alpha_du alpha_pr  ls",
+        );
+        let (setup, run) = set_up(nlp, opts, start, header)?;
+        let Setup {
+            n,
+            m,
+            xl,
+            xu,
+            cl,
+            cu,
+            x,
+            jac_structure,
+            hess_structure,
+            bfgs,
+            mut sp,
+        } = setup;
+        let rows: Vec<Row> = (0..m)
+            .map(|i| {
+                if cl[i] == cu[i] {
+                    Row::Equality
+                } else if cl[i].is_infinite() && cu[i].is_infinite() {
+                    Row::Free
+                } else {
+                    Row::Slack
+                }
+            })
+            .collect();
+        let mut it = Iterate {
+            p: x.iter()
+                .copied()
+                .chain(std::iter::repeat_n(0.0, m))
+                .collect(),
+            y: vec![0.0; m],
+            b: Bounded {
+                lo: (xl.iter().copied())
+                    .chain((0..m).map(|i| slack(&rows, i, cl[i], f64::NEG_INFINITY)))
+                    .collect(),
+                hi: (xu.iter().copied())
+                    .chain((0..m).map(|i| slack(&rows, i, cu[i], f64::INFINITY)))
+                    .collect(),
+                zl: vec![0.0; n + m],
+                zu: vec![0.0; n + m],
+            },
+        };
+        // IPOPT's bound_relax_factor: bounds widened (relatively) so that an optimum on a
+        // bound stays a positive distance away from it in floating point; for the rows, by
+        // less than the primal tolerance, which measures the violation of the original bounds.
+        let relax = BOUND_RELAX.min(0.1 * opts.tol_primal);
+        for k in 0..n + m {
+            it.b.lo[k] -= relax * it.b.lo[k].abs().max(1.0);
+            it.b.hi[k] += relax * it.b.hi[k].abs().max(1.0);
+        }
+        it.b.push_inside(&mut it.p);
+
+        let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
+        let nj = sp.jac_rows.len();
+        let (mut g, mut c, mut jac) = (vec![0.0; n], vec![0.0; m], vec![0.0; nj]);
+        let f = match eval_point(&mut sp, &it.p[..n], &mut g, &mut c, &mut jac) {
+            Ok(f) => f,
+            Err(e) => {
+                let x = it.p[..n].to_vec();
+                return Err(Box::new(run.failure(&sp, x, Status::EvaluationError, e)));
             }
-        })
-        .collect();
-    // Slack bounds: the row's for a slack row; none for the others (their s is not used).
-    let slack = |i: usize, bound: f64, none: f64| if rows[i] == Row::Slack { bound } else { none };
-    let mut it = Iterate {
-        p: x.iter()
-            .copied()
-            .chain(std::iter::repeat_n(0.0, m))
-            .collect(),
-        y: vec![0.0; m],
-        b: Bounded {
-            lo: (xl.iter().copied())
-                .chain((0..m).map(|i| slack(i, cl[i], f64::NEG_INFINITY)))
-                .collect(),
-            hi: (xu.iter().copied())
-                .chain((0..m).map(|i| slack(i, cu[i], f64::INFINITY)))
-                .collect(),
-            zl: vec![0.0; n + m],
-            zu: vec![0.0; n + m],
-        },
-    };
-    // IPOPT's bound_relax_factor: bounds widened (relatively) so that an optimum on a bound
-    // stays a positive distance away from it in floating point; for the rows, by less than
-    // the primal tolerance, which measures the violation of the original bounds.
-    let relax = BOUND_RELAX.min(0.1 * opts.tol_primal);
-    for k in 0..n + m {
-        it.b.lo[k] -= relax * it.b.lo[k].abs().max(1.0);
-        it.b.hi[k] += relax * it.b.hi[k].abs().max(1.0);
-    }
-    it.b.push_inside(&mut it.p);
-
-    let mut kkt = KktSystem::new(n, m, hess_structure.clone(), jac_structure);
-    let nj = sp.jac_rows.len();
-    let mut hess = vec![0.0; hess_structure.len()];
-    let (mut g, mut c, mut jac) = (vec![0.0; n], vec![0.0; m], vec![0.0; nj]);
-    let mut f = match eval_point(&mut sp, &it.p[..n], &mut g, &mut c, &mut jac) {
-        Ok(f) => f,
-        Err(e) => return run.failure(&sp, it.p[..n].to_vec(), Status::EvaluationError, e),
-    };
-    // Slacks start at the rows' values, pushed inside their bounds.
-    for i in 0..m {
-        it.p[n + i] = slack(i, c[i], 0.0);
-    }
-    it.b.push_inside(&mut it.p);
-    for k in 0..n + m {
-        if it.b.has_lo(k) {
-            it.b.zl[k] = 1.0;
+        };
+        // Slacks start at the rows' values, pushed inside their bounds.
+        for i in 0..m {
+            it.p[n + i] = slack(&rows, i, c[i], 0.0);
         }
-        if it.b.has_hi(k) {
-            it.b.zu[k] = 1.0;
+        it.b.push_inside(&mut it.p);
+        for k in 0..n + m {
+            if it.b.has_lo(k) {
+                it.b.zl[k] = 1.0;
+            }
+            if it.b.has_hi(k) {
+                it.b.zu[k] = 1.0;
+            }
         }
+        it.y = initial_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac, opts);
+        // Complementarity is measured against tol_dual; primal feasibility needs no smaller μ.
+        let mu_min = 0.1 * opts.tol_dual.min(opts.tol_complementarity).min(1e-8);
+        let mut ip = Self {
+            nlp,
+            opts,
+            start,
+            run,
+            sp,
+            n,
+            m,
+            xl,
+            xu,
+            cl,
+            cu,
+            rows,
+            it,
+            kkt,
+            bfgs,
+            hess: vec![0.0; hess_structure.len()],
+            f,
+            g,
+            c,
+            jac,
+            mu: opts.mu_init,
+            mu_min,
+            theta0: 0.0,
+            filter: Filter::new(0.0),
+            regularisation: Regularisation::default(),
+            acceptable_count: 0,
+            tiny_steps: 0,
+            iter: 0,
+            last: LogLine::default(),
+        };
+        ip.theta0 = ip.theta(&ip.c, &ip.it.p);
+        ip.filter = Filter::new(ip.theta0);
+        Ok(ip)
     }
-    it.y = initial_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac, opts);
 
-    let mut mu = opts.mu_init;
-    // Complementarity is measured against tol_dual; primal feasibility needs no smaller μ.
-    let mu_min = 0.1 * opts.tol_dual.min(opts.tol_complementarity).min(1e-8);
-    let theta = |c: &[f64], p: &[f64]| -> f64 {
-        (0..m)
-            .map(|i| match rows[i] {
-                Row::Equality => (c[i] - cl[i]).abs(),
-                Row::Slack => (c[i] - p[n + i]).abs(),
+    /// The rows' violation θ at (c, p): equalities against their value, slack rows against s.
+    fn theta(&self, c: &[f64], p: &[f64]) -> f64 {
+        (0..self.m)
+            .map(|i| match self.rows[i] {
+                Row::Equality => (c[i] - self.cl[i]).abs(),
+                Row::Slack => (c[i] - p[self.n + i]).abs(),
                 Row::Free => 0.0,
             })
             .sum()
-    };
-    let theta0 = theta(&c, &it.p);
-    let mut filter = Filter::new(theta0);
-    let mut regularisation = Regularisation::default();
-    let mut acceptable_count = 0;
-    let mut tiny_steps = 0;
-    let mut iter = 0usize;
-    let mut last = LogLine::default();
-    loop {
+    }
+
+    /// The NLP's optimality errors at the iterate, and z = z_L − z_U of the variables.
+    fn optimality_errors(&self) -> (KktErrors, Vec<f64>) {
+        let (n, it) = (self.n, &self.it);
         let x = &it.p[..n];
         let z: Vec<f64> = (0..n).map(|j| it.b.zl[j] - it.b.zu[j]).collect();
-        let mut err = kkt_errors(x, &xl, &xu, &g, &c, &cl, &cu, &it.y, &z, &jac, &kkt, &sp);
+        let mut err = kkt_errors(
+            x, &self.xl, &self.xu, &self.g, &self.c, &self.cl, &self.cu, &it.y, &z, &self.jac,
+            &self.kkt, &self.sp,
+        );
         // Each side of a doubly bounded variable has its own multiplier: z = z_L − z_U alone
         // hides z_L = z_U = 1 (the start), whose complementarity is then 0. hs025 ended
         // "Solved" at iteration 0 so, where IPOPT iterates (its eq. 5 has both products).
         err.compl = err.compl.max(two_sided_complementarity(&it.b, x, n));
-        // The barrier problem's optimality error E_μ (eq. 5), scaled like IPOPT's.
-        let e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
-        if opts.print_level >= 2 {
+        (err, z)
+    }
+
+    /// The iteration's log line, then the observer (false: stop).
+    fn log(&self, err: &KktErrors, observer: &mut dyn FnMut(&IterationInfo) -> bool) -> bool {
+        let f = self.f / self.sp.obj_scale;
+        if self.opts.print_level >= 2 {
             print_iteration(
-                iter,
-                f / sp.obj_scale,
+                self.iter,
+                f,
                 err.unscaled_violation,
                 err.inf_du,
-                mu,
-                last,
+                self.mu,
+                self.last,
             );
         }
         let go_on = observer(&IterationInfo {
-            iter,
-            objective: f / sp.obj_scale,
+            iter: self.iter,
+            objective: f,
             inf_pr: err.inf_pr,
             inf_du: err.inf_du,
-            step_norm: last.step,
-            alpha: last.alpha_pr,
-            delta_w: last.delta_w,
+            step_norm: self.last.step,
+            alpha: self.last.alpha_pr,
+            delta_w: self.last.delta_w,
         });
-        macro_rules! done {
-            ($status:expr, $msg:expr) => {
-                run.result(
-                    &sp,
-                    &kkt,
-                    $status,
-                    $msg,
-                    (0..n).map(|j| it.p[j].clamp(xl[j], xu[j])).collect(),
-                    f,
-                    &it.y,
-                    &z,
-                    &err,
-                    iter,
-                )
-            };
-        }
-        if opts.print_level >= 5 {
-            for (name, v) in crate::solver::worst_violations(nlp, &it.p[..n], 4) {
+        if self.opts.print_level >= 5 {
+            for (name, v) in crate::solver::worst_violations(self.nlp, &self.it.p[..self.n], 4) {
                 println!("        violated: {name} by {v:.3e}");
             }
         }
-        if let Some((status, msg)) = termination(
-            &err,
-            opts,
-            &mut acceptable_count,
-            f / sp.obj_scale,
+        go_on
+    }
+
+    /// The result at the iterate (x clamped into its original bounds).
+    fn result(&self, status: Status, msg: String, z: &[f64], err: &KktErrors) -> SolveResult {
+        let x = (0..self.n)
+            .map(|j| self.it.p[j].clamp(self.xl[j], self.xu[j]))
+            .collect();
+        let (sp, kkt, it) = (&self.sp, &self.kkt, &self.it);
+        self.run
+            .result(sp, kkt, status, msg, x, self.f, &it.y, z, err, self.iter)
+    }
+
+    /// One iteration; `Err` ends the solve with that status.
+    fn iteration(
+        &mut self,
+        err: &KktErrors,
+        go_on: bool,
+        observer: &mut dyn FnMut(&IterationInfo) -> bool,
+    ) -> Result<(), Stop> {
+        self.termination_test(err, go_on)?;
+        self.barrier_update();
+        let d = self.search_direction()?;
+        let search = self.line_search(&d, err)?;
+        match search.accepted {
+            Some(_) => self.take_step(search, &d),
+            None => self.restoration(err, &search, observer),
+        }
+    }
+
+    fn termination_test(&mut self, err: &KktErrors, go_on: bool) -> Result<(), Stop> {
+        let f = self.f / self.sp.obj_scale;
+        let x = &self.it.p[..self.n];
+        match termination(
+            err,
+            self.opts,
+            &mut self.acceptable_count,
+            f,
             x,
-            iter,
-            start,
+            self.iter,
+            self.start,
             go_on,
         ) {
-            return done!(status, msg);
+            Some(stop) => Err(stop),
+            None => Ok(()),
         }
-        // Fiacco–McCormick: a new barrier problem once this one is solved to κ_ε μ (eq. 7).
-        let mut e_mu = e_mu;
+    }
+
+    /// The barrier problem's optimality error E_μ (eq. 5), scaled like IPOPT's.
+    fn barrier_error(&self, mu: f64) -> f64 {
+        barrier_error(
+            &self.it, &self.rows, &self.g, &self.c, &self.cl, &self.jac, &self.kkt, mu, self.n,
+        )
+    }
+
+    /// Fiacco–McCormick: a new barrier problem once this one is solved to κ_ε μ (eq. 7).
+    fn barrier_update(&mut self) {
+        let mut e_mu = self.barrier_error(self.mu);
         let mut mu_changed = false;
         // A step below round-off cannot solve this barrier problem any better: next one
         // (IPOPT does the same).
-        let mut force = tiny_steps > 0;
-        while (e_mu <= KAPPA_EPS * mu || force) && mu > mu_min {
+        let mut force = self.tiny_steps > 0;
+        while (e_mu <= KAPPA_EPS * self.mu || force) && self.mu > self.mu_min {
             force = false;
-            mu = mu_min.max((KAPPA_MU * mu).min(mu.powf(THETA_MU)));
-            e_mu = barrier_error(&it, &rows, &g, &c, &cl, &jac, &kkt, mu, n);
+            self.mu = self
+                .mu_min
+                .max((KAPPA_MU * self.mu).min(self.mu.powf(THETA_MU)));
+            e_mu = self.barrier_error(self.mu);
             mu_changed = true;
         }
         if mu_changed {
-            filter = Filter::new(theta0);
+            self.filter = Filter::new(self.theta0);
         }
-        let tau = TAU_MIN.max(1.0 - mu);
+    }
 
-        match &bfgs {
-            Some(b) => b.values(&mut hess),
+    /// The Hessian (or its quasi-Newton approximation), K factorised with the right inertia,
+    /// and the Newton step on the barrier problem.
+    fn search_direction(&mut self) -> Result<Direction, Stop> {
+        let (n, m, mu) = (self.n, self.m, self.mu);
+        match &self.bfgs {
+            Some(b) => b.values(&mut self.hess),
             None => {
-                if let Err(e) = sp.hessian(x, &it.y, &mut hess) {
-                    return done!(Status::EvaluationError, e.to_string());
+                let x = &self.it.p[..n];
+                if let Err(e) = self.sp.hessian(x, &self.it.y, &mut self.hess) {
+                    return Err((Status::EvaluationError, e.to_string()));
                 }
             }
         }
+        let it = &self.it;
         let sigma: Vec<f64> = (0..n).map(|j| it.b.sigma(&it.p, j)).collect();
         let sigma_s: Vec<f64> = (0..m).map(|i| it.b.sigma(&it.p, n + i)).collect();
         let Some(delta_w) = factorize_with_inertia_correction(
-            &mut kkt,
-            &hess,
-            &jac,
+            &mut self.kkt,
+            &self.hess,
+            &self.jac,
             &sigma,
             &sigma_s,
-            &rows,
+            &self.rows,
             mu,
-            &mut regularisation,
+            &mut self.regularisation,
         ) else {
-            return done!(
+            return Err((
                 Status::EvaluationError,
-                "the KKT matrix cannot be given the right inertia (Hessian not finite?)".into()
-            );
+                "the KKT matrix cannot be given the right inertia (Hessian not finite?)".into(),
+            ));
         };
-
-        // Newton step on the barrier problem; ∇φ_μ of (x, s).
+        // ∇φ_μ of (x, s).
         let bgrad: Vec<f64> = (0..n + m)
-            .map(|k| it.b.barrier_gradient(&it.p, k, mu) + if k < n { g[k] } else { 0.0 })
+            .map(|k| it.b.barrier_gradient(&it.p, k, mu) + if k < n { self.g[k] } else { 0.0 })
             .collect();
         let residual_rows: Vec<f64> = (0..m)
-            .map(|i| match rows[i] {
-                Row::Equality => c[i] - cl[i],
-                Row::Slack => c[i] - it.p[n + i],
+            .map(|i| match self.rows[i] {
+                Row::Equality => self.c[i] - self.cl[i],
+                Row::Slack => self.c[i] - it.p[n + i],
                 Row::Free => 0.0,
             })
             .collect();
         let (dp, dy) = newton_step(
-            &mut kkt,
-            &jac,
-            &it,
-            &rows,
+            &mut self.kkt,
+            &self.jac,
+            it,
+            &self.rows,
             &bgrad,
             &residual_rows,
             &sigma_s,
             n,
         );
+        Ok(Direction {
+            dp,
+            dy,
+            bgrad,
+            residual_rows,
+            sigma_s,
+            delta_w,
+            tau: TAU_MIN.max(1.0 - mu),
+        })
+    }
 
-        // Line search on the barrier function with the filter (§2.3).
-        let theta_cur = theta(&c, &it.p);
-        let phi_cur = f + it.b.barrier(&it.p, mu);
-        let grad_d: f64 = (0..n + m).map(|k| bgrad[k] * dp[k]).sum();
-        let alpha_max = it.b.max_step(&it.p, &dp, tau);
-        let alpha_min = filter.alpha_min(theta_cur, grad_d);
-        let dnorm = inf_norm(&dp[..n]);
-        let tiny = (0..n).all(|j| dp[j].abs() <= 1e-14 * (1.0 + it.p[j].abs()));
+    /// f and c at a trial point p = (x, s).
+    fn trial(&mut self, p: &[f64], c: &mut [f64]) -> Result<f64, EvalError> {
+        let x = &p[..self.n];
+        self.sp
+            .objective(x)
+            .and_then(|ft| self.sp.constraints(x, c).map(|_| ft))
+    }
+
+    /// Backtracking on the barrier function with the filter (§2.3), second-order corrections
+    /// at the first trial (§2.4). `Err`: steps below round-off at the smallest μ.
+    fn line_search(&mut self, d: &Direction, err: &KktErrors) -> Result<Search, Stop> {
+        let (n, m, mu) = (self.n, self.m, self.mu);
+        let theta_cur = self.theta(&self.c, &self.it.p);
+        let phi_cur = self.f + self.it.b.barrier(&self.it.p, mu);
+        let grad_d: f64 = (0..n + m).map(|k| d.bgrad[k] * d.dp[k]).sum();
+        let alpha_max = self.it.b.max_step(&self.it.p, &d.dp, d.tau);
+        let alpha_min = self.filter.alpha_min(theta_cur, grad_d);
+        let dnorm = inf_norm(&d.dp[..n]);
+        let tiny = (0..n).all(|j| d.dp[j].abs() <= 1e-14 * (1.0 + self.it.p[j].abs()));
         // Steps below round-off at the smallest μ: no progress is possible (IPOPT's "search
         // direction becomes too small").
-        tiny_steps = if tiny { tiny_steps + 1 } else { 0 };
-        if tiny_steps >= 3 && mu <= mu_min {
-            let acceptable = err.inf_pr <= opts.acceptable_primal
-                && err.inf_du <= opts.acceptable_dual
-                && err.compl <= opts.acceptable_dual;
+        self.tiny_steps = if tiny { self.tiny_steps + 1 } else { 0 };
+        if self.tiny_steps >= 3 && mu <= self.mu_min {
+            let o = self.opts;
+            let acceptable = err.inf_pr <= o.acceptable_primal
+                && err.inf_du <= o.acceptable_dual
+                && err.compl <= o.acceptable_dual;
             let status = if acceptable {
                 Status::Acceptable
             } else {
                 Status::LineSearchFailed
             };
-            return done!(
+            return Err((
                 status,
-                format!("steps below round-off (‖dx‖∞ = {dnorm:.1e})")
-            );
+                format!("steps below round-off (‖dx‖∞ = {dnorm:.1e})"),
+            ));
         }
+        let mut s = Search {
+            accepted: None,
+            acceptance: None,
+            ls: 0,
+            flag: ' ',
+            theta_cur,
+            phi_cur,
+            c_trial: vec![0.0; m],
+            dnorm,
+        };
         let mut alpha = alpha_max;
-        let mut ls = 0;
-        let mut flag = ' ';
-        let mut c_trial = vec![0.0; m];
-        let mut accepted: Option<Accepted> = None;
-        let mut acceptance = None;
         loop {
-            let pt: Vec<f64> = (0..n + m).map(|k| it.p[k] + alpha * dp[k]).collect();
-            let trial = sp
-                .objective(&pt[..n])
-                .and_then(|ft| sp.constraints(&pt[..n], &mut c_trial).map(|_| ft));
+            let pt: Vec<f64> = (0..n + m).map(|k| self.it.p[k] + alpha * d.dp[k]).collect();
+            let mut c_trial = std::mem::take(&mut s.c_trial);
+            let trial = self.trial(&pt, &mut c_trial);
+            s.c_trial = c_trial;
             match trial {
                 Ok(ft) => {
-                    let (theta_t, phi_t) = (theta(&c_trial, &pt), ft + it.b.barrier(&pt, mu));
-                    acceptance =
-                        filter.judge((theta_cur, phi_cur), grad_d, alpha, (theta_t, phi_t));
-                    if tiny || acceptance.is_some() {
-                        accepted = Some(Accepted {
+                    let (theta_t, phi_t) =
+                        (self.theta(&s.c_trial, &pt), ft + self.it.b.barrier(&pt, mu));
+                    s.acceptance =
+                        self.filter
+                            .judge((theta_cur, phi_cur), grad_d, alpha, (theta_t, phi_t));
+                    if tiny || s.acceptance.is_some() {
+                        s.accepted = Some(Accepted {
                             p: pt,
-                            dp: dp.clone(),
-                            dy: dy.iter().map(|v| alpha * v).collect(),
+                            dp: d.dp.clone(),
+                            dy: d.dy.iter().map(|v| alpha * v).collect(),
                             f: ft,
                             alpha,
                         });
-                        break;
+                        return Ok(s);
                     }
-                    if ls == 0 && theta_t >= theta_cur {
-                        // Second-order corrections (§2.4): the rows' residual at the trial point
-                        // enters the right-hand side, c_soc ← α c_soc + c(x + d_soc).
-                        let mut c_soc: Vec<f64> = residual_rows.iter().map(|r| alpha * r).collect();
-                        let mut theta_soc_old = theta_cur;
-                        let mut theta_soc = theta_t;
-                        let mut pt_soc = pt.clone();
-                        for _ in 0..MAX_SOC {
-                            for i in 0..m {
-                                c_soc[i] += match rows[i] {
-                                    Row::Equality => c_trial[i] - cl[i],
-                                    Row::Slack => c_trial[i] - pt_soc[n + i],
-                                    Row::Free => 0.0,
-                                };
-                            }
-                            let (dps, dys) = newton_step(
-                                &mut kkt, &jac, &it, &rows, &bgrad, &c_soc, &sigma_s, n,
-                            );
-                            let a_soc = it.b.max_step(&it.p, &dps, tau);
-                            pt_soc = (0..n + m).map(|k| it.p[k] + a_soc * dps[k]).collect();
-                            let Ok(fs) = sp.objective(&pt_soc[..n]).and_then(|fs| {
-                                sp.constraints(&pt_soc[..n], &mut c_trial).map(|_| fs)
-                            }) else {
-                                break;
-                            };
-                            theta_soc_old = theta_soc_old.min(theta_soc);
-                            theta_soc = theta(&c_trial, &pt_soc);
-                            let phi_soc = fs + it.b.barrier(&pt_soc, mu);
-                            acceptance = filter.judge(
-                                (theta_cur, phi_cur),
-                                grad_d,
-                                alpha,
-                                (theta_soc, phi_soc),
-                            );
-                            if acceptance.is_some() {
-                                flag = 's';
-                                let dys = dys.iter().map(|v| a_soc * v).collect();
-                                accepted = Some(Accepted {
-                                    p: pt_soc.clone(),
-                                    dp: dps,
-                                    dy: dys,
-                                    f: fs,
-                                    alpha: a_soc,
-                                });
-                                break;
-                            }
-                            if theta_soc > 0.99 * theta_soc_old {
-                                break;
-                            }
-                            c_soc.iter_mut().for_each(|v| *v *= a_soc);
-                        }
-                        if accepted.is_some() {
-                            break;
+                    if s.ls == 0 && theta_t >= theta_cur {
+                        self.second_order_correction(d, &mut s, grad_d, alpha, theta_t, pt);
+                        if s.accepted.is_some() {
+                            return Ok(s);
                         }
                     }
                 }
-                Err(_) => flag = 'e',
+                Err(_) => s.flag = 'e',
             }
-            ls += 1;
+            s.ls += 1;
             alpha *= 0.5;
             if alpha < alpha_min {
-                break;
+                return Ok(s);
             }
         }
+    }
 
-        let Some(Accepted {
+    /// Second-order corrections (§2.4): the rows' residual at the trial point enters the
+    /// right-hand side, c_soc ← α c_soc + c(x + d_soc); `s.accepted` if the filter takes one.
+    fn second_order_correction(
+        &mut self,
+        d: &Direction,
+        s: &mut Search,
+        grad_d: f64,
+        alpha: f64,
+        theta_t: f64,
+        pt: Vec<f64>,
+    ) {
+        let (n, m, mu) = (self.n, self.m, self.mu);
+        let (theta_cur, phi_cur) = (s.theta_cur, s.phi_cur);
+        let mut c_soc: Vec<f64> = d.residual_rows.iter().map(|r| alpha * r).collect();
+        let mut theta_soc_old = theta_cur;
+        let mut theta_soc = theta_t;
+        let mut pt_soc = pt;
+        for _ in 0..MAX_SOC {
+            for i in 0..m {
+                c_soc[i] += match self.rows[i] {
+                    Row::Equality => s.c_trial[i] - self.cl[i],
+                    Row::Slack => s.c_trial[i] - pt_soc[n + i],
+                    Row::Free => 0.0,
+                };
+            }
+            let (dps, dys) = newton_step(
+                &mut self.kkt,
+                &self.jac,
+                &self.it,
+                &self.rows,
+                &d.bgrad,
+                &c_soc,
+                &d.sigma_s,
+                n,
+            );
+            let a_soc = self.it.b.max_step(&self.it.p, &dps, d.tau);
+            pt_soc = (0..n + m).map(|k| self.it.p[k] + a_soc * dps[k]).collect();
+            let mut c_trial = std::mem::take(&mut s.c_trial);
+            let trial = self.trial(&pt_soc, &mut c_trial);
+            s.c_trial = c_trial;
+            let Ok(fs) = trial else {
+                break;
+            };
+            theta_soc_old = theta_soc_old.min(theta_soc);
+            theta_soc = self.theta(&s.c_trial, &pt_soc);
+            let phi_soc = fs + self.it.b.barrier(&pt_soc, mu);
+            s.acceptance =
+                self.filter
+                    .judge((theta_cur, phi_cur), grad_d, alpha, (theta_soc, phi_soc));
+            if s.acceptance.is_some() {
+                s.flag = 's';
+                s.accepted = Some(Accepted {
+                    p: pt_soc,
+                    dp: dps,
+                    dy: dys.iter().map(|v| a_soc * v).collect(),
+                    f: fs,
+                    alpha: a_soc,
+                });
+                return;
+            }
+            if theta_soc > 0.99 * theta_soc_old {
+                break;
+            }
+            c_soc.iter_mut().for_each(|v| *v *= a_soc);
+        }
+    }
+
+    /// The accepted step: multipliers (z with its own fraction to the boundary), the new
+    /// derivatives, the quasi-Newton update.
+    fn take_step(&mut self, s: Search, d: &Direction) -> Result<(), Stop> {
+        let (n, m, mu) = (self.n, self.m, self.mu);
+        let Accepted {
             p: p_new,
             dp: dp_dir,
             dy: dy_taken,
             f: f_new,
             alpha: alpha_pr,
-        }) = accepted
-        else {
-            if err.inf_pr <= opts.tol_primal {
-                let status =
-                    if err.inf_du <= opts.acceptable_dual && err.compl <= opts.acceptable_dual {
-                        Status::Acceptable
-                    } else {
-                        Status::LineSearchFailed
-                    };
-                return done!(
-                    status,
-                    format!("no acceptable step along ‖d‖∞ = {dnorm:.2e} at a feasible point")
-                );
-            }
-            // Feasibility restoration: reduce θ alone, then re-enter the barrier problem.
-            filter.add(theta_cur, phi_cur);
-            let target = Target {
-                factor: 0.1,
-                max_iter: opts.max_iter.saturating_sub(iter),
-                first_iter: iter,
-                observer: &mut *observer,
-            };
-            let mut xr = it.p[..n].to_vec();
-            let bounds = (&xl[..], &xu[..], &cl[..], &cu[..]);
-            let r = restoration::restore(
-                &mut sp, &mut kkt, &mut xr, &mut c, &mut jac, bounds, opts, target,
-            );
-            run.add_restoration(r.qp_iterations, r.qp_time);
-            iter += r.iterations;
-            match r.outcome {
-                restoration::Outcome::Restored => {}
-                restoration::Outcome::Infeasible(msg) => {
-                    it.p[..n].copy_from_slice(&xr);
-                    return done!(Status::Infeasible, msg);
-                }
-                restoration::Outcome::IterationLimit => {
-                    return done!(Status::MaxIterations, "in the restoration phase".into());
-                }
-                restoration::Outcome::Stopped => {
-                    it.p[..n].copy_from_slice(&xr);
-                    return done!(Status::UserRequestedStop, "in the restoration phase".into());
-                }
-                restoration::Outcome::Failed(e) => {
-                    return done!(Status::EvaluationError, e.to_string())
-                }
-            }
-            // Back inside the bounds, slacks at the rows' values, multipliers afresh.
-            it.p[..n].copy_from_slice(&xr);
-            it.b.push_inside(&mut it.p);
-            f = match eval_point(&mut sp, &it.p[..n], &mut g, &mut c, &mut jac) {
-                Ok(f) => f,
-                Err(e) => return done!(Status::EvaluationError, e.to_string()),
-            };
-            for i in 0..m {
-                it.p[n + i] = slack(i, c[i], 0.0);
-            }
-            it.b.push_inside(&mut it.p);
-            it.b.reset_multipliers(&it.p, mu, 1e3);
-            it.y = initial_multipliers(&mut kkt, &g, &c, &cl, &cu, &jac, opts);
-            last = LogLine {
-                restoration: true,
-                ..LogLine::default()
-            };
-            iter += 1;
-            continue;
-        };
-        if acceptance == Some(Acceptance::Violation) {
-            filter.add(theta_cur, phi_cur);
+        } = s.accepted.expect("take_step follows an accepted trial");
+        if s.acceptance == Some(Acceptance::Violation) {
+            self.filter.add(s.theta_cur, s.phi_cur);
         }
-
-        // Multipliers: y with the primal step, z with its own fraction to the boundary.
         // dz from the computed direction, not from p_new − p: near a bound Σ dx matters even
         // where dx is below the round-off of x.
-        let (dzl, dzu) = it.b.z_steps(&it.p, &dp_dir, mu);
-        let alpha_du = max_multiplier_step(&it.b, &dzl, &dzu, tau);
+        let (dzl, dzu) = self.it.b.z_steps(&self.it.p, &dp_dir, mu);
+        let alpha_du = max_multiplier_step(&self.it.b, &dzl, &dzu, d.tau);
         for k in 0..n + m {
-            it.b.zl[k] += alpha_du * dzl[k];
-            it.b.zu[k] += alpha_du * dzu[k];
+            self.it.b.zl[k] += alpha_du * dzl[k];
+            self.it.b.zu[k] += alpha_du * dzu[k];
         }
-        let (mut g_new, mut jac_new) = (vec![0.0; n], vec![0.0; nj]);
-        if let Err(e) = sp
+        let (mut g_new, mut jac_new) = (vec![0.0; n], vec![0.0; self.jac.len()]);
+        if let Err(e) = self
+            .sp
             .gradient(&p_new[..n], &mut g_new)
-            .and_then(|_| sp.jacobian(&p_new[..n], &mut jac_new))
+            .and_then(|_| self.sp.jacobian(&p_new[..n], &mut jac_new))
         {
-            return done!(Status::EvaluationError, e.to_string());
+            return Err((Status::EvaluationError, e.to_string()));
         }
-        let y_new: Vec<f64> = (0..m).map(|i| it.y[i] + dy_taken[i]).collect();
-        if let Some(b) = bfgs.as_mut() {
-            let (x_old, x_new) = (&it.p[..n], &p_new[..n]);
-            bfgs_update(b, &kkt, x_old, x_new, &g, &g_new, &jac, &jac_new, &y_new);
+        let y_new: Vec<f64> = (0..m).map(|i| self.it.y[i] + dy_taken[i]).collect();
+        if let Some(b) = self.bfgs.as_mut() {
+            let (x_old, x_new) = (&self.it.p[..n], &p_new[..n]);
+            let (g, jac) = (&self.g, &self.jac);
+            bfgs_update(b, &self.kkt, x_old, x_new, g, &g_new, jac, &jac_new, &y_new);
         }
-        let step = (0..n).fold(0.0f64, |a, j| a.max((p_new[j] - it.p[j]).abs()));
-        it.p = p_new;
-        it.y = y_new;
-        it.b.safeguard(&it.p, mu);
-        last = LogLine {
+        let step = (0..n).fold(0.0f64, |a, j| a.max((p_new[j] - self.it.p[j]).abs()));
+        self.it.p = p_new;
+        self.it.y = y_new;
+        self.it.b.safeguard(&self.it.p, mu);
+        self.last = LogLine {
             step,
             alpha_pr,
             alpha_du,
-            delta_w,
-            ls,
-            flag,
+            delta_w: d.delta_w,
+            ls: s.ls,
+            flag: s.flag,
             restoration: false,
         };
-        f = f_new;
-        g = g_new;
-        jac = jac_new;
+        self.f = f_new;
+        self.g = g_new;
+        self.jac = jac_new;
         // The last trial evaluated is the accepted point.
-        c.copy_from_slice(&c_trial);
-        iter += 1;
+        self.c.copy_from_slice(&s.c_trial);
+        self.iter += 1;
+        Ok(())
+    }
+
+    /// No step: at a feasible point the solve ends; otherwise the feasibility restoration
+    /// reduces θ alone, and the barrier problem is re-entered from its point.
+    fn restoration(
+        &mut self,
+        err: &KktErrors,
+        s: &Search,
+        observer: &mut dyn FnMut(&IterationInfo) -> bool,
+    ) -> Result<(), Stop> {
+        let (n, m, o) = (self.n, self.m, self.opts);
+        if err.inf_pr <= o.tol_primal {
+            let status = if err.inf_du <= o.acceptable_dual && err.compl <= o.acceptable_dual {
+                Status::Acceptable
+            } else {
+                Status::LineSearchFailed
+            };
+            return Err((
+                status,
+                format!(
+                    "no acceptable step along ‖d‖∞ = {:.2e} at a feasible point",
+                    s.dnorm
+                ),
+            ));
+        }
+        self.filter.add(s.theta_cur, s.phi_cur);
+        let target = Target {
+            factor: 0.1,
+            max_iter: o.max_iter.saturating_sub(self.iter),
+            first_iter: self.iter,
+            observer,
+        };
+        let mut xr = self.it.p[..n].to_vec();
+        let bounds = (&self.xl[..], &self.xu[..], &self.cl[..], &self.cu[..]);
+        let r = restoration::restore(
+            &mut self.sp,
+            &mut self.kkt,
+            &mut xr,
+            &mut self.c,
+            &mut self.jac,
+            bounds,
+            o,
+            target,
+        );
+        self.run.add_restoration(r.qp_iterations, r.qp_time);
+        self.iter += r.iterations;
+        match r.outcome {
+            restoration::Outcome::Restored => {}
+            restoration::Outcome::Infeasible(msg) => {
+                self.it.p[..n].copy_from_slice(&xr);
+                return Err((Status::Infeasible, msg));
+            }
+            restoration::Outcome::IterationLimit => {
+                return Err((Status::MaxIterations, "in the restoration phase".into()));
+            }
+            restoration::Outcome::Stopped => {
+                self.it.p[..n].copy_from_slice(&xr);
+                return Err((Status::UserRequestedStop, "in the restoration phase".into()));
+            }
+            restoration::Outcome::Failed(e) => {
+                return Err((Status::EvaluationError, e.to_string()))
+            }
+        }
+        // Back inside the bounds, slacks at the rows' values, multipliers afresh.
+        let it = &mut self.it;
+        it.p[..n].copy_from_slice(&xr);
+        it.b.push_inside(&mut it.p);
+        self.f = eval_point(
+            &mut self.sp,
+            &it.p[..n],
+            &mut self.g,
+            &mut self.c,
+            &mut self.jac,
+        )
+        .map_err(|e| (Status::EvaluationError, e.to_string()))?;
+        for i in 0..m {
+            it.p[n + i] = slack(&self.rows, i, self.c[i], 0.0);
+        }
+        it.b.push_inside(&mut it.p);
+        it.b.reset_multipliers(&it.p, self.mu, 1e3);
+        it.y = initial_multipliers(
+            &mut self.kkt,
+            &self.g,
+            &self.c,
+            &self.cl,
+            &self.cu,
+            &self.jac,
+            o,
+        );
+        self.last = LogLine {
+            restoration: true,
+            ..LogLine::default()
+        };
+        self.iter += 1;
+        Ok(())
+    }
+}
+
+/// A slack row's bound; `none` for the other rows (their s is not used).
+fn slack(rows: &[Row], i: usize, bound: f64, none: f64) -> f64 {
+    if rows[i] == Row::Slack {
+        bound
+    } else {
+        none
     }
 }
 
