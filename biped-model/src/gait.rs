@@ -15,7 +15,7 @@ use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
-use crate::off_orbit::{OffOrbitBoundary, OffOrbitEnds};
+use crate::ends::{Ends, OffOrbitBoundary};
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::reduced_dynamics::{independent_joints, reduce, ReducedDoubleSupport};
 use crate::robot::Robot;
@@ -248,16 +248,6 @@ fn mid_swing(mesh: &[f64]) -> (f64, f64) {
     let k = mesh.partition_point(|&m| m <= 0.5).clamp(1, mesh.len() - 1);
     let half = 0.5 * (mesh[k] - mesh[k - 1]);
     (0.5 - half, 0.5 + half)
-}
-
-/// How the half step's ends are tied.
-#[derive(Clone, Copy)]
-pub enum Ends<'a> {
-    /// The gait: the relabelled end equals the start (states, and controls when the options
-    /// ask).
-    Periodic,
-    /// One step from a given start that ends on the periodic orbit (`off_orbit.rs`).
-    OffOrbit(&'a OffOrbitEnds),
 }
 
 /// Builds the stage's collocation problem and hands its transcription to `f` (the problem

@@ -17,6 +17,7 @@
 #![allow(clippy::needless_range_loop)]
 pub mod collision;
 pub mod double_support;
+pub mod ends;
 pub mod gait;
 pub mod leg_swap;
 pub mod liftoff;

@@ -17,7 +17,7 @@
 
 use crate::collision::{in_friction_cone, Impact, Touchdown};
 use crate::double_support::{com_velocity, ground_force, DoubleSupport};
-use crate::gait::Ends;
+use crate::ends::Ends;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::options::{GaitOptions, KneeConstraint, Tolerances};

@@ -4,7 +4,7 @@
 //! error estimate: the dynamics residual ẋ − f(x, u) of the interpolant at the segment's
 //! quarter points (where the scheme does not enforce it), integrated over the segment.
 
-use super::ocp::{Phase, Scheme};
+use super::phase::{Phase, Scheme};
 use crate::nlp::EvalError;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -2,6 +2,7 @@
 //! ẋ = f(x, u, t), path constraints and mesh; phases are tied together by boundary and linkage
 //! constraints on their endpoints; the whole problem becomes one sparse NLP for the SQP.
 //!
+//! - [`phase`]: one phase's physics at a point (the `Phase` trait) and the schemes.
 //! - [`ocp`]: the problem description (phases, boundary functions, costs, guesses).
 //! - [`hermite_simpson`], [`trapezoidal`]: the schemes, as tables of defect coefficients.
 //! - [`transcription`]: the NLP (variables, sparse Jacobian and Hessian patterns declared once).
@@ -13,13 +14,15 @@ pub mod hermite_simpson;
 pub mod interpolation;
 pub mod mesh_refinement;
 pub mod ocp;
+pub mod phase;
 pub mod transcription;
 pub mod trapezoidal;
 pub mod verification;
 
 pub use interpolation::{PhaseTrajectory, Trajectory};
 pub use mesh_refinement::{refine_and_solve, RefinementOptions, RefinementReport};
-pub use ocp::{Boundary, Duration, Guess, Ocp, Phase, PhaseSpec, PointEval, Scheme};
+pub use ocp::{Boundary, Duration, Guess, Ocp, PhaseSpec};
+pub use phase::{Phase, PointEval, Scheme};
 pub use transcription::Transcription;
 
 /// A scheme's defects written as linear combinations over the points of one segment:

@@ -10,7 +10,8 @@
 //! plus the duration couplings, which follow exactly from h = T Δτ.
 
 use super::interpolation::{PhaseTrajectory, Trajectory};
-use super::ocp::{Endpoints, Ocp, Phase, PointEval, Scheme};
+use super::ocp::{Endpoints, Ocp};
+use super::phase::{Phase, PointEval, Scheme};
 use super::SchemeTable;
 use crate::nlp::{EvalError, EvalResult, Nlp};
 use rayon::prelude::*;

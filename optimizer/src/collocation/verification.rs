@@ -4,7 +4,7 @@
 //! whole phase integrated open-loop (its drift measures the trajectory's stability, not error).
 
 use super::interpolation::PhaseTrajectory;
-use super::ocp::Phase;
+use super::phase::Phase;
 use crate::dormand_prince::integrate;
 use crate::nlp::EvalError;
 
