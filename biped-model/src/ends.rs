@@ -92,4 +92,3 @@ impl Boundary for OffOrbitBoundary<'_> {
         Ok(())
     }
 }
-

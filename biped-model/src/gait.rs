@@ -13,9 +13,9 @@
 
 use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
+use crate::ends::{Ends, OffOrbitBoundary};
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
-use crate::ends::{Ends, OffOrbitBoundary};
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::reduced_dynamics::{independent_joints, reduce, ReducedDoubleSupport};
 use crate::robot::Robot;

@@ -10,13 +10,13 @@
 //! The outcome says which: a verified gait, a gait optimal on its grid that fails verification
 //! (and which checks), or no converged solve.
 
+use crate::ends::Ends;
 use crate::gait::{
     guess_from, normalized_meshes, solve_stage, warm_start, Stage, StageOutcome, StageReport,
 };
 use crate::naive::{naive_gait_shaped, NaiveShape};
 use crate::options::{actuated_joints, validate, GaitOptions, StartStrategy};
 use crate::robot::Robot;
-use crate::ends::Ends;
 use crate::verification::{verify_for, Verification};
 use optimizer::collocation::mesh_refinement::{parts_for_error, split};
 use optimizer::collocation::ocp::uniform_mesh;

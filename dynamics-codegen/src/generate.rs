@@ -6,6 +6,7 @@ use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
 use crate::emit::{lower, matrix_let, Body};
 use crate::expr::{self, Expr};
 use crate::model::Model;
+use crate::spec::{inputs, vector_ctor, FnSpec};
 use crate::Error;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -20,38 +21,6 @@ pub fn fingerprint(text: &str) -> u64 {
         h = h.wrapping_mul(0x100000001b3);
     }
     h
-}
-
-pub(crate) fn inputs(model: &Model, arg: &str) -> Vec<Expr> {
-    let prefix = if arg == "q" {
-        "q".to_string()
-    } else {
-        arg.to_string()
-    };
-    model
-        .joint_names
-        .iter()
-        .enumerate()
-        .map(|(i, j)| Expr::input(&format!("{arg}[{i}]"), &format!("{prefix}_{j}")))
-        .collect()
-}
-
-/// Turns the rendered outputs (with their structural-zero flags) into a function's tail.
-pub(crate) type Finish = Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>;
-
-/// A generated function: its arguments, its return type and how its outputs become the value.
-pub(crate) struct FnSpec {
-    pub name: &'static str,
-    pub doc: String,
-    pub args: Vec<(&'static str, TokenStream)>,
-    pub ret: TokenStream,
-    /// Builds the outputs inside a fresh graph.
-    pub build: Box<dyn Fn() -> Vec<Expr>>,
-    pub finish: Finish,
-}
-
-pub(crate) fn vector_ctor(len: TokenStream, outs: &[TokenStream]) -> TokenStream {
-    quote! { nalgebra::SVector::<f64, #len>::from([#(#outs),*]) }
 }
 
 fn emit_fn(

@@ -10,8 +10,8 @@ use crate::algorithms::{aba, contact, impulse, kinematics};
 use crate::derivative::jacobian;
 use crate::emit::matrix_let;
 use crate::expr::Expr;
-use crate::generate::{inputs, vector_ctor, FnSpec};
 use crate::model::Model;
+use crate::spec::{inputs, vector_ctor, FnSpec};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 

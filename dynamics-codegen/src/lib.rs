@@ -30,12 +30,15 @@ mod format;
 pub mod generate;
 mod generate_derivatives;
 pub mod identifier;
+mod load;
 mod locate;
 pub mod model;
+mod parse;
 mod reroot;
 pub mod runtime;
 pub mod scalar;
 pub mod spatial;
+mod spec;
 pub mod testing;
 pub mod urdf;
 

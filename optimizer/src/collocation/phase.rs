@@ -171,4 +171,3 @@ pub enum Scheme {
     /// Trapezoidal (controls at nodes), order 2.
     Trapezoidal,
 }
-
