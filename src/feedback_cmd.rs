@@ -493,7 +493,12 @@ fn pictures(
     {
         if s.t >= next {
             let q = &s.x[..robot.nq()];
-            frames.push(crate::walk_cmd::frame(robot, q, s.origin, s.step % 2 == 1));
+            frames.push(crate::gait_pictures::frame(
+                robot,
+                q,
+                s.origin,
+                s.step % 2 == 1,
+            ));
             next = s.t + 0.15;
         }
     }

@@ -4,6 +4,9 @@
 pub mod cli_values;
 pub mod dynamics_cmd;
 pub mod feedback_cmd;
+pub mod gait_evaluation;
+pub mod gait_files;
+pub mod gait_pictures;
 pub mod html;
 pub mod output_dir;
 pub mod plots;

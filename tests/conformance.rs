@@ -58,7 +58,7 @@ fn write_workspace<'a>(root: &Path, cases: &'a [Case]) -> (Vec<&'a Case>, Vec<St
             &format!(
                 "[package]\nname = {:?}\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n\
                  [dependencies]\nnalgebra = \"0.35\"\ndynamics-model = {{ path = {:?} }}\nbiped-conformance = {{ path = {:?} }}\n\n\
-                 [build-dependencies]\ndynamics-codegen = {{ path = {:?} }}\n",
+                 [build-dependencies]\ndynamics-codegen = {{ path = {:?}, default-features = false }}\n",
                 c.krate,
                 repo.join("dynamics-model").display().to_string(),
                 repo.join("conformance").display().to_string(),
