@@ -51,7 +51,7 @@ fn run(cli: Cli) -> Result<u8, String> {
         Command::Walk(args) => biped::walk_cmd::run(args),
         Command::Feedback(cmd) => biped::feedback_cmd::run(cmd),
         Command::Models => {
-            for m in biped::models::ALL {
+            for m in biped::all_models() {
                 println!(
                     "{:<32} {:>3} dofs  {:>2} contacts  {}",
                     m.module(),
@@ -71,7 +71,7 @@ fn run(cli: Cli) -> Result<u8, String> {
             active,
         } => {
             let m = biped::find_model(&model).ok_or_else(|| {
-                let names: Vec<&str> = biped::models::ALL.iter().map(|m| m.module()).collect();
+                let names: Vec<&str> = biped::all_models().map(|m| m.module()).collect();
                 format!(
                     "--model: unknown model `{model}` (compiled: {})",
                     names.join(", ")

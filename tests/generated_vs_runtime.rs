@@ -207,8 +207,8 @@ fn manifest() -> &'static Path {
 #[test]
 fn compiled_models_agree_with_runtime() {
     let mut r = Rng::new(7);
-    assert!(!biped::models::ALL.is_empty());
-    for gm in biped::models::ALL {
+    assert!(biped::all_models().count() > 0);
+    for gm in biped::all_models() {
         let src = PathBuf::from(gm.source());
         let path = if src.is_absolute() {
             src
