@@ -2,7 +2,6 @@
 //! portrait), the stick-figure filmstrip and the animations, drawn from the model's link
 //! placements.
 
-use crate::cli_values::{finite, iterations, print_level, refinements, segments};
 use crate::gait_evaluation::Sample;
 use crate::plots::{
     animated_gif, animated_svg, write_charts, write_filmstrip, Chart, Frame, Series,
@@ -12,122 +11,7 @@ use biped_model::options::GaitOptions;
 use biped_model::solve::GaitSolution;
 use biped_model::Robot;
 use plotters::style::RGBColor;
-use std::path::{Path, PathBuf};
-
-#[derive(clap::Args, Debug)]
-pub struct WalkArgs {
-    /// Model (module name, model name or source path; see `biped models`).
-    #[arg(long, default_value = "five_link_biped")]
-    pub model: String,
-    /// Step length: distance the body advances per half step [m].
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true, value_parser = finite)]
-    pub stride: f64,
-    /// Half-step duration [s].
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = finite)]
-    pub duration: f64,
-    /// Fraction of the half step in double support, in [0, 1); 0: instantaneous (the free
-    /// robot's impact with the front foot, the rear foot leaving at once).
-    #[arg(
-        long = "double-support",
-        default_value_t = 0.15,
-        allow_hyphen_values = true,
-        value_parser = finite
-    )]
-    pub double_support: f64,
-    /// Stance ankle: passive (point foot, the default) or actuated.
-    #[arg(long, value_enum, default_value_t = Ankle::Passive)]
-    pub ankle: Ankle,
-    /// Knees: bend the human way only (default) or free.
-    #[arg(long, value_enum, default_value_t = Knees::Human)]
-    pub knees: Knees,
-    /// Friction coefficient of the ground.
-    #[arg(long, default_value_t = 0.8, allow_hyphen_values = true, value_parser = finite)]
-    pub mu: f64,
-    /// Bound on every joint torque [N m] (none by default).
-    #[arg(long, allow_hyphen_values = true, value_parser = finite)]
-    pub torque_limit: Option<f64>,
-    /// Starting grid, collocation segments: single support[,double support]; refined where
-    /// the verification fails.
-    #[arg(long, value_delimiter = ',', default_value = "20,5", allow_hyphen_values = true, value_parser = segments)]
-    pub grid: Vec<usize>,
-    /// Rounds of mesh refinement when the verification fails.
-    #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = refinements)]
-    pub refinements: usize,
-    /// Bound on every joint speed [rad/s].
-    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true, value_parser = finite)]
-    pub max_joint_speed: f64,
-    /// Bound on the landing foot's speed just before touch-down [m/s] (none by default).
-    #[arg(long, allow_hyphen_values = true, value_parser = finite)]
-    pub max_touchdown_speed: Option<f64>,
-    /// Drop the paper's pointwise control periodicity (u at the end, swapped, = u at the start).
-    #[arg(long)]
-    pub relaxed_controls: bool,
-    /// Output directory for gait.json and gait.csv.
-    #[arg(long, default_value = "walk-output")]
-    pub out: PathBuf,
-    /// No solver iteration log.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Solver log detail: 0 silent, 2 one line per iteration (default), 4 QP or KKT details, 5 rows the
-    /// linearisation leaves violated.
-    #[arg(long, default_value_t = 2, allow_hyphen_values = true, value_parser = print_level)]
-    pub print_level: u8,
-    /// Check the NLP's derivatives by finite differences at each stage's start.
-    #[arg(long)]
-    pub derivative_test: bool,
-    /// Iteration limit per solve (either algorithm).
-    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = iterations)]
-    pub max_iter: usize,
-    /// Minimum swing-foot height at mid-swing [m].
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = finite)]
-    pub clearance: f64,
-    /// Double support by the Reduced Dynamics Algorithm (paper §3) or as the full DAE.
-    #[arg(long, value_enum, default_value_t = DoubleSupportModel::Reduced)]
-    pub double_support_model: DoubleSupportModel,
-    /// Only evaluate the naive walking trajectory (the paper's comparison) and exit.
-    #[arg(long)]
-    pub naive: bool,
-    /// How the naive starts reach the problem: directly, by a continuation from the relaxed
-    /// contact conditions, or both.
-    #[arg(long, value_enum, default_value_t = Starts::Continuation)]
-    pub starts: Starts,
-    /// NLP algorithm: the primal–dual interior-point method (default) or SQP.
-    #[arg(long, value_enum, default_value_t = Solver::Ip)]
-    pub solver: Solver,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum Solver {
-    /// Sequential quadratic programming (an interior-point QP per iteration).
-    Sqp,
-    /// Primal–dual barrier method with a filter line search (IPOPT's algorithm).
-    Ip,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum Starts {
-    Direct,
-    Continuation,
-    Both,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum Ankle {
-    Passive,
-    Actuated,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum DoubleSupportModel {
-    Reduced,
-    Full,
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug)]
-pub enum Knees {
-    Human,
-    Free,
-}
+use std::path::Path;
 
 /// Leg colours: the stance leg of the first half step, the other leg, the rest of the body.
 pub(crate) const LEG_A: RGBColor = RGBColor(31, 119, 180);
