@@ -116,15 +116,27 @@ pub fn preflight(model: &Model, module: &str, options: Options) -> Result<(), Er
 /// 40-joint chain gives 320 000 lines in 5 s and 1 GB; 100 joints took 400 s and 6 GB).
 pub const MAX_DOFS_WITH_DERIVATIVES: usize = 40;
 
-/// The functions of every model: M, h, RNEA, ABA, the energies, the centre of mass.
+/// The functions of every model: M, h, RNEA, ABA, the energies, the centre of mass, the link
+/// placements.
 fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
+    vec![
+        mass_matrix_spec(model),
+        bias_spec(model),
+        rnea_spec(model),
+        aba_spec(model),
+        kinetic_energy_spec(model),
+        potential_energy_spec(model),
+        center_of_mass_spec(model),
+        link_placements_spec(model),
+    ]
+}
+
+/// `mass_matrix`'s spec.
+fn mass_matrix_spec(model: &Model) -> FnSpec {
     let nq = model.nq;
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
-    let tq = quote! { nalgebra::SVector<f64, NQ> };
-    let mut specs: Vec<FnSpec> = Vec::new();
-
     let m1 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "mass_matrix",
         doc: " Joint-space mass matrix M(q) (CRBA).".into(),
         args: vec![("q", vq.clone())],
@@ -146,9 +158,15 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             );
             quote! { #body m }
         }),
-    });
+    }
+}
+
+/// `bias`'s spec.
+fn bias_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let tq = quote! { nalgebra::SVector<f64, NQ> };
     let m2 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "bias",
         doc: " Bias forces h(q, q̇) (Coriolis, centrifugal, gravity) with M q̈ + h = τ (RNEA at q̈ = 0).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
@@ -159,9 +177,15 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             rnea::rnea(&m2, &fr, &qd, &vec![Expr::constant(0.0); m2.nq], true)
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
-    });
+    }
+}
+
+/// `rnea`'s spec.
+fn rnea_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let tq = quote! { nalgebra::SVector<f64, NQ> };
     let m3 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "rnea",
         doc: " Inverse dynamics τ = M(q) q̈ + h(q, q̇) (RNEA).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone())],
@@ -172,9 +196,15 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             rnea::rnea(&m3, &fr, &qd, &qdd, true)
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
-    });
+    }
+}
+
+/// `aba`'s spec.
+fn aba_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let tq = quote! { nalgebra::SVector<f64, NQ> };
     let m4 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "aba",
         doc: " Forward dynamics q̈ = M⁻¹(τ − h) by the articulated-body algorithm, O(N).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
@@ -186,9 +216,14 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             aba::aba(&m4, &fr, &art, &qd, &tau)
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
-    });
+    }
+}
+
+/// `kinetic_energy`'s spec.
+fn kinetic_energy_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m5 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "kinetic_energy",
         doc: " Kinetic energy ½ q̇ᵀ M q̇.".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
@@ -199,9 +234,14 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             vec![energy::kinetic_energy(&m5, &fr, &qd)]
         }),
         finish: Box::new(|outs, _| outs[0].clone()),
-    });
+    }
+}
+
+/// `potential_energy`'s spec.
+fn potential_energy_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m6 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "potential_energy",
         doc: " Potential energy −Σ mᵢ g·cᵢ (zero at the world origin).".into(),
         args: vec![("q", vq.clone())],
@@ -212,9 +252,14 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             vec![energy::potential_energy(&m6, &fr)]
         }),
         finish: Box::new(|outs, _| outs[0].clone()),
-    });
+    }
+}
+
+/// `center_of_mass`'s spec.
+fn center_of_mass_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m7 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "center_of_mass",
         doc: " Centre of mass in world coordinates.".into(),
         args: vec![("q", vq.clone())],
@@ -225,11 +270,16 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
             energy::center_of_mass(&m7, &fr)[..m7.contact_dim()].to_vec()
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { DIM }, outs)),
-    });
-    let m7b = model.clone();
+    }
+}
+
+/// `link_placements`'s spec.
+fn link_placements_spec(model: &Model) -> FnSpec {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let (d, nl) = (model.contact_dim(), model.links.len());
     let nl_l = Literal::usize_unsuffixed(nl);
-    specs.push(FnSpec {
+    let m7b = model.clone();
+    FnSpec {
         name: "link_placements",
         doc: " Each link's placement (Pinocchio's `oMi`): rotation link → world, frame origin."
             .into(),
@@ -264,8 +314,7 @@ fn dynamics_specs(model: &Model) -> Vec<FnSpec> {
                 [#(#links),*]
             }
         }),
-    });
-    specs
+    }
 }
 
 /// Segments (link, from, to) in link coordinates that draw the robot as a stick figure: from
@@ -297,22 +346,74 @@ pub fn skeleton_segments(model: &Model) -> Vec<(usize, [f64; 3], [f64; 3])> {
     out
 }
 
+/// The contact points' values as `[SVector<f64, DIM>; NC]`.
+fn point_array(outs: &[TokenStream], nc: usize, dim: usize) -> TokenStream {
+    let pts = (0..nc).map(|c| vector_ctor(quote! { DIM }, &outs[c * dim..(c + 1) * dim]));
+    quote! { [#(#pts),*] }
+}
+
+/// The operational-space tail shared by the contact and impulse terms: `minv_jt`, `omega`
+/// and `rhs` from the outputs after `extra` leading entries.
+fn op_tail(outs: &[TokenStream], zero: &[bool], extra: usize, nq: usize, nr: usize) -> TokenStream {
+    // outputs: [extra vector entries][minv_jt nq×nr][omega nr×nr][rhs nr]
+    let k = format_ident!("minv_jt");
+    let o = format_ident!("omega");
+    let a = extra;
+    let b = a + nq * nr;
+    let cc = b + nr * nr;
+    // minv_jt is stored column by column (one column per row of J)
+    let mut kt = Vec::with_capacity(nq * nr);
+    let mut kz = Vec::with_capacity(nq * nr);
+    for r in 0..nq {
+        for col in 0..nr {
+            kt.push(outs[a + col * nq + r].clone());
+            kz.push(zero[a + col * nq + r]);
+        }
+    }
+    let kbody = matrix_let(
+        &k,
+        quote! { nalgebra::SMatrix::<f64, NQ, NR> },
+        nq,
+        nr,
+        &kt,
+        &kz,
+    );
+    let obody = matrix_let(
+        &o,
+        quote! { nalgebra::SMatrix::<f64, NR, NR> },
+        nr,
+        nr,
+        &outs[b..cc],
+        &zero[b..cc],
+    );
+    let rhs = vector_ctor(quote! { NR }, &outs[cc..cc + nr]);
+    quote! {
+        #kbody
+        #obody
+        let rhs = #rhs;
+    }
+}
+
 /// The contact functions (models with contact points): positions, velocities, Jacobians,
 /// drifts, and the terms of the contact and impulse algorithms.
 fn contact_specs(model: &Model) -> Vec<FnSpec> {
+    vec![
+        contact_positions_spec(model),
+        contact_velocities_spec(model),
+        contact_jacobians_spec(model),
+        contact_drifts_spec(model),
+        contact_terms_spec(model),
+        impulse_terms_spec(model),
+    ]
+}
+
+/// `contact_positions`'s spec.
+fn contact_positions_spec(model: &Model) -> FnSpec {
     let nc = model.contacts.len();
     let dim = model.contact_dim();
-    let nr = nc * dim;
-    let nq = model.nq;
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
-    let mut specs: Vec<FnSpec> = Vec::new();
-
-    let point_array = move |outs: &[TokenStream]| -> TokenStream {
-        let pts = (0..nc).map(|c| vector_ctor(quote! { DIM }, &outs[c * dim..(c + 1) * dim]));
-        quote! { [#(#pts),*] }
-    };
     let m8 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "contact_positions",
         doc: " World positions of the contact points, in the order of `CONTACT_NAMES`.".into(),
         args: vec![("q", vq.clone())],
@@ -326,10 +427,17 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
                 .flat_map(|c| kinematics::contact_position(&fr, c)[..d].to_vec())
                 .collect()
         }),
-        finish: Box::new(move |outs, _| point_array(outs)),
-    });
+        finish: Box::new(move |outs, _| point_array(outs, nc, dim)),
+    }
+}
+
+/// `contact_velocities`'s spec.
+fn contact_velocities_spec(model: &Model) -> FnSpec {
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m9 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "contact_velocities",
         doc: " World velocities of the contact points (J_c q̇).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
@@ -344,10 +452,18 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
                 .flat_map(|c| kinematics::contact_velocity(&fr, &v, c)[..d].to_vec())
                 .collect()
         }),
-        finish: Box::new(move |outs, _| point_array(outs)),
-    });
+        finish: Box::new(move |outs, _| point_array(outs, nc, dim)),
+    }
+}
+
+/// `contact_jacobians`'s spec.
+fn contact_jacobians_spec(model: &Model) -> FnSpec {
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let nq = model.nq;
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m10 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "contact_jacobians",
         doc: " Contact Jacobians J_c (DIM × NQ each, world frame).".into(),
         args: vec![("q", vq.clone())],
@@ -383,9 +499,16 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
             }
             quote! { #lets [#(#parts),*] }
         }),
-    });
+    }
+}
+
+/// `contact_drifts`'s spec.
+fn contact_drifts_spec(model: &Model) -> FnSpec {
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m11 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "contact_drifts",
         doc: " Contact drifts J̇_c q̇: the contact points' accelerations at q̈ = 0, without gravity."
             .into(),
@@ -396,49 +519,19 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
             let fr = kinematics::frames(&m11, &q);
             contact::drift(&m11, &fr, &qd)
         }),
-        finish: Box::new(move |outs, _| point_array(outs)),
-    });
-    let op_tail = move |outs: &[TokenStream], zero: &[bool], extra: usize| -> TokenStream {
-        // outputs: [extra vector entries][minv_jt nq×nr][omega nr×nr][rhs nr]
-        let k = format_ident!("minv_jt");
-        let o = format_ident!("omega");
-        let a = extra;
-        let b = a + nq * nr;
-        let cc = b + nr * nr;
-        // minv_jt is stored column by column (one column per row of J)
-        let mut kt = Vec::with_capacity(nq * nr);
-        let mut kz = Vec::with_capacity(nq * nr);
-        for r in 0..nq {
-            for col in 0..nr {
-                kt.push(outs[a + col * nq + r].clone());
-                kz.push(zero[a + col * nq + r]);
-            }
-        }
-        let kbody = matrix_let(
-            &k,
-            quote! { nalgebra::SMatrix::<f64, NQ, NR> },
-            nq,
-            nr,
-            &kt,
-            &kz,
-        );
-        let obody = matrix_let(
-            &o,
-            quote! { nalgebra::SMatrix::<f64, NR, NR> },
-            nr,
-            nr,
-            &outs[b..cc],
-            &zero[b..cc],
-        );
-        let rhs = vector_ctor(quote! { NR }, &outs[cc..cc + nr]);
-        quote! {
-            #kbody
-            #obody
-            let rhs = #rhs;
-        }
-    };
+        finish: Box::new(move |outs, _| point_array(outs, nc, dim)),
+    }
+}
+
+/// `contact_terms`'s spec.
+fn contact_terms_spec(model: &Model) -> FnSpec {
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let nr = nc * dim;
+    let nq = model.nq;
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m12 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "contact_terms",
         doc: " Terms of the contact algorithm for all contact rows (paper eq. 4): the free \
               acceleration q̈_f, M⁻¹J_cᵀ, Ω = J_c M⁻¹ J_cᵀ and J_c q̈_f + J̇_c q̇."
@@ -458,12 +551,21 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
         }),
         finish: Box::new(move |outs, zero| {
             let qf = vector_ctor(quote! { NQ }, &outs[..nq]);
-            let tail = op_tail(outs, zero, nq);
+            let tail = op_tail(outs, zero, nq, nq, nr);
             quote! { let qdd_free = #qf; #tail ContactTerms { qdd_free, minv_jt, omega, rhs } }
         }),
-    });
+    }
+}
+
+/// `impulse_terms`'s spec.
+fn impulse_terms_spec(model: &Model) -> FnSpec {
+    let nc = model.contacts.len();
+    let dim = model.contact_dim();
+    let nr = nc * dim;
+    let nq = model.nq;
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m13 = model.clone();
-    specs.push(FnSpec {
+    FnSpec {
         name: "impulse_terms",
         doc: " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
               and the contact velocities J_c q̇⁻."
@@ -481,11 +583,10 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
             out
         }),
         finish: Box::new(move |outs, zero| {
-            let tail = op_tail(outs, zero, 0);
+            let tail = op_tail(outs, zero, 0, nq, nr);
             quote! { #tail ImpulseTerms { minv_jt, omega, rhs } }
         }),
-    });
-    specs
+    }
 }
 
 pub fn generate_module_with(
@@ -495,37 +596,152 @@ pub fn generate_module_with(
     options: Options,
 ) -> Result<String, Error> {
     preflight(model, module, options)?;
-    let nq = model.nq;
-    let nc = model.contacts.len();
-    let dim = model.contact_dim();
-    let nr = nc * dim;
+    let mut titles = Vec::new();
+    let (fns, stats) = functions(model, options, &mut titles)?;
+    let support = support_code(model, options);
+    let sizes = size_constants(model);
+    let tables = model_tables(model);
+    let tree = tree_constants(model);
+    let leg_swap = leg_swap_module(model);
+    let indices = index_modules(model);
+    let mod_ident = format_ident!("{}", module);
+    let mod_doc = format!(
+        " Dynamics of `{}` ({} dofs, {} contacts, {}), generated from `{}`.",
+        model.name,
+        model.nq,
+        model.contacts.len(),
+        if model.planar { "planar" } else { "spatial" },
+        model.source
+    );
+    let file = quote! {
+        #[doc = #mod_doc]
+        #[allow(clippy::all, clippy::pedantic, clippy::nursery)]
+        pub mod #mod_ident {
+            #sizes
+            #tables
+            #tree
+            #leg_swap
+            #indices
+            /// A unit type naming this model, for trait implementations in embedding crates.
+            #[derive(Clone, Copy, Debug, Default)]
+            pub struct Handle;
+            #(#fns)*
+            #support
+        }
+    };
+    let parsed: syn::File = syn::parse2(file).map_err(|e| Error::Generate {
+        model: model.name.clone(),
+        message: format!("internal error, generated code does not parse: {e}"),
+    })?;
+    let body = crate::emit::banners_to_comments(&prettyplease::unparse(&parsed), &titles);
+    Ok(header(model, source_text, &stats) + &body)
+}
+
+/// Every generated function, and its statement count for the header.
+fn functions(
+    model: &Model,
+    options: Options,
+    titles: &mut Vec<String>,
+) -> Result<(Vec<TokenStream>, Vec<String>), Error> {
     let mut specs = dynamics_specs(model);
-    if nc > 0 {
+    if !model.contacts.is_empty() {
         specs.extend(contact_specs(model));
     }
     if options.derivatives {
         specs.extend(crate::generate_derivatives::specs(model));
     }
     let mut fns = Vec::new();
-    let mut titles = Vec::new();
     let mut stats = Vec::new();
     for s in &specs {
-        let (f, lets) = emit_fn(s, &model.name, &mut titles)?;
+        let (f, lets) = emit_fn(s, &model.name, titles)?;
         fns.push(f);
         stats.push(format!("{}: {lets}", s.name));
     }
-    let mut contact_code = TokenStream::new();
+    Ok((fns, stats))
+}
+
+/// The output types and the numeric tails of the functions (contact solves, derivatives).
+fn support_code(model: &Model, options: Options) -> TokenStream {
+    let mut code = TokenStream::new();
     if options.derivatives {
-        contact_code.extend(crate::generate_derivatives::support());
+        code.extend(crate::generate_derivatives::support());
     }
-    if nc > 0 {
-        contact_code.extend(contact_support());
+    if !model.contacts.is_empty() {
+        code.extend(contact_support());
         if options.derivatives {
-            contact_code.extend(crate::generate_derivatives::contact_support());
+            code.extend(crate::generate_derivatives::contact_support());
         }
     }
+    code
+}
+
+/// The file's header: generator, source and its fingerprint, dofs, contacts, statements.
+fn header(model: &Model, source_text: &str, stats: &[String]) -> String {
+    format!(
+        "// @generated by {GENERATOR} from `{}` (fnv1a64 {:016x}). Do not edit.\n\
+         // Model `{}`: {} dofs ({}), {} contacts ({}).\n\
+         // Statements per function: {}.\n\n",
+        model.source,
+        fingerprint(source_text),
+        model.name,
+        model.nq,
+        model.joint_names.join(", "),
+        model.contacts.len(),
+        model
+            .contacts
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        stats.join(", "),
+    )
+}
+
+/// NAME, SOURCE and the sizes NQ, NC, DIM, NR; PLANAR, GRAVITY, TOTAL_MASS.
+fn size_constants(model: &Model) -> TokenStream {
+    let (nq, nc, dim) = (model.nq, model.contacts.len(), model.contact_dim());
+    let (nq_l, nc_l, dim_l, nr_l) = (
+        Literal::usize_unsuffixed(nq),
+        Literal::usize_unsuffixed(nc),
+        Literal::usize_unsuffixed(dim),
+        Literal::usize_unsuffixed(nc * dim),
+    );
+    let gtok: Vec<TokenStream> = model.gravity[..dim]
+        .iter()
+        .map(|x| {
+            let l = Literal::f64_unsuffixed(x.abs());
+            if *x < 0.0 {
+                quote! { -#l }
+            } else {
+                quote! { #l }
+            }
+        })
+        .collect();
+    let (name, source, planar) = (&model.name, &model.source, model.planar);
+    let total_mass = Literal::f64_unsuffixed(model.total_mass());
+    quote! {
+        pub const NAME: &str = #name;
+        pub const SOURCE: &str = #source;
+        /// Number of generalized coordinates.
+        pub const NQ: usize = #nq_l;
+        /// Number of contact points.
+        pub const NC: usize = #nc_l;
+        /// Components of a contact point (2 planar, 3 spatial).
+        pub const DIM: usize = #dim_l;
+        /// Contact rows (NC × DIM).
+        pub const NR: usize = #nr_l;
+        pub const PLANAR: bool = #planar;
+        pub const GRAVITY: [f64; DIM] = [#(#gtok),*];
+        pub const TOTAL_MASS: f64 = #total_mass;
+    }
+}
+
+/// Per joint: names, motors, limits; the link and contact names.
+fn model_tables(model: &Model) -> TokenStream {
     let joint_names = &model.joint_names;
     let contact_names: Vec<&String> = model.contacts.iter().map(|c| &c.name).collect();
+    let link_names: Vec<&String> = model.links.iter().map(|l| &l.name).collect();
+    let nl_l = Literal::usize_unsuffixed(link_names.len());
     let actuated = model.actuated();
     let limits = model.limits();
     let limit_list = |f: &dyn Fn(&crate::model::Limits) -> f64| -> Vec<TokenStream> {
@@ -543,8 +759,25 @@ pub fn generate_module_with(
     };
     let (lower, upper) = (limit_list(&|l| l.lower), limit_list(&|l| l.upper));
     let (velocity, effort) = (limit_list(&|l| l.velocity), limit_list(&|l| l.effort));
-    let link_names: Vec<&String> = model.links.iter().map(|l| &l.name).collect();
-    let nl = link_names.len();
+    quote! {
+        /// Joint names in q order.
+        pub const JOINT_NAMES: [&str; NQ] = [#(#joint_names),*];
+        pub const ACTUATED: [bool; NQ] = [#(#actuated),*];
+        /// Range of each coordinate (the model's `limits`; ±∞ where it gives none).
+        pub const LOWER: [f64; NQ] = [#(#lower),*];
+        pub const UPPER: [f64; NQ] = [#(#upper),*];
+        /// Largest |q̇ᵢ| and |τᵢ| (∞ where the model gives none).
+        pub const VELOCITY_LIMIT: [f64; NQ] = [#(#velocity),*];
+        pub const EFFORT_LIMIT: [f64; NQ] = [#(#effort),*];
+        /// Link names in topological order (parent before child).
+        pub const LINK_NAMES: [&str; #nl_l] = [#(#link_names),*];
+        pub const CONTACT_NAMES: [&str; NC] = [#(#contact_names),*];
+    }
+}
+
+/// The tree (each link's parent and joint, each contact's link) and the stick figure.
+fn tree_constants(model: &Model) -> TokenStream {
+    let nl_l = Literal::usize_unsuffixed(model.links.len());
     let option = |o: Option<usize>| match o {
         Some(i) => {
             let i = Literal::usize_unsuffixed(i);
@@ -568,141 +801,70 @@ pub fn generate_module_with(
         let (l, a, b) = (Literal::usize_unsuffixed(l), point(a), point(b));
         quote! { (#l, #a, #b) }
     });
-    let leg_swap = model.leg_swap.as_ref().map(|s| {
-        let a = model
-            .leg_swap_matrix()
-            .expect("a model with leg_swap has its matrix");
-        let rows = a.chunks(nq).map(|r| {
-            let r = r.iter().map(|x| Literal::f64_unsuffixed(*x + 0.0));
-            quote! { [#(#r),*] }
-        });
-        let [f0, f1] = s.feet.map(Literal::usize_unsuffixed);
-        let np = Literal::usize_unsuffixed(s.pairs.len());
-        let pairs = s.pairs.iter().map(|&(a, b)| {
-            let (a, b) = (Literal::usize_unsuffixed(a), Literal::usize_unsuffixed(b));
-            quote! { (#a, #b) }
-        });
-        quote! {
-            /// The YAML's `leg_swap`: the relabelling when the legs exchange roles.
-            pub mod leg_swap {
-                use super::NQ;
-                /// q' = A q, q̇' = A q̇ (and τ' = A⁻ᵀ τ).
-                pub const A: [[f64; NQ]; NQ] = [#(#rows),*];
-                /// Contact indices of the stance foot and the swing foot.
-                pub const FEET: [usize; 2] = [#f0, #f1];
-                /// Link pairs (stance side, swing side) that exchange labels.
-                pub const PAIRS: [(usize, usize); #np] = [#(#pairs),*];
-            }
+    quote! {
+        /// Each link's parent link (`None`: the world).
+        pub const LINK_PARENTS: [Option<usize>; #nl_l] = [#(#link_parents),*];
+        /// Each link's joint, as an index into q.
+        pub const LINK_JOINTS: [Option<usize>; #nl_l] = [#(#link_joints),*];
+        /// The link each contact point is on.
+        pub const CONTACT_LINKS: [usize; NC] = [#(#contact_links),*];
+        /// A stick figure: segments (link, from, to) in link coordinates (place them with
+        /// [`link_placements`]).
+        pub const SKELETON: [(usize, [f64; 3], [f64; 3]); #ns_l] = [#(#segments),*];
+    }
+}
+
+/// The module `leg_swap` of a model that declares one.
+fn leg_swap_module(model: &Model) -> Option<TokenStream> {
+    let s = model.leg_swap.as_ref()?;
+    let a = model
+        .leg_swap_matrix()
+        .expect("a model with leg_swap has its matrix");
+    let rows = a.chunks(model.nq).map(|r| {
+        let r = r.iter().map(|x| Literal::f64_unsuffixed(*x + 0.0));
+        quote! { [#(#r),*] }
+    });
+    let [f0, f1] = s.feet.map(Literal::usize_unsuffixed);
+    let np = Literal::usize_unsuffixed(s.pairs.len());
+    let pairs = s.pairs.iter().map(|&(a, b)| {
+        let (a, b) = (Literal::usize_unsuffixed(a), Literal::usize_unsuffixed(b));
+        quote! { (#a, #b) }
+    });
+    Some(quote! {
+        /// The YAML's `leg_swap`: the relabelling when the legs exchange roles.
+        pub mod leg_swap {
+            use super::NQ;
+            /// q' = A q, q̇' = A q̇ (and τ' = A⁻ᵀ τ).
+            pub const A: [[f64; NQ]; NQ] = [#(#rows),*];
+            /// Contact indices of the stance foot and the swing foot.
+            pub const FEET: [usize; 2] = [#f0, #f1];
+            /// Link pairs (stance side, swing side) that exchange labels.
+            pub const PAIRS: [(usize, usize); #np] = [#(#pairs),*];
         }
-    });
-    let contact_consts = model.contacts.iter().enumerate().map(|(i, c)| {
-        let id = format_ident!("{}", c.name.to_uppercase());
-        let i = Literal::usize_unsuffixed(i);
-        quote! { pub const #id: usize = #i; }
-    });
-    let joint_consts = model.joint_names.iter().enumerate().map(|(i, j)| {
-        let id = format_ident!("{}", j.to_uppercase());
-        let i = Literal::usize_unsuffixed(i);
-        quote! { pub const #id: usize = #i; }
-    });
-    let (nq_l, nc_l, dim_l, nr_l, nl_l) = (
-        Literal::usize_unsuffixed(nq),
-        Literal::usize_unsuffixed(nc),
-        Literal::usize_unsuffixed(dim),
-        Literal::usize_unsuffixed(nr),
-        Literal::usize_unsuffixed(nl),
-    );
-    let g = model.gravity;
-    let gtok: Vec<TokenStream> = g[..dim]
-        .iter()
-        .map(|x| {
-            let l = Literal::f64_unsuffixed(x.abs());
-            if *x < 0.0 {
-                quote! { -#l }
-            } else {
-                quote! { #l }
-            }
-        })
-        .collect();
-    let planar = model.planar;
-    let name = &model.name;
-    let source = &model.source;
-    let total_mass = Literal::f64_unsuffixed(model.total_mass());
-    let mod_ident = format_ident!("{}", module);
-    let mod_doc = format!(
-        " Dynamics of `{name}` ({nq} dofs, {nc} contacts, {}), generated from `{source}`.",
-        if planar { "planar" } else { "spatial" }
-    );
-    let file = quote! {
-        #[doc = #mod_doc]
-        #[allow(clippy::all, clippy::pedantic, clippy::nursery)]
-        pub mod #mod_ident {
-            pub const NAME: &str = #name;
-            pub const SOURCE: &str = #source;
-            /// Number of generalized coordinates.
-            pub const NQ: usize = #nq_l;
-            /// Number of contact points.
-            pub const NC: usize = #nc_l;
-            /// Components of a contact point (2 planar, 3 spatial).
-            pub const DIM: usize = #dim_l;
-            /// Contact rows (NC × DIM).
-            pub const NR: usize = #nr_l;
-            pub const PLANAR: bool = #planar;
-            pub const GRAVITY: [f64; DIM] = [#(#gtok),*];
-            pub const TOTAL_MASS: f64 = #total_mass;
-            /// Joint names in q order.
-            pub const JOINT_NAMES: [&str; NQ] = [#(#joint_names),*];
-            pub const ACTUATED: [bool; NQ] = [#(#actuated),*];
-            /// Range of each coordinate (the model's `limits`; ±∞ where it gives none).
-            pub const LOWER: [f64; NQ] = [#(#lower),*];
-            pub const UPPER: [f64; NQ] = [#(#upper),*];
-            /// Largest |q̇ᵢ| and |τᵢ| (∞ where the model gives none).
-            pub const VELOCITY_LIMIT: [f64; NQ] = [#(#velocity),*];
-            pub const EFFORT_LIMIT: [f64; NQ] = [#(#effort),*];
-            /// Link names in topological order (parent before child).
-            pub const LINK_NAMES: [&str; #nl_l] = [#(#link_names),*];
-            pub const CONTACT_NAMES: [&str; NC] = [#(#contact_names),*];
-            /// Each link's parent link (`None`: the world).
-            pub const LINK_PARENTS: [Option<usize>; #nl_l] = [#(#link_parents),*];
-            /// Each link's joint, as an index into q.
-            pub const LINK_JOINTS: [Option<usize>; #nl_l] = [#(#link_joints),*];
-            /// The link each contact point is on.
-            pub const CONTACT_LINKS: [usize; NC] = [#(#contact_links),*];
-            /// A stick figure: segments (link, from, to) in link coordinates (place them with
-            /// [`link_placements`]).
-            pub const SKELETON: [(usize, [f64; 3], [f64; 3]); #ns_l] = [#(#segments),*];
-            #leg_swap
-            /// Index of each joint in q.
-            pub mod joint { #(#joint_consts)* }
-            /// Index of each contact point.
-            pub mod contact { #(#contact_consts)* }
-            /// A unit type naming this model, for trait implementations in embedding crates.
-            #[derive(Clone, Copy, Debug, Default)]
-            pub struct Handle;
-            #(#fns)*
-            #contact_code
-        }
-    };
-    let parsed: syn::File = syn::parse2(file).map_err(|e| Error::Generate {
-        model: model.name.clone(),
-        message: format!("internal error, generated code does not parse: {e}"),
-    })?;
-    let body = crate::emit::banners_to_comments(&prettyplease::unparse(&parsed), &titles);
-    let header = format!(
-        "// @generated by {GENERATOR} from `{source}` (fnv1a64 {:016x}). Do not edit.\n\
-         // Model `{name}`: {nq} dofs ({}), {nc} contacts ({}).\n\
-         // Statements per function: {}.\n\n",
-        fingerprint(source_text),
-        model.joint_names.join(", "),
-        model
-            .contacts
+    })
+}
+
+/// The modules `joint` and `contact`: an index constant per name.
+fn index_modules(model: &Model) -> TokenStream {
+    let consts = |names: Vec<&String>| -> Vec<TokenStream> {
+        names
             .iter()
-            .map(|c| c.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
-        stats.join(", "),
-    );
-    Ok(header + &body)
+            .enumerate()
+            .map(|(i, n)| {
+                let id = format_ident!("{}", n.to_uppercase());
+                let i = Literal::usize_unsuffixed(i);
+                quote! { pub const #id: usize = #i; }
+            })
+            .collect()
+    };
+    let joint_consts = consts(model.joint_names.iter().collect());
+    let contact_consts = consts(model.contacts.iter().map(|c| &c.name).collect());
+    quote! {
+        /// Index of each joint in q.
+        pub mod joint { #(#joint_consts)* }
+        /// Index of each contact point.
+        pub mod contact { #(#contact_consts)* }
+    }
 }
 
 /// The contact and collision algorithms' entry points; their numeric tail (choose the active
