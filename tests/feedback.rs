@@ -162,11 +162,18 @@ fn sharded_tables_merge_to_the_unsharded_one_and_the_centre_relaxes_the_orbit() 
         })
         .collect();
     // A shard alone misses points; the same shard twice repeats them.
-    assert!(grid::merge(vec![shards[0].clone()])
-        .unwrap_err()
-        .contains("miss"));
+    // Both are the feedback layer's input errors, and say what is wrong.
+    let alone = grid::merge(vec![shards[0].clone()]).unwrap_err();
+    assert!(
+        matches!(&alone, biped_model::Error::Feedback(m) if m.contains("miss")),
+        "{alone:?}"
+    );
     let twice = vec![shards[0].clone(), shards[0].clone(), shards[1].clone()];
-    assert!(grid::merge(twice).unwrap_err().contains("in both"));
+    let twice = grid::merge(twice).unwrap_err();
+    assert!(
+        matches!(&twice, biped_model::Error::Feedback(m) if m.contains("in both")),
+        "{twice:?}"
+    );
     let merged = grid::merge(shards).unwrap();
     for (a, b) in whole.points.iter().zip(&merged.points) {
         assert_eq!(a.index, b.index);

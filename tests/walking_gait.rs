@@ -496,7 +496,11 @@ fn sweep(problems: std::ops::Range<u64>) {
                 println!("{what}: {status}");
             }
             Err(e) => {
-                assert!(e.contains("converged"), "{what}: {e}");
+                // No start converged: a solve failure, which says so.
+                assert!(
+                    matches!(&e, biped_model::Error::Solve(m) if m.contains("converged")),
+                    "{what}: {e:?}"
+                );
                 println!("{what}: {e}");
             }
         }

@@ -3,6 +3,7 @@
 //! end (an off-orbit step, `off_orbit.rs`, [`OffOrbitBoundary`]). The gait's assembly
 //! (`gait.rs`), its verification and the off-orbit steps all read it; it reads none of them.
 
+use crate::error::Error;
 use crate::leg_swap::apply;
 use crate::reduced_dynamics::ReducedDoubleSupport;
 use optimizer::collocation::ocp::{Boundary, EndpointPart, Endpoints};
@@ -37,16 +38,16 @@ pub(crate) struct OffOrbitBoundary<'a> {
 }
 
 impl<'a> OffOrbitBoundary<'a> {
-    pub(crate) fn new(ends: &'a OffOrbitEnds, nq: usize, last: usize) -> Result<Self, String> {
+    pub(crate) fn new(ends: &'a OffOrbitEnds, nq: usize, last: usize) -> Result<Self, Error> {
         // ξ = (θ₁, θ̇₁): all joints but the rear ankle and knee
         if ends.start.len() != 2 * nq || ends.end.len() + 4 != 2 * nq {
-            return Err(format!(
+            return Err(Error::Solve(format!(
                 "off-orbit ends have {} and {} entries (expected {} and {})",
                 ends.start.len(),
                 ends.end.len(),
                 2 * nq,
                 2 * nq - 4
-            ));
+            )));
         }
         Ok(Self { ends, nq, last })
     }

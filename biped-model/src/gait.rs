@@ -14,6 +14,7 @@
 use crate::collision::Touchdown;
 use crate::double_support::DoubleSupport;
 use crate::ends::{Ends, OffOrbitBoundary, Periodicity};
+use crate::error::Error;
 use crate::leg_swap::inverse_transpose;
 use crate::liftoff::Liftoff;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
@@ -147,7 +148,7 @@ pub fn with_transcription<R>(
     o: &GaitOptions,
     st: Stage,
     f: impl FnOnce(&Transcription, Option<&ReducedDoubleSupport>) -> R,
-) -> Result<R, String> {
+) -> Result<R, Error> {
     with_transcription_for(robot, o, st, Ends::Periodic, f)
 }
 
@@ -158,7 +159,7 @@ pub fn with_transcription_for<R>(
     st: Stage,
     ends: Ends,
     f: impl FnOnce(&Transcription, Option<&ReducedDoubleSupport>) -> R,
-) -> Result<R, String> {
+) -> Result<R, Error> {
     let nq = robot.nq();
     let actuated = actuated_joints(robot, o);
     let nu = actuated.len();
@@ -184,7 +185,11 @@ pub fn with_transcription_for<R>(
         .mesh(st.meshes[0].clone())
         .state_bounds(lo.clone(), hi.clone())
         .control_bounds(ulo.clone(), limits.clone())
-        .guess(guesses.next().ok_or("no single-support guess")?)
+        .guess(
+            guesses
+                .next()
+                .ok_or_else(|| Error::Solve("no single-support guess".into()))?,
+        )
         // The swing foot is on the ground at both ends: lift-off by periodicity (or the
         // impact's relabelling), touch-down by the collision condition.
         .interior_only([SWING_HEIGHT_ROW])
@@ -198,7 +203,9 @@ pub fn with_transcription_for<R>(
         })
         .linear_midpoint_controls(true)];
     if !instant {
-        let g2 = guesses.next().ok_or("no double-support guess")?;
+        let g2 = guesses
+            .next()
+            .ok_or_else(|| Error::Solve("no double-support guess".into()))?;
         let independent = rds.independent.clone();
         let (g2, lo2, hi2) = if reduced {
             // ξ = (θ₁, θ̇₁): the independent joints of a full guess.
@@ -243,11 +250,11 @@ pub fn with_transcription_for<R>(
         Ends::Periodic => None,
         Ends::OffOrbit(e) => {
             if !reduced {
-                return Err(
+                return Err(Error::Options(
                     "an off-orbit step needs a double support of its own in reduced coordinates \
                      (double_support > 0, reduced_double_support)"
                         .into(),
-                );
+                ));
             }
             Some(OffOrbitBoundary::new(e, nq, last)?)
         }
@@ -281,7 +288,9 @@ pub fn with_transcription_for<R>(
         // The instantaneous form releases the rear foot with v_y⁺ ≥ 0 in the impact instead.
         ocp = ocp.boundary(&liftoff);
     }
-    let tr = Transcription::new(&ocp).map_err(|e| e.to_string())?;
+    let tr = Transcription::new(&ocp)
+        .map_err(|e| e.to_string())
+        .map_err(Error::Solve)?;
     Ok(f(&tr, reduced.then_some(&rds)))
 }
 
@@ -292,7 +301,7 @@ pub fn solve_stage(
     o: &GaitOptions,
     st: Stage,
     keep_going: &dyn Fn(usize) -> bool,
-) -> Result<StageOutcome, String> {
+) -> Result<StageOutcome, Error> {
     solve_stage_for(robot, o, st, Ends::Periodic, keep_going)
 }
 
@@ -303,7 +312,7 @@ pub fn solve_stage_for(
     st: Stage,
     ends: Ends,
     keep_going: &dyn Fn(usize) -> bool,
-) -> Result<StageOutcome, String> {
+) -> Result<StageOutcome, Error> {
     let (name, trust_radius) = (st.name.clone(), st.trust_radius);
     with_transcription_for(robot, o, st, ends, |tr, completion| {
         let mut sqp = o.solver.clone();
@@ -330,11 +339,15 @@ pub fn solve_stage_for(
                 println!("  violated: {name} by {v:.3e}");
             }
         }
-        let mut trajectory = tr.trajectory(&result.x).map_err(|e| e.to_string())?;
+        let mut trajectory = tr
+            .trajectory(&result.x)
+            .map_err(|e| e.to_string())
+            .map_err(Error::Solve)?;
         if let Some(rds) = completion {
             // Outputs, checks and warm starts see the full state: complete ξ at every point.
-            trajectory.phases[1] =
-                full_coordinates(rds, &trajectory.phases[1]).map_err(|e| e.to_string())?;
+            trajectory.phases[1] = full_coordinates(rds, &trajectory.phases[1])
+                .map_err(|e| e.to_string())
+                .map_err(Error::Solve)?;
         }
         let report = StageReport {
             name,

@@ -18,6 +18,7 @@
 pub mod collision;
 pub mod double_support;
 pub mod ends;
+pub mod error;
 pub mod gait;
 pub mod leg_swap;
 pub mod liftoff;
@@ -30,6 +31,7 @@ pub mod single_support;
 pub mod solve;
 pub mod verification;
 
+pub use error::Error;
 pub use options::{GaitOptions, KneeConstraint, Tolerances};
 pub use robot::{Foot, Robot, WithDerivatives};
 pub use solve::{solve_gait, GaitSolution, Verdict};

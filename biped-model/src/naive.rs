@@ -8,6 +8,7 @@
 //! the same contact model. In double support the robot is over-actuated: the torques are the
 //! least-norm ones that, with some front-foot force, produce the motion.
 
+use crate::error::Error;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::robot::{Foot, Robot};
 use nalgebra::{DMatrix, DVector};
@@ -65,14 +66,18 @@ struct Task {
 }
 
 impl Task {
-    fn new(robot: &dyn Robot) -> Result<Self, String> {
-        let chain: [usize; 5] = robot.leg_chain().try_into().map_err(|c: Vec<usize>| {
-            format!(
+    fn new(robot: &dyn Robot) -> Result<Self, Error> {
+        let chain: [usize; 5] = robot
+            .leg_chain()
+            .try_into()
+            .map_err(|c: Vec<usize>| {
+                format!(
                 "naive gait: the legs need an ankle, a knee and a hip each (the chain from the \
                  stance foot to the swing foot has {} joints, not 5)",
                 c.len()
             )
-        })?;
+            })
+            .map_err(Error::Robot)?;
         let limits = robot.joint_limits();
         let held = (0..robot.nq())
             .filter(|j| !chain.contains(j))
@@ -123,7 +128,7 @@ impl Task {
         robot: &dyn Robot,
         mut q: Vec<f64>,
         target: &[f64],
-    ) -> Result<Vec<f64>, String> {
+    ) -> Result<Vec<f64>, Error> {
         let n = q.len();
         let residual = |q: &[f64]| -> Vec<f64> {
             self.eval(robot, q)
@@ -141,7 +146,7 @@ impl Task {
                 .jacobian(robot, &q)
                 .lu()
                 .solve(&DVector::from_vec(r))
-                .ok_or("naive gait: singular pose (legs straight?)")?;
+                .ok_or_else(|| Error::Robot("naive gait: singular pose (legs straight?)".into()))?;
             for k in 0..n {
                 q[k] -= dq[k];
             }
@@ -149,10 +154,10 @@ impl Task {
         if residual(&q).iter().all(|v| v.abs() < 1e-9) {
             Ok(q)
         } else {
-            Err(format!(
+            Err(Error::Robot(format!(
                 "naive gait: no pose reaches hip ({:.3}, {:.3}) and foot ({:.3}, {:.3})",
                 target[0], target[1], target[3], target[4]
-            ))
+            )))
         }
     }
 }
@@ -192,7 +197,7 @@ impl std::fmt::Display for NaiveShape {
 }
 
 /// The naive gait of the default shape.
-pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<NaiveGait, String> {
+pub fn naive_gait(robot: &dyn Robot, o: &GaitOptions, samples: usize) -> Result<NaiveGait, Error> {
     naive_gait_shaped(robot, o, NaiveShape::default(), samples)
 }
 
@@ -210,7 +215,7 @@ pub fn naive_gait_shaped(
     o: &GaitOptions,
     shape: NaiveShape,
     samples: usize,
-) -> Result<NaiveGait, String> {
+) -> Result<NaiveGait, Error> {
     let nq = robot.nq();
     let task = Task::new(robot)?;
     let (l, t) = (o.step_length, o.duration);
@@ -220,10 +225,10 @@ pub fn naive_gait_shaped(
     let widest = a.max(l - a);
     let reach = shape.extension * robot.leg_length();
     if widest >= reach {
-        return Err(format!(
+        return Err(Error::Robot(format!(
             "naive gait: the legs ({:.3} m) cannot span {widest:.3} m",
             robot.leg_length()
-        ));
+        )));
     }
     let height = (reach * reach - widest * widest).sqrt();
     let clearance = o.clearance.max(shape.lift * robot.leg_length());
@@ -249,7 +254,7 @@ pub fn naive_gait_shaped(
     let phase = |duration: f64,
                  target: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
                  mut q: Vec<f64>|
-     -> Result<(Poses, Poses), String> {
+     -> Result<(Poses, Poses), Error> {
         let (mut qs, mut qds) = (vec![], vec![]);
         for k in 0..=samples {
             let (x, xd) = target(duration * k as f64 / samples as f64);
@@ -258,7 +263,7 @@ pub fn naive_gait_shaped(
                 .jacobian(robot, &q)
                 .lu()
                 .solve(&DVector::from_row_slice(&xd))
-                .ok_or("naive gait: singular pose")?;
+                .ok_or_else(|| Error::Robot("naive gait: singular pose".into()))?;
             qs.push(q.clone());
             qds.push(qd.iter().copied().collect());
         }
@@ -289,7 +294,9 @@ pub fn naive_gait_shaped(
             .any(|(v, [l, u])| *v < l - 1e-9 || *v > u + 1e-9)
     };
     if o.knees == KneeConstraint::Human && q1.iter().chain(&q2).any(outside) {
-        return Err("naive gait: a joint (the knees) would leave the model's range".into());
+        return Err(Error::Robot(
+            "naive gait: a joint (the knees) would leave the model's range".into(),
+        ));
     }
     let actuated = actuated_joints(robot, o);
     let h1 = t1 / samples as f64;

@@ -15,6 +15,7 @@
 
 use crate::double_support::DoubleSupport;
 use crate::ends::{Ends, OffOrbitEnds};
+use crate::error::Error;
 use crate::gait::{normalized_meshes, solve_stage_for, Stage};
 use crate::leg_swap::relabel_state;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
@@ -70,15 +71,19 @@ impl<'r> Section<'r> {
     }
 
     /// The full double-support state of z.
-    pub fn state(&self, z: &[f64]) -> Result<Vec<f64>, String> {
+    pub fn state(&self, z: &[f64]) -> Result<Vec<f64>, Error> {
         let ds = DoubleSupport::new(self.robot, self.actuated.clone(), self.friction);
         let n = z.len() - 1;
         let rds = ReducedDoubleSupport::new(ds, z[n]).human_knees(self.human_knees);
-        Ok(rds.complete(&z[..n]).map_err(|e| e.to_string())?.x)
+        Ok(rds
+            .complete(&z[..n])
+            .map_err(|e| e.to_string())
+            .map_err(Error::Solve)?
+            .x)
     }
 
     /// The single-support state that starts the next half step from z (legs relabelled).
-    pub fn step_start(&self, z: &[f64]) -> Result<Vec<f64>, String> {
+    pub fn step_start(&self, z: &[f64]) -> Result<Vec<f64>, Error> {
         Ok(relabel_state(&self.robot.leg_swap(), &self.state(z)?))
     }
 }
@@ -94,13 +99,13 @@ pub struct Orbit {
 }
 
 impl Orbit {
-    pub fn new(robot: &dyn Robot, o: &GaitOptions, sol: &GaitSolution) -> Result<Self, String> {
+    pub fn new(robot: &dyn Robot, o: &GaitOptions, sol: &GaitSolution) -> Result<Self, Error> {
         if sol.trajectory.phases.len() != 2 || !o.reduced_double_support {
-            return Err(
+            return Err(Error::Options(
                 "a feedback law needs a gait with a double support of its own in reduced \
                  coordinates (double_support > 0)"
                     .into(),
-            );
+            ));
         }
         let ds = &sol.trajectory.phases[1];
         Ok(Self {
@@ -168,7 +173,7 @@ pub fn solve_off_orbit(
         let stage = Stage::warm(name, meshes, from);
         let out = solve_stage_for(robot, &quiet, stage, Ends::OffOrbit(&ends), &|_| true)?;
         iterations += out.result.iterations;
-        Ok(out)
+        Ok::<_, Error>(out)
     };
     let meshes = normalized_meshes(&orbit.trajectory);
     let first = match run("off-orbit step".into(), meshes, &orbit.trajectory) {
@@ -179,7 +184,7 @@ pub fn solve_off_orbit(
                 out.result.iterations,
             )
         }
-        Err(e) => return failed(e, 0),
+        Err(e) => return failed(e.to_string(), 0),
     };
     let refined = verify_and_refine(
         robot,
@@ -203,6 +208,6 @@ pub fn solve_off_orbit(
             seconds: started.elapsed().as_secs_f64(),
             trajectory: Some(out.trajectory),
         },
-        Err(e) => failed(e, iterations),
+        Err(e) => failed(e.to_string(), iterations),
     }
 }

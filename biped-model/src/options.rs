@@ -2,6 +2,7 @@
 //! duration, double-support fraction), the robot's limits, the starting grid, and the
 //! tolerances a gait must meet to be called verified.
 
+use crate::error::Error;
 use crate::robot::Robot;
 use optimizer::SolverOptions;
 
@@ -181,7 +182,7 @@ impl Default for GaitOptions {
 }
 
 /// Checks the parameters; the message says which one is wrong and why.
-pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
+pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), Error> {
     let leg = robot.leg_length();
     let positive = |name: &str, v: f64| {
         if v > 0.0 && v.is_finite() {
@@ -190,65 +191,67 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), String> {
             Err(format!("{name} must be positive and finite (got {v})"))
         }
     };
-    positive("step length", o.step_length)?;
+    positive("step length", o.step_length).map_err(Error::Options)?;
     if o.step_length >= 1.8 * leg {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "step length {} m is out of reach: the feet can be at most {:.3} m apart (legs {leg} m, \
              knees slightly bent)",
             o.step_length,
             1.8 * leg
-        ));
+        )));
     }
-    positive("half-step duration", o.duration)?;
+    positive("half-step duration", o.duration).map_err(Error::Options)?;
     if !(o.double_support >= 0.0 && o.double_support < 1.0) {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "double-support fraction must lie in [0, 1) (got {}); 0 is an instantaneous double support",
             o.double_support
-        ));
+        )));
     }
     if o.double_support > 0.0 && o.double_support * o.duration < 1e-3 {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "double support of {:.1e} s is too short to resolve; use 0 for an instantaneous one",
             o.double_support * o.duration
-        ));
+        )));
     }
-    positive("friction coefficient", o.friction)?;
+    positive("friction coefficient", o.friction).map_err(Error::Options)?;
     if !(o.clearance >= 0.0 && o.clearance < leg) {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "mid-swing clearance must lie in [0, {leg}) m, the leg length (got {})",
             o.clearance
-        ));
+        )));
     }
-    positive("joint-speed limit", o.max_joint_speed)?;
+    positive("joint-speed limit", o.max_joint_speed).map_err(Error::Options)?;
     if o.max_touchdown_speed.is_nan() || o.max_touchdown_speed <= 0.0 {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "touch-down speed limit must be positive (got {})",
             o.max_touchdown_speed
-        ));
+        )));
     }
     if !(o.min_touchdown_descent >= 0.0 && o.min_touchdown_descent < o.max_touchdown_speed) {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "least touch-down descent speed must lie in [0, {}) m/s (got {})",
             o.max_touchdown_speed, o.min_touchdown_descent
-        ));
+        )));
     }
     if !(o.min_front_force >= 0.0 && o.min_front_force < robot.total_mass() * robot.gravity()) {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "least front-foot force must lie in [0, body weight) N (got {})",
             o.min_front_force
-        ));
+        )));
     }
     if !(o.min_rear_impulse >= 0.0 && o.min_rear_impulse.is_finite()) {
-        return Err(format!(
+        return Err(Error::Options(format!(
             "least rear-foot impulse must be finite and ≥ 0 N s (got {})",
             o.min_rear_impulse
-        ));
+        )));
     }
     if let Some(t) = o.torque_limit {
-        positive("torque limit", t)?;
+        positive("torque limit", t).map_err(Error::Options)?;
     }
     if o.single_support_segments < 2 || o.double_support_segments < 1 {
-        return Err("need at least 2 single-support and 1 double-support segments".into());
+        return Err(Error::Options(
+            "need at least 2 single-support and 1 double-support segments".into(),
+        ));
     }
     Ok(())
 }

@@ -11,6 +11,7 @@
 //! (and which checks), or no converged solve.
 
 use crate::ends::Ends;
+use crate::error::Error;
 use crate::gait::{
     guess_from, normalized_meshes, solve_stage, warm_start, Stage, StageOutcome, StageReport,
 };
@@ -124,7 +125,7 @@ pub fn start_solves(o: &GaitOptions) -> usize {
 }
 
 /// Solves for the periodic gait from no user guess (see the module documentation).
-pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, String> {
+pub fn solve_gait(robot: &dyn Robot, o: &GaitOptions) -> Result<GaitSolution, Error> {
     solve_gait_observed(robot, o, &|_| {})
 }
 
@@ -169,7 +170,7 @@ pub fn solve_gait_observed(
     robot: &dyn Robot,
     o: &GaitOptions,
     observer: &(dyn Fn(&StageReport) + Sync),
-) -> Result<GaitSolution, String> {
+) -> Result<GaitSolution, Error> {
     let started = std::time::Instant::now();
     validate(robot, o)?;
     let actuated = actuated_joints(robot, o);
@@ -260,7 +261,7 @@ pub fn solve_gait_observed(
                                 reports.push(out.report);
                                 return (reports, None);
                             }
-                            Err(e) => return (vec![failed(e)], None),
+                            Err(e) => return (vec![failed(e.to_string())], None),
                         }
                     }
                     let stage = Stage {
@@ -289,7 +290,7 @@ pub fn solve_gait_observed(
                             (reports, Some(out))
                         }
                         Err(e) => {
-                            reports.push(failed(e));
+                            reports.push(failed(e.to_string()));
                             (reports, None)
                         }
                     }
@@ -316,20 +317,20 @@ pub fn solve_gait_observed(
         }
     }
     let Some((mut current, winner)) = best else {
-        return Err(format!(
+        return Err(Error::Solve(format!(
             "no start converged on the {coarse:?} grid:\n{}",
             stages
                 .iter()
                 .map(|s| format!("  {}: {} (cost {:.4})", s.name, s.status, s.cost))
                 .collect::<Vec<_>>()
                 .join("\n")
-        ));
+        )));
     };
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
         let out = solve_stage(robot, o, Stage::warm(name, meshes, from), &|_| true)?;
         observer(&out.report);
         stages.push(out.report.clone());
-        Ok::<_, String>(out)
+        Ok::<_, Error>(out)
     };
     // Doubling, warm-started, up to the requested grid.
     let mut grid = coarse;
@@ -345,10 +346,10 @@ pub fn solve_gait_observed(
             &current.trajectory,
         )?;
         if !out.result.status.is_success() {
-            return Err(format!(
+            return Err(Error::Solve(format!(
                 "the refinement to {grid:?} segments did not converge: {}",
                 out.result.message
-            ));
+            )));
         }
         current = out;
     }
@@ -391,26 +392,28 @@ pub fn solve_gait_from(
     robot: &dyn Robot,
     o: &GaitOptions,
     from: &GaitSolution,
-) -> Result<GaitSolution, String> {
+) -> Result<GaitSolution, Error> {
     let started = std::time::Instant::now();
     validate(robot, o)?;
     let actuated = actuated_joints(robot, o);
     if actuated != from.actuated || o.phase_durations() != from.phase_durations {
-        return Err("continuation between gaits of different actuation or phases".into());
+        return Err(Error::Solve(
+            "continuation between gaits of different actuation or phases".into(),
+        ));
     }
     let mut stages = vec![];
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
         let out = solve_stage(robot, o, Stage::warm(name, meshes, from), &|_| true)?;
         stages.push(out.report.clone());
-        Ok::<_, String>(out)
+        Ok::<_, Error>(out)
     };
     let meshes = normalized_meshes(&from.trajectory);
     let first = run("continuation".into(), meshes, &from.trajectory)?;
     if !first.result.status.is_success() {
-        return Err(format!(
+        return Err(Error::Solve(format!(
             "the continuation did not converge: {}",
             first.result.message
-        ));
+        )));
     }
     let refined = verify_and_refine(robot, o, Ends::Periodic, &actuated, first, &mut run)?;
     Ok(GaitSolution::new(o, actuated, refined, stages, 0, started))
@@ -418,7 +421,7 @@ pub fn solve_gait_from(
 
 /// A stage's solve on the given meshes, warm-started from a trajectory.
 pub(crate) type StageRun<'a> =
-    dyn FnMut(String, Vec<Vec<f64>>, &Trajectory) -> Result<StageOutcome, String> + 'a;
+    dyn FnMut(String, Vec<Vec<f64>>, &Trajectory) -> Result<StageOutcome, Error> + 'a;
 
 /// Verification decides: the mesh is refined where a check fails, up to the options' rounds.
 pub(crate) fn verify_and_refine(
@@ -428,7 +431,7 @@ pub(crate) fn verify_and_refine(
     actuated: &[usize],
     mut current: StageOutcome,
     run: &mut StageRun,
-) -> Result<(StageOutcome, Verification, Verdict), String> {
+) -> Result<(StageOutcome, Verification, Verdict), Error> {
     let mut verification = verify_for(robot, o, &current.trajectory, actuated, FINE_GRID, ends)?;
     let mut verdict = Verdict::Verified;
     let mut round = 0;

@@ -18,6 +18,7 @@
 use crate::collision::{in_friction_cone, Impact, Touchdown};
 use crate::double_support::{com_velocity, ground_force, DoubleSupport};
 use crate::ends::Ends;
+use crate::error::Error;
 use crate::leg_swap::{apply, inverse_transpose};
 use crate::liftoff::Liftoff;
 use crate::options::{GaitOptions, KneeConstraint, Tolerances};
@@ -27,8 +28,8 @@ use crate::single_support::SingleSupport;
 use optimizer::collocation::verification::{check_segments, open_loop_drift};
 use optimizer::collocation::{Phase, PhaseTrajectory, Trajectory};
 
-fn e<T>(r: Result<T, optimizer::EvalError>) -> Result<T, String> {
-    r.map_err(|e| e.to_string())
+fn e<T>(r: Result<T, optimizer::EvalError>) -> Result<T, Error> {
+    r.map_err(Error::from)
 }
 
 /// Integrator tolerance of the re-integrations.
@@ -134,7 +135,7 @@ pub fn verify(
     traj: &Trajectory,
     actuated: &[usize],
     fine: usize,
-) -> Result<Verification, String> {
+) -> Result<Verification, Error> {
     verify_for(robot, o, traj, actuated, fine, Ends::Periodic)
 }
 
@@ -147,7 +148,7 @@ pub fn verify_for(
     actuated: &[usize],
     fine: usize,
     ends: Ends,
-) -> Result<Verification, String> {
+) -> Result<Verification, Error> {
     let nq = robot.nq();
     let tol = &o.tolerances;
     let mut v = Checks {
@@ -462,7 +463,8 @@ pub fn verify_for(
             limits(1, t, &x);
             let (qdd, front) = ds
                 .front_contact(&x, &u)
-                .map_err(|e| format!("double support at t = {t}: {e}"))?;
+                .map_err(|e| format!("double support at t = {t}: {e}"))
+                .map_err(Error::Evaluation)?;
             let total = ground_force(robot, &x[..nq], &x[nq..], &qdd);
             let rear = [total[0] - front[0], total[1] - front[1]];
             for (k, f) in [front, rear].into_iter().enumerate() {

@@ -8,6 +8,7 @@
 //! the coordinate's radius, plus the centre. A law interpolates along each axis and adds the
 //! axes' corrections (first-order accurate in the deviation, like a gain; exact on the axes).
 
+use crate::error::Error;
 use crate::off_orbit::{section_dim, section_names, solve_off_orbit, OffOrbitStep, Orbit};
 use crate::options::GaitOptions;
 use crate::robot::Robot;
@@ -43,24 +44,28 @@ impl GridSpec {
     }
 
     /// The spec fits a section of `dim` coordinates.
-    pub fn validate(&self, dim: usize) -> Result<(), String> {
+    pub fn validate(&self, dim: usize) -> Result<(), Error> {
         if self.radius.len() != dim {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "the grid needs a radius for each of the {dim} section coordinates (got {})",
                 self.radius.len()
-            ));
+            )));
         }
         if let Some(r) = self.radius.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
-            return Err(format!("grid radii must be positive and finite (got {r})"));
+            return Err(Error::Feedback(format!(
+                "grid radii must be positive and finite (got {r})"
+            )));
         }
         if let Some(d) = self.dims.iter().find(|&&d| d >= dim) {
-            return Err(format!("grid coordinate {d} does not exist (0..{dim})"));
+            return Err(Error::Feedback(format!(
+                "grid coordinate {d} does not exist (0..{dim})"
+            )));
         }
         if self.points == 0 || self.points > 50 {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "points per side must lie in 1..=50 (got {})",
                 self.points
-            ));
+            )));
         }
         Ok(())
     }
@@ -114,19 +119,21 @@ impl FeedbackTable {
     }
 
     /// Reads a table, checking its format and version.
-    pub fn from_json(text: &str, file: &str) -> Result<Self, String> {
-        let t: Self = serde_json::from_str(text).map_err(|e| {
-            format!(
-                "{file}:{}:{}: not a feedback table: {e}",
-                e.line(),
-                e.column()
-            )
-        })?;
+    pub fn from_json(text: &str, file: &str) -> Result<Self, Error> {
+        let t: Self = serde_json::from_str(text)
+            .map_err(|e| {
+                format!(
+                    "{file}:{}:{}: not a feedback table: {e}",
+                    e.line(),
+                    e.column()
+                )
+            })
+            .map_err(Error::Feedback)?;
         if t.format != FORMAT || t.version != VERSION {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "{file}: format {} version {} (this build reads {FORMAT} version {VERSION})",
                 t.format, t.version
-            ));
+            )));
         }
         Ok(t)
     }
@@ -141,11 +148,11 @@ pub fn build(
     grid: &GridSpec,
     shard: Option<[usize; 2]>,
     progress: &(dyn Fn(&GridPoint) + Sync),
-) -> Result<FeedbackTable, String> {
+) -> Result<FeedbackTable, Error> {
     grid.validate(section_dim(robot))?;
     if let Some([i, n]) = shard {
         if n == 0 || i >= n {
-            return Err(format!("shard {i}/{n}: need 0 ≤ I < N"));
+            return Err(Error::Feedback(format!("shard {i}/{n}: need 0 ≤ I < N")));
         }
     }
     let offsets = grid.offsets();
@@ -175,7 +182,9 @@ pub fn build(
         format: FORMAT.into(),
         version: VERSION,
         model: robot.name().into(),
-        design: serde_json::to_value(design).map_err(|e| e.to_string())?,
+        design: serde_json::to_value(design)
+            .map_err(|e| e.to_string())
+            .map_err(Error::Feedback)?,
         orbit: orbit.clone(),
         grid: grid.clone(),
         coordinates: section_names(robot),
@@ -185,9 +194,11 @@ pub fn build(
 }
 
 /// One table from shards of the same problem, each point exactly once.
-pub fn merge(shards: Vec<(String, FeedbackTable)>) -> Result<FeedbackTable, String> {
+pub fn merge(shards: Vec<(String, FeedbackTable)>) -> Result<FeedbackTable, Error> {
     let mut it = shards.into_iter();
-    let (first_name, mut out) = it.next().ok_or("nothing to merge")?;
+    let (first_name, mut out) = it
+        .next()
+        .ok_or_else(|| Error::Feedback("nothing to merge".into()))?;
     let mut seen: std::collections::BTreeMap<usize, String> = out
         .points
         .iter()
@@ -199,16 +210,16 @@ pub fn merge(shards: Vec<(String, FeedbackTable)>) -> Result<FeedbackTable, Stri
             && t.grid == out.grid
             && t.orbit == out.orbit;
         if !same {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "{name}: not a shard of the same problem as {first_name} (model, design options, grid or orbit differ)"
-            ));
+            )));
         }
         for p in t.points {
             if let Some(other) = seen.insert(p.index, name.clone()) {
-                return Err(format!(
+                return Err(Error::Feedback(format!(
                     "grid point {} is in both {other} and {name}",
                     p.index
-                ));
+                )));
             }
             out.points.push(p);
         }
@@ -216,11 +227,11 @@ pub fn merge(shards: Vec<(String, FeedbackTable)>) -> Result<FeedbackTable, Stri
     let total = out.grid.offsets().len();
     let missing: Vec<usize> = (0..total).filter(|k| !seen.contains_key(k)).collect();
     if !missing.is_empty() {
-        return Err(format!(
+        return Err(Error::Feedback(format!(
             "the shards miss {} of {total} grid points (first: {:?})",
             missing.len(),
             &missing[..missing.len().min(10)]
-        ));
+        )));
     }
     out.points.sort_by_key(|p| p.index);
     out.shard = None;

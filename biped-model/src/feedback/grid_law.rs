@@ -10,6 +10,7 @@
 use super::grid::FeedbackTable;
 use super::lqr::TvLqr;
 use super::{Clock, FeedbackLaw, LawContext, Sampled};
+use crate::error::Error;
 use crate::off_orbit::Orbit;
 
 struct Axis {
@@ -32,7 +33,7 @@ impl<'a> GridLaw<'a> {
         table: &'a FeedbackTable,
         clock: &Clock,
         tracking: Option<&'a TvLqr>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, Error> {
         let sampled = |index: usize| {
             table
                 .point(index)
@@ -40,7 +41,9 @@ impl<'a> GridLaw<'a> {
                 .and_then(|p| p.step.trajectory.as_ref())
                 .map(|t| Sampled::new(&t.phases, clock))
         };
-        let centre = sampled(0).ok_or("the table's centre point has no verified solution")?;
+        let centre = sampled(0).ok_or_else(|| {
+            Error::Feedback("the table's centre point has no verified solution".into())
+        })?;
         let offsets = table.grid.offsets();
         let mut axes = vec![];
         for &dim in &table.grid.dims {

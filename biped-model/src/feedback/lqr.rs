@@ -16,6 +16,7 @@
 
 use super::{Clock, FeedbackLaw, LawContext, Sampled};
 use crate::double_support::DoubleSupport;
+use crate::error::Error;
 use crate::off_orbit::Orbit;
 use crate::options::GaitOptions;
 use crate::robot::{Foot, Robot};
@@ -111,13 +112,13 @@ pub fn touchdown_saltation(
     ss: &SingleSupport,
     x: &[f64],
     u: &[f64],
-) -> Result<DMatrix<f64>, String> {
+) -> Result<DMatrix<f64>, Error> {
     let nq = robot.nq();
     let nx = 2 * nq;
     let (q, qd) = (&x[..nq], &x[nq..]);
-    let imp = robot
-        .impact(q, qd, true)
-        .ok_or("the impact map is degenerate at the orbit's touch-down")?;
+    let imp = robot.impact(q, qd, true).ok_or_else(|| {
+        Error::Feedback("the impact map is degenerate at the orbit's touch-down".into())
+    })?;
     let mut dr = DMatrix::zeros(nx, nx);
     for i in 0..nq {
         dr[(i, i)] = 1.0;
@@ -127,7 +128,9 @@ pub fn touchdown_saltation(
         }
     }
     let mut f = vec![0.0; nx];
-    ss.dynamics(0.0, x, u, &mut f).map_err(|e| e.to_string())?;
+    ss.dynamics(0.0, x, u, &mut f)
+        .map_err(|e| e.to_string())
+        .map_err(Error::Feedback)?;
     let jac = robot.foot_jacobian(q, Foot::Swing);
     let mut grad = DVector::zeros(nx);
     for j in 0..nq {
@@ -136,7 +139,9 @@ pub fn touchdown_saltation(
     let f = DVector::from_vec(f);
     let rate = grad.dot(&f);
     if rate.abs() < 1e-9 {
-        return Err("the orbit's swing foot reaches the ground tangentially: no saltation".into());
+        return Err(Error::Feedback(
+            "the orbit's swing foot reaches the ground tangentially: no saltation".into(),
+        ));
     }
     Ok(&dr * (DMatrix::identity(nx, nx) - &f * grad.transpose() / rate))
 }
@@ -162,7 +167,7 @@ impl TvLqr {
         orbit: &Orbit,
         clock: &Clock,
         w: LqrWeights,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, Error> {
         let nq = robot.nq();
         let nx = 2 * nq;
         let nu = orbit.actuated.len();
@@ -175,13 +180,10 @@ impl TvLqr {
             let traj = &orbit.trajectory.phases[k];
             for i in 0..clock.ticks[k] {
                 let t = i as f64 * clock.dt[k];
-                transition[k].push(tick_map(
-                    phases[k],
-                    traj,
-                    t,
-                    clock.dt[k],
-                    nominal.control(k, i),
-                )?);
+                transition[k].push(
+                    tick_map(phases[k], traj, t, clock.dt[k], nominal.control(k, i))
+                        .map_err(Error::Feedback)?,
+                );
             }
         }
         let p1 = &orbit.trajectory.phases[0];
@@ -198,7 +200,7 @@ impl TvLqr {
         }));
         let r = DMatrix::identity(nu, nu) / (w.torque * w.torque);
         // One phase backwards from P at its end: the gains, and P at its start.
-        let backward = |k: usize, mut p: DMatrix<f64>| -> Result<_, String> {
+        let backward = |k: usize, mut p: DMatrix<f64>| -> Result<_, Error> {
             let mut gains = vec![DMatrix::zeros(nu, nx); clock.ticks[k]];
             // ∫ xᵀQx + uᵀRu dt, one tick at a time.
             let (q, r) = (&q * clock.dt[k], &r * clock.dt[k]);
@@ -208,7 +210,9 @@ impl TvLqr {
                 let s = &r + gamma.transpose() * &pg;
                 let gain = s
                     .cholesky()
-                    .ok_or("the Riccati recursion lost positive definiteness")?
+                    .ok_or_else(|| {
+                        Error::Feedback("the Riccati recursion lost positive definiteness".into())
+                    })?
                     .solve(&(pg.transpose() * phi));
                 let closed = phi - gamma * &gain;
                 p = &q + closed.transpose() * &p * &closed + gain.transpose() * &r * &gain;
@@ -230,9 +234,9 @@ impl TvLqr {
                 .is_some_and(|prev| (&p_ss0 - prev).norm() <= 1e-9 * p_ss0.norm());
             if settled || periods == 200 {
                 if !settled {
-                    return Err(
+                    return Err(Error::Feedback(
                         "the periodic Riccati recursion did not settle in 200 periods".into(),
-                    );
+                    ));
                 }
                 break [g_ss, g_ds];
             }

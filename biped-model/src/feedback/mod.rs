@@ -25,6 +25,7 @@ pub mod lqr;
 pub mod poincare;
 pub mod simulation;
 
+use crate::error::Error;
 use crate::off_orbit::Orbit;
 use crate::options::GaitOptions;
 use crate::robot::Robot;
@@ -74,10 +75,7 @@ pub trait FeedbackLaw: Sync {
 }
 
 /// The design gait ([`design_options`] of the plant's options) solved, verified, as an orbit.
-pub fn design_orbit(
-    robot: &dyn Robot,
-    plant: &GaitOptions,
-) -> Result<(GaitOptions, Orbit), String> {
+pub fn design_orbit(robot: &dyn Robot, plant: &GaitOptions) -> Result<(GaitOptions, Orbit), Error> {
     let mut design = design_options(robot, plant);
     design.solver.print_level = 0;
     // The margins' problem from the naive starts; failing that, by continuation from the
@@ -90,21 +88,22 @@ pub fn design_orbit(
             let mut quiet = plant.clone();
             quiet.solver.print_level = 0;
             let plain = crate::solve::solve_gait(robot, &quiet)
-                .map_err(|e| format!("the design gait: {e}"))?;
+                .map_err(|e| format!("the design gait: {e}"))
+                .map_err(Error::Feedback)?;
             let from = crate::solve::solve_gait_from(robot, &design, &plain);
             match from {
                 Ok(sol) if sol.verified() => sol,
                 from => {
-                    let why = |r: Result<crate::solve::GaitSolution, String>| match r {
+                    let why = |r: Result<crate::solve::GaitSolution, Error>| match r {
                         Ok(sol) => sol.status(),
-                        Err(e) => e,
+                        Err(e) => e.to_string(),
                     };
-                    return Err(format!(
+                    return Err(Error::Feedback(format!(
                         "the design gait is not verified: from the naive starts: {}; by \
                          continuation from the plain optimum: {}",
                         why(direct),
                         why(from)
-                    ));
+                    )));
                 }
             }
         }

@@ -5,6 +5,7 @@
 
 use super::simulation::{simulate, SimOptions};
 use super::{Clock, FeedbackLaw};
+use crate::error::Error;
 use crate::off_orbit::Orbit;
 use crate::options::GaitOptions;
 use crate::robot::Robot;
@@ -27,8 +28,8 @@ pub fn step_map_jacobian(
     clock: &Clock,
     law: &dyn FeedbackLaw,
     z: &[f64],
-) -> Result<DMatrix<f64>, String> {
-    let step = |z: Vec<f64>| -> Result<Vec<f64>, String> {
+) -> Result<DMatrix<f64>, Error> {
+    let step = |z: Vec<f64>| -> Result<Vec<f64>, Error> {
         let sim = SimOptions {
             steps: 1,
             start: z,
@@ -39,9 +40,9 @@ pub fn step_map_jacobian(
         let r = simulate(plant, o, orbit, clock, law, &sim);
         match (&r.outcome, r.steps.first()) {
             (super::simulation::Outcome::Walked, Some(s)) => Ok(s.z_end.clone()),
-            (outcome, _) => Err(format!(
+            (outcome, _) => Err(Error::Feedback(format!(
                 "a step of the difference quotient fails: {outcome:?}"
-            )),
+            ))),
         }
     };
     let dim = z.len();

@@ -16,6 +16,7 @@
 use super::{Clock, FeedbackLaw, LawContext};
 use crate::collision::{in_friction_cone, Touchdown};
 use crate::double_support::{ground_force, DoubleSupport};
+use crate::error::Error;
 use crate::leg_swap::relabel_state;
 use crate::liftoff::Liftoff;
 use crate::off_orbit::{Orbit, Section};
@@ -119,12 +120,13 @@ impl Plant<'_> {
         self.robot.nq()
     }
 
-    fn flow(&self, phase: usize, x: &[f64], u: &[f64], h: f64) -> Result<Vec<f64>, String> {
+    fn flow(&self, phase: usize, x: &[f64], u: &[f64], h: f64) -> Result<Vec<f64>, Error> {
         let p: &dyn Phase = if phase == 0 { &self.ss } else { &self.ds };
         let mut f = |t: f64, x: &[f64], xd: &mut [f64]| p.dynamics(t, x, u, xd);
         integrate(&mut f, 0.0, h, x, self.tol)
             .map(|r| r.0)
             .map_err(|e| format!("integration failed: {e}"))
+            .map_err(Error::Feedback)
     }
 
     fn swing_height(&self, x: &[f64]) -> f64 {
@@ -191,9 +193,13 @@ impl Plant<'_> {
     }
 
     /// Both feet's reactions in double support: (front, rear).
-    fn reactions(&self, x: &[f64], u: &[f64]) -> Result<([f64; 2], [f64; 2]), String> {
+    fn reactions(&self, x: &[f64], u: &[f64]) -> Result<([f64; 2], [f64; 2]), Error> {
         let nq = self.nq();
-        let (qdd, front) = self.ds.front_contact(x, u).map_err(|e| e.to_string())?;
+        let (qdd, front) = self
+            .ds
+            .front_contact(x, u)
+            .map_err(|e| e.to_string())
+            .map_err(Error::Feedback)?;
         let total = ground_force(self.robot, &x[..nq], &x[nq..], &qdd);
         Ok((front, [total[0] - front[0], total[1] - front[1]]))
     }
@@ -271,7 +277,7 @@ impl Walk<'_> {
     }
 
     /// Single support until touch-down: its duration, the step length and ∫‖u‖² dt.
-    fn single_support(&mut self, step: usize) -> Result<(f64, f64, f64), String> {
+    fn single_support(&mut self, step: usize) -> Result<(f64, f64, f64), Error> {
         let (clock, nq) = (self.clock, self.p.nq());
         let push = self.sim.push.filter(|push| push.step == step);
         let push_tick = push.map(|push| (push.phase * clock.ticks[0] as f64).round() as usize);
@@ -282,7 +288,10 @@ impl Walk<'_> {
             }
             let u = self.control(0, tick);
             self.record(step, 0, &u);
-            let (next, touchdown) = self.p.single_support_tick(&self.x, &u, h, armed)?;
+            let (next, touchdown) = self
+                .p
+                .single_support_tick(&self.x, &u, h, armed)
+                .map_err(Error::Feedback)?;
             self.x = next;
             armed = armed || self.p.swing_height(&self.x) > 1e-3;
             let dt = touchdown.unwrap_or(h);
@@ -293,42 +302,54 @@ impl Walk<'_> {
                 return Ok((tick as f64 * h + dt, length, cost));
             }
         }
-        Err("the swing foot never reaches the ground".into())
+        Err(Error::Feedback(
+            "the swing foot never reaches the ground".into(),
+        ))
     }
 
     /// The touch-down's impact (paper eq. 6) on the state; whether double support follows
     /// (the rear foot held) or the rear foot left with the impact.
-    fn impact(&mut self) -> Result<bool, String> {
+    fn impact(&mut self) -> Result<bool, Error> {
         let (p, nq) = (&self.p, self.p.nq());
         let (q, qd) = (&self.x[..nq], &self.x[nq..]);
-        let imp = p.touchdown.apply(q, qd).map_err(|e| e.to_string())?;
+        let imp = p
+            .touchdown
+            .apply(q, qd)
+            .map_err(|e| e.to_string())
+            .map_err(Error::Feedback)?;
         if !p.in_cone(imp.front, p.impulse_floor) {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "the landing foot's impulse ({:.3}, {:.3}) N s leaves the friction cone",
                 imp.front[0], imp.front[1]
-            ));
+            )));
         }
         if imp.rear[1] < -p.impulse_floor {
             // The ground cannot pull the rear foot down: it leaves with the impact.
-            let free = p.release.apply(q, qd).map_err(|e| e.to_string())?;
+            let free = p
+                .release
+                .apply(q, qd)
+                .map_err(|e| e.to_string())
+                .map_err(Error::Feedback)?;
             if free.rear_velocity[1] < 0.0 || !p.in_cone(free.front, p.impulse_floor) {
-                return Err("the impact drives the rear foot into the ground".into());
+                return Err(Error::Feedback(
+                    "the impact drives the rear foot into the ground".into(),
+                ));
             }
             self.x[nq..].copy_from_slice(&free.qd_plus);
             return Ok(false);
         }
         if !p.in_cone(imp.rear, p.impulse_floor) {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "the rear foot's impulse ({:.3}, {:.3}) N s leaves the friction cone",
                 imp.rear[0], imp.rear[1]
-            ));
+            )));
         }
         self.x[nq..].copy_from_slice(&imp.qd_plus);
         Ok(true)
     }
 
     /// Double support until the rear foot can leave: its duration and ∫‖u‖² dt.
-    fn double_support(&mut self, step: usize) -> Result<(f64, f64), String> {
+    fn double_support(&mut self, step: usize) -> Result<(f64, f64), Error> {
         let (clock, nq) = (self.clock, self.p.nq());
         let weight = self.p.robot.total_mass() * self.p.robot.gravity();
         let (h, mut cost, mut duration) = (clock.dt[1], 0.0, 0.0);
@@ -338,19 +359,19 @@ impl Walk<'_> {
             let p = &self.p;
             let (front, rear) = p.reactions(&self.x, &u)?;
             if !p.in_cone(front, p.force_floor) {
-                return Err(format!(
+                return Err(Error::Feedback(format!(
                     "in double support the front foot's reaction ({:.1}, {:.1}) N leaves the cone",
                     front[0], front[1]
-                ));
+                )));
             }
             // A rear foot unloaded below 1 % of body weight is leaving (its last newtons may
             // not hold friction: it lifts rather than slides).
             let rear_leaves = rear[1] <= 0.01 * weight;
             if !rear_leaves && !p.in_cone(rear, p.force_floor) {
-                return Err(format!(
+                return Err(Error::Feedback(format!(
                     "in double support the rear foot's reaction ({:.1}, {:.1}) N leaves the cone",
                     rear[0], rear[1]
-                ));
+                )));
             }
             if tick >= clock.ticks[1] || rear_leaves {
                 let zn = p.section.coordinates(&self.x);
@@ -369,13 +390,15 @@ impl Walk<'_> {
                     break;
                 }
                 if tick >= limit {
-                    return Err("the rear foot cannot leave the ground".into());
+                    return Err(Error::Feedback(
+                        "the rear foot cannot leave the ground".into(),
+                    ));
                 }
             }
             self.record(step, 1, &u);
             self.x = self.p.flow(1, &self.x, &u, h)?;
             if let Some(why) = self.p.body_down(&self.x) {
-                return Err(why);
+                return Err(Error::Feedback(why));
             }
             cost += u_sq(&u) * h;
             self.t += h;
@@ -385,13 +408,13 @@ impl Walk<'_> {
     }
 
     /// One step, from lift-off to lift-off; the legs relabelled at its end.
-    fn step(&mut self, step: usize) -> Result<StepRecord, String> {
+    fn step(&mut self, step: usize) -> Result<StepRecord, Error> {
         let (single_support, step_length, mut cost) = self.single_support(step)?;
         if step_length <= 0.0 {
-            return Err(format!(
+            return Err(Error::Feedback(format!(
                 "the swing foot scuffs the ground {:.3} m behind the stance foot",
                 -step_length
-            ));
+            )));
         }
         let mut double_support = 0.0;
         if self.impact()? {
@@ -494,7 +517,7 @@ pub fn simulate(
                 outcome = Outcome::Fell {
                     step,
                     time: walk.t,
-                    reason,
+                    reason: reason.to_string(),
                 };
                 break;
             }
