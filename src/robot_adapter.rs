@@ -10,7 +10,7 @@
 //! be those of its partner after the swap, seen from the other foot.
 
 use crate::DynamicsModel;
-use biped_model::{Foot, Robot, WithDerivatives};
+use biped_model::{Error, Foot, Robot, WithDerivatives};
 use nalgebra::{DMatrix, DVector};
 
 /// Which side a drawn segment belongs to: a link paired as the stance side, its partner on the
@@ -59,17 +59,19 @@ fn probe(nq: usize) -> Vec<f64> {
 
 impl GeneratedBiped {
     /// Wraps a compiled model; the message says what does not fit.
-    pub fn new(model: &'static dyn DynamicsModel) -> Result<Self, String> {
+    pub fn new(model: &'static dyn DynamicsModel) -> Result<Self, Error> {
         let name = format!("model `{}` ({})", model.name(), model.source());
         if model.dim() != 2 {
-            return Err(format!("{name} is not planar: the walking model is planar"));
+            return Err(Error::Robot(format!(
+                "{name} is not planar: the walking model is planar"
+            )));
         }
         let swap = model.leg_swap().ok_or_else(|| {
-            format!(
+            Error::Robot(format!(
                 "{name} declares no `leg_swap`: name its feet and the links the legs exchange, \
                  e.g. `leg_swap: {{ feet: [stance_foot, swing_foot], links: [[stance_shin, \
                  swing_shin], [stance_thigh, swing_thigh]] }}` (docs/model-format.md)"
-            )
+            ))
         })?;
         let nq = model.nq();
         let zeros = vec![0.0; nq];
@@ -77,26 +79,28 @@ impl GeneratedBiped {
         if model.aba_derivatives(&zeros, &zeros, &zeros).is_none()
             || model.contact_drift_derivatives(&zeros, &zeros).is_none()
         {
-            return Err(format!("{name} was compiled without derivatives"));
+            return Err(Error::Robot(format!(
+                "{name} was compiled without derivatives"
+            )));
         }
         let floating_name = format!("{}_floating", model.module());
         let floating = crate::find_model(&floating_name)
             .filter(|f| f.nq() == nq + BASE && f.contact_names() == model.contact_names())
             .ok_or_else(|| {
-                format!(
-                    "{name} has no floating-base variant `{floating_name}` (build.rs compiles \
-                     one beside every model in models/, Builder::floating_variants)"
-                )
+                Error::Robot(format!(
+                    "{name} has no floating-base variant `{floating_name}` (robots-floating/ \
+                     compiles one for every model in models/, Builder::floating_only)"
+                ))
             })?;
         let [stance, swing] = swap.feet;
         let q = probe(nq);
         // The stance foot must be the pinned base (its Jacobian vanishes), so that the free
         // robot's base velocity is the rear foot's.
         if model.contact_jacobians(&q)[stance].amax() > 1e-12 {
-            return Err(format!(
+            return Err(Error::Robot(format!(
                 "{name}: the stance foot `{}` must sit at the root joint (it moves with q)",
                 model.contact_names()[stance]
-            ));
+            )));
         }
         let mut joint_link = vec![usize::MAX; nq];
         for (l, j) in model.link_joints().iter().enumerate() {
@@ -168,7 +172,7 @@ impl GeneratedBiped {
         &mut self,
         name: &str,
         partner: &dyn Fn(usize) -> usize,
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         let nq = self.model.nq();
         let q = probe(nq);
         let qs = biped_model::leg_swap::apply(&self.swap, &q);
@@ -176,11 +180,11 @@ impl GeneratedBiped {
         let scale = self.leg.max(1e-3);
         let far = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-9 * scale;
         let not_symmetric = |what: String| {
-            format!(
+            Error::Robot(format!(
                 "{name}: its `leg_swap` is not a symmetry of the model ({what}); paired links \
                  need the same lengths, masses and inertias, and the legs must exchange roles \
                  at the swing foot"
-            )
+            ))
         };
         // The kinetic energy of motions that keep the swing foot still (it is the pinned base
         // after the swap): Pᵀ M(q) P = Pᵀ Aᵀ M(Aq) A P, P the projector onto ker J_swing.

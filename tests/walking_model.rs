@@ -570,7 +570,10 @@ fn a_leg_swap_that_is_no_symmetry_is_refused_with_what_differs() {
     let five = biped::find_model("five_link_biped").unwrap();
     let refused = |a: Altered| match GeneratedBiped::new(Box::leak(Box::new(a))) {
         Ok(_) => panic!("accepted an asymmetric leg swap"),
-        Err(e) => e,
+        Err(e) => {
+            assert!(matches!(e, biped_model::Error::Robot(_)), "{e:?}");
+            e.to_string()
+        }
     };
     // The thighs left out of the pairs: each keeps its label, so the stance thigh would have
     // to be drawn where the swing thigh was.
