@@ -2,7 +2,7 @@
 //! names the flag), so no number reaches the solvers unchecked.
 
 /// The most collocation segments a phase may start with (the refinement's own cap).
-pub const MAX_GRID: usize = biped_model::solve::MAX_SEGMENTS;
+pub const MAX_GRID: usize = biped_model::refinement::MAX_SEGMENTS;
 
 /// A finite number (`inf`, `NaN` and overflowing literals such as `1e309` are refused).
 pub fn finite(s: &str) -> Result<f64, String> {

@@ -393,7 +393,7 @@ fn the_design_margin_rejects_the_optimums_barely_loaded_rear_impulse() {
         &strict,
         &plain.trajectory,
         &plain.actuated,
-        biped_model::solve::FINE_GRID,
+        biped_model::refinement::FINE_GRID,
     )
     .unwrap();
     assert!(!v.passed);
@@ -408,7 +408,7 @@ fn the_design_margin_rejects_the_optimums_barely_loaded_rear_impulse() {
         &f.design,
         &f.orbit.trajectory,
         &f.orbit.actuated,
-        biped_model::solve::FINE_GRID,
+        biped_model::refinement::FINE_GRID,
     )
     .unwrap();
     assert!(again.passed, "{}", again.summary());

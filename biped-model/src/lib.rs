@@ -26,6 +26,7 @@ pub mod naive;
 pub mod off_orbit;
 pub mod options;
 pub mod reduced_dynamics;
+pub mod refinement;
 pub mod robot;
 pub mod single_support;
 pub mod solve;
@@ -33,6 +34,7 @@ pub mod verification;
 
 pub use error::Error;
 pub use options::{GaitOptions, KneeConstraint, Tolerances};
+pub use refinement::Verdict;
 pub use robot::{Foot, Robot, WithDerivatives};
-pub use solve::{solve_gait, GaitSolution, Verdict};
+pub use solve::{solve_gait, GaitSolution};
 pub mod feedback;

@@ -20,8 +20,9 @@ use crate::gait::{normalized_meshes, solve_stage_for, Stage};
 use crate::leg_swap::relabel_state;
 use crate::options::{actuated_joints, GaitOptions, KneeConstraint};
 use crate::reduced_dynamics::{independent_joints, reduce, ReducedDoubleSupport};
+use crate::refinement::{verify_and_refine, Verdict};
 use crate::robot::{Foot, Robot};
-use crate::solve::{verify_and_refine, GaitSolution, Verdict};
+use crate::solve::GaitSolution;
 use optimizer::collocation::Trajectory;
 
 /// Coordinates of the Poincaré section at lift-off: z = (θ₁ (3), θ̇₁ (3), L).

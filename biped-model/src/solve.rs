@@ -3,9 +3,7 @@
 //! 1. the starts ([`starts`]: naive gaits of several shapes) solved in parallel on a coarse
 //!    grid, racing — a start still running long after another converged is stopped;
 //! 2. the cheapest converged start refined by doubling the grid up to the requested one;
-//! 3. the verification (`verification.rs`); while a check fails, the mesh is refined where the
-//!    error or the violation is (segments split by the error's size, or in two), and the
-//!    problem solved again warm-started, up to `GaitOptions::refinements` rounds.
+//! 3. verification and mesh refinement until it passes (`refinement.rs`).
 //!
 //! The outcome says which: a verified gait, a gait optimal on its grid that fails verification
 //! (and which checks), or no converged solve.
@@ -17,11 +15,11 @@ use crate::gait::{
 };
 use crate::naive::{naive_gait_shaped, NaiveShape};
 use crate::options::{actuated_joints, validate, GaitOptions, StartStrategy};
+use crate::refinement::{verify_and_refine, Verdict};
 use crate::robot::Robot;
-use crate::verification::{verify_for, Verification};
-use optimizer::collocation::mesh_refinement::{parts_for_error, split};
+use crate::verification::Verification;
 use optimizer::collocation::ocp::uniform_mesh;
-use optimizer::collocation::{Scheme, Trajectory};
+use optimizer::collocation::Trajectory;
 use optimizer::{SolveResult, Status};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
@@ -33,24 +31,6 @@ pub const STRAGGLER_MARGIN: usize = 20;
 
 /// ... or after twice the time that start's solve took plus this many microseconds.
 pub const STRAGGLER_MICROS: u64 = 100_000;
-
-/// Intervals of the verification's fine grid, per phase.
-pub const FINE_GRID: usize = 2000;
-
-/// Most segments a phase may reach by refinement.
-pub const MAX_SEGMENTS: usize = 320;
-
-/// How a gait solve ended.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub enum Verdict {
-    /// Optimal on its grid and passes every check.
-    Verified,
-    /// Optimal on its grid, but a check still fails after the refinements.
-    FailsVerification,
-    /// A refinement's solve did not converge; the last converged gait is kept (and fails
-    /// verification).
-    RefinementFailed,
-}
 
 pub struct GaitSolution {
     pub result: SolveResult,
@@ -136,33 +116,6 @@ fn requested(o: &GaitOptions) -> Vec<usize> {
         g.push(o.double_support_segments);
     }
     g
-}
-
-/// The meshes of the next round: each segment split by its one-segment error, and in two
-/// where a check fails.
-fn refined_meshes(traj: &Trajectory, v: &Verification, tol: f64) -> Vec<Vec<f64>> {
-    traj.phases
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            let order = Scheme::HermiteSimpson.order();
-            let mut parts: Vec<usize> = v.segment_errors[k]
-                .iter()
-                .map(|&e| parts_for_error(e, tol, order))
-                .collect();
-            let mesh: Vec<f64> = p.mesh.iter().map(|t| t / p.duration).collect();
-            for f in &v.failures {
-                for &(phase, t) in &f.at {
-                    if phase == k {
-                        let s = (t / p.duration).clamp(0.0, 1.0);
-                        let seg = mesh.partition_point(|&m| m <= s).clamp(1, mesh.len() - 1) - 1;
-                        parts[seg] = parts[seg].max(2);
-                    }
-                }
-            }
-            split(&mesh, &parts)
-        })
-        .collect()
 }
 
 /// [`solve_gait`], calling `observer` as each solve ends (the starts from their threads).
@@ -417,55 +370,4 @@ pub fn solve_gait_from(
     }
     let refined = verify_and_refine(robot, o, Ends::Periodic, &actuated, first, &mut run)?;
     Ok(GaitSolution::new(o, actuated, refined, stages, 0, started))
-}
-
-/// A stage's solve on the given meshes, warm-started from a trajectory.
-pub(crate) type StageRun<'a> =
-    dyn FnMut(String, Vec<Vec<f64>>, &Trajectory) -> Result<StageOutcome, Error> + 'a;
-
-/// Verification decides: the mesh is refined where a check fails, up to the options' rounds.
-pub(crate) fn verify_and_refine(
-    robot: &dyn Robot,
-    o: &GaitOptions,
-    ends: Ends,
-    actuated: &[usize],
-    mut current: StageOutcome,
-    run: &mut StageRun,
-) -> Result<(StageOutcome, Verification, Verdict), Error> {
-    let mut verification = verify_for(robot, o, &current.trajectory, actuated, FINE_GRID, ends)?;
-    let mut verdict = Verdict::Verified;
-    let mut round = 0;
-    while !verification.passed {
-        let meshes = refined_meshes(
-            &current.trajectory,
-            &verification,
-            o.tolerances.segment_error,
-        );
-        if round == o.refinements || meshes.iter().any(|m| m.len() - 1 > MAX_SEGMENTS) {
-            verdict = Verdict::FailsVerification;
-            break;
-        }
-        round += 1;
-        let segments: Vec<usize> = meshes.iter().map(|m| m.len() - 1).collect();
-        let out = run(
-            format!(
-                "verification round {round}: {segments:?} segments ({})",
-                verification
-                    .failures
-                    .iter()
-                    .map(|f| f.check.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            meshes,
-            &current.trajectory,
-        )?;
-        if !out.result.status.is_success() {
-            verdict = Verdict::RefinementFailed;
-            break;
-        }
-        current = out;
-        verification = verify_for(robot, o, &current.trajectory, actuated, FINE_GRID, ends)?;
-    }
-    Ok((current, verification, verdict))
 }
