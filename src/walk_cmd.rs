@@ -40,7 +40,8 @@ pub struct WalkArgs {
     /// Stance ankle: passive (point foot, the default) or actuated.
     #[arg(long, value_enum, default_value_t = Ankle::Passive)]
     pub ankle: Ankle,
-    /// Knees: bend the human way only (default) or free.
+    /// Joint ranges: the model's `limits` hold (default: `human`, the five-link biped's knees
+    /// bend the human way, the seven-link biped's shoulders stay within ±0.8 rad) or `free`.
     #[arg(long, value_enum, default_value_t = Knees::Human)]
     pub knees: Knees,
     /// Friction coefficient of the ground.
@@ -196,7 +197,7 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
         return Ok(0);
     }
     println!(
-        "biped walk: {} ({}), step {} m in {} s, {:.0} % double support, {} ankle, {} knees",
+        "biped walk: {} ({}), step {} m in {} s, {:.0} % double support, {} ankle, joint ranges {}",
         robot.name(),
         robot.source(),
         opts.step_length,
@@ -208,7 +209,7 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
             "passive"
         },
         if opts.knees == KneeConstraint::Human {
-            "human"
+            "of the model"
         } else {
             "free"
         },
