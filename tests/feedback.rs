@@ -1,6 +1,7 @@
 //! The closed-loop controller (issue 13, paper §4): the LQR's certificate against the open
 //! loop's, simulated walking from perturbed starts, the off-orbit table's centre against the
-//! orbit, and sharded tables merged against the unsharded build.
+//! orbit, sharded tables merged against the unsharded build, and the LQR on the seven-link
+//! biped (the feedback layer names no joint).
 
 use biped::robot_adapter::GeneratedBiped;
 use biped_model::feedback::contact_projection::ContactProjection;
@@ -434,4 +435,45 @@ fn simulate_exits_1_when_no_closed_loop_law_walks_and_writes_its_plots() {
     assert!(dir.join("deviation.png").exists() && dir.join("deviation.svg").exists());
     assert!(!dir.join("filmstrip.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_lqr_walks_the_seven_link_biped_back_to_its_orbit() {
+    // Nothing in the feedback layer names a joint: the section (11 coordinates: 5 angles, 5
+    // rates, the feet's separation), the LQR and the simulation come from the model.
+    let r = GeneratedBiped::new(biped::find_model("seven_link_biped").unwrap()).unwrap();
+    let (design, orbit) = design_orbit(&r, &GaitOptions::default()).unwrap();
+    assert_eq!(orbit.section.len(), 11);
+    let clock = Clock::new(&orbit, 1000.0);
+    let plant = GaitOptions {
+        friction: GaitOptions::default().friction,
+        ..design.clone()
+    };
+    let k = TvLqr::new(&r, &design, &orbit, &clock, LqrWeights::default()).unwrap();
+    assert!(k.multipliers(true)[0].norm() < 0.05);
+    let mut start = orbit.section.clone();
+    start[3] += 0.02; // the front hip's angle at lift-off [rad]
+    let sim = |law: &dyn FeedbackLaw| {
+        let o = SimOptions {
+            steps: 5,
+            start: start.clone(),
+            push: None,
+            tolerance: 1e-9,
+            record: false,
+        };
+        simulate(&r, &plant, &orbit, &clock, law, &o)
+    };
+    let open = sim(&OpenLoop {
+        nominal: Sampled::new(&orbit.trajectory.phases, &clock),
+    });
+    assert!(open.fell(), "{:?}", open.outcome);
+    let closed = sim(&k);
+    assert!(!closed.fell(), "{:?}", closed.outcome);
+    let last = closed.steps.last().unwrap();
+    assert!(
+        orbit.deviation(&last.z_end) < 0.5 * orbit.deviation(&start),
+        "{} vs {}",
+        orbit.deviation(&last.z_end),
+        orbit.deviation(&start)
+    );
 }
