@@ -385,6 +385,13 @@ impl Robot for GeneratedBiped {
         let c = self.model.center_of_mass(q);
         [c[0], c[1]]
     }
+    fn skeleton_links(&self) -> Vec<String> {
+        let names = self.model.link_names();
+        self.segments
+            .iter()
+            .map(|s| names[s.link].to_string())
+            .collect()
+    }
     fn skeleton(&self, q: &[f64]) -> Vec<Vec<[f64; 2]>> {
         self.segment_points(q).iter().map(|s| s.to_vec()).collect()
     }

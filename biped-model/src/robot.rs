@@ -55,6 +55,8 @@ pub trait Robot: Sync {
     fn center_of_mass(&self, q: &[f64]) -> [f64; 2];
     /// The stick figure, as polylines (the links from their generated placements).
     fn skeleton(&self, q: &[f64]) -> Vec<Vec<[f64; 2]>>;
+    /// The link each line of [`Robot::skeleton`] draws (for messages).
+    fn skeleton_links(&self) -> Vec<String>;
     /// Joint torques τ = M(q) q̈ + h(q, q̇) of the open chain (RNEA).
     fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64>;
     /// Single support: q̈ = ABA(q, q̇, τ) with [∂/∂q, ∂/∂q̇, ∂/∂τ].

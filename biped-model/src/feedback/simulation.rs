@@ -146,10 +146,13 @@ impl Plant<'_> {
                 .any(|f| (f[0] - p[0]).abs() < 1e-9 && (f[1] - p[1]).abs() < 1e-9)
         };
         for (l, line) in self.robot.skeleton(q).iter().enumerate() {
-            for (i, p) in line.iter().enumerate() {
+            for p in line {
                 if !is_foot(p) && p[1] < 0.0 {
                     return Some(format!(
-                        "the body touches the ground (point {i} of line {l})"
+                        "the body touches the ground ({} at ({:.3}, {:.3}) m)",
+                        self.robot.skeleton_links()[l],
+                        p[0],
+                        p[1]
                     ));
                 }
             }
