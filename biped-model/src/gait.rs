@@ -288,9 +288,7 @@ pub fn with_transcription_for<R>(
         // The instantaneous form releases the rear foot with v_y⁺ ≥ 0 in the impact instead.
         ocp = ocp.boundary(&liftoff);
     }
-    let tr = Transcription::new(&ocp)
-        .map_err(|e| e.to_string())
-        .map_err(Error::Solve)?;
+    let tr = Transcription::new(&ocp).map_err(|e| Error::Solve(e.to_string()))?;
     Ok(f(&tr, reduced.then_some(&rds)))
 }
 
@@ -341,13 +339,11 @@ pub fn solve_stage_for(
         }
         let mut trajectory = tr
             .trajectory(&result.x)
-            .map_err(|e| e.to_string())
-            .map_err(Error::Solve)?;
+            .map_err(|e| Error::Solve(e.to_string()))?;
         if let Some(rds) = completion {
             // Outputs, checks and warm starts see the full state: complete ξ at every point.
             trajectory.phases[1] = full_coordinates(rds, &trajectory.phases[1])
-                .map_err(|e| e.to_string())
-                .map_err(Error::Solve)?;
+                .map_err(|e| Error::Solve(e.to_string()))?;
         }
         let report = StageReport {
             name,

@@ -67,17 +67,13 @@ struct Task {
 
 impl Task {
     fn new(robot: &dyn Robot) -> Result<Self, Error> {
-        let chain: [usize; 5] = robot
-            .leg_chain()
-            .try_into()
-            .map_err(|c: Vec<usize>| {
-                format!(
-                "naive gait: the legs need an ankle, a knee and a hip each (the chain from the \
-                 stance foot to the swing foot has {} joints, not 5)",
+        let chain: [usize; 5] = robot.leg_chain().try_into().map_err(|c: Vec<usize>| {
+            Error::Robot(format!(
+                "naive gait: the legs need an ankle, a knee and a hip each (the chain from \
+                     the stance foot to the swing foot has {} joints, not 5)",
                 c.len()
-            )
-            })
-            .map_err(Error::Robot)?;
+            ))
+        })?;
         let limits = robot.joint_limits();
         let held = (0..robot.nq())
             .filter(|j| !chain.contains(j))

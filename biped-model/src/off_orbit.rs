@@ -78,8 +78,7 @@ impl<'r> Section<'r> {
         let rds = ReducedDoubleSupport::new(ds, z[n]).human_knees(self.human_knees);
         Ok(rds
             .complete(&z[..n])
-            .map_err(|e| e.to_string())
-            .map_err(Error::Solve)?
+            .map_err(|e| Error::Solve(e.to_string()))?
             .x)
     }
 

@@ -188,10 +188,12 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), Error> {
         if v > 0.0 && v.is_finite() {
             Ok(())
         } else {
-            Err(format!("{name} must be positive and finite (got {v})"))
+            Err(Error::Options(format!(
+                "{name} must be positive and finite (got {v})"
+            )))
         }
     };
-    positive("step length", o.step_length).map_err(Error::Options)?;
+    positive("step length", o.step_length)?;
     if o.step_length >= 1.8 * leg {
         return Err(Error::Options(format!(
             "step length {} m is out of reach: the feet can be at most {:.3} m apart (legs {leg} m, \
@@ -200,7 +202,7 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), Error> {
             1.8 * leg
         )));
     }
-    positive("half-step duration", o.duration).map_err(Error::Options)?;
+    positive("half-step duration", o.duration)?;
     if !(o.double_support >= 0.0 && o.double_support < 1.0) {
         return Err(Error::Options(format!(
             "double-support fraction must lie in [0, 1) (got {}); 0 is an instantaneous double support",
@@ -213,14 +215,14 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), Error> {
             o.double_support * o.duration
         )));
     }
-    positive("friction coefficient", o.friction).map_err(Error::Options)?;
+    positive("friction coefficient", o.friction)?;
     if !(o.clearance >= 0.0 && o.clearance < leg) {
         return Err(Error::Options(format!(
             "mid-swing clearance must lie in [0, {leg}) m, the leg length (got {})",
             o.clearance
         )));
     }
-    positive("joint-speed limit", o.max_joint_speed).map_err(Error::Options)?;
+    positive("joint-speed limit", o.max_joint_speed)?;
     if o.max_touchdown_speed.is_nan() || o.max_touchdown_speed <= 0.0 {
         return Err(Error::Options(format!(
             "touch-down speed limit must be positive (got {})",
@@ -246,7 +248,7 @@ pub fn validate(robot: &dyn Robot, o: &GaitOptions) -> Result<(), Error> {
         )));
     }
     if let Some(t) = o.torque_limit {
-        positive("torque limit", t).map_err(Error::Options)?;
+        positive("torque limit", t)?;
     }
     if o.single_support_segments < 2 || o.double_support_segments < 1 {
         return Err(Error::Options(

@@ -28,10 +28,6 @@ use crate::single_support::SingleSupport;
 use optimizer::collocation::verification::{check_segments, open_loop_drift};
 use optimizer::collocation::{Phase, PhaseTrajectory, Trajectory};
 
-fn e<T>(r: Result<T, optimizer::EvalError>) -> Result<T, Error> {
-    r.map_err(Error::from)
-}
-
 /// Integrator tolerance of the re-integrations.
 pub const TOLERANCE: f64 = 1e-10;
 
@@ -166,11 +162,11 @@ pub fn verify_for(
     let t1 = p1.duration;
 
     // (a) One-segment errors, and the open-loop drift.
-    let mut checks = vec![e(check_segments(&ss, p1, TOLERANCE))?];
-    let mut drift = vec![e(open_loop_drift(&ss, p1, TOLERANCE))?];
+    let mut checks = vec![check_segments(&ss, p1, TOLERANCE)?];
+    let mut drift = vec![open_loop_drift(&ss, p1, TOLERANCE)?];
     if let Some(p2) = p2 {
-        checks.push(e(check_segments(&ds, p2, TOLERANCE))?);
-        drift.push(e(open_loop_drift(&ds, p2, TOLERANCE))?);
+        checks.push(check_segments(&ds, p2, TOLERANCE)?);
+        drift.push(open_loop_drift(&ds, p2, TOLERANCE)?);
     }
     for (k, c) in checks.iter().enumerate() {
         let p = &traj.phases[k];
@@ -201,7 +197,7 @@ pub fn verify_for(
     let xm = p1.states.last().unwrap();
     let (qm, qdm) = (&xm[..nq], &xm[nq..]);
     let touchdown = Touchdown::for_gait(robot, o, (0..nq).collect());
-    let imp: Impact = e(touchdown.apply(qm, qdm))?;
+    let imp: Impact = touchdown.apply(qm, qdm)?;
     let swap = robot.leg_swap();
     let (xp, q_after, qd_after) = match p2 {
         Some(p2) => (&p2.states[0], qm.to_vec(), imp.qd_plus.clone()),
@@ -307,7 +303,7 @@ pub fn verify_for(
             phase: 0,
         };
         let x0 = &p1.states[0];
-        let (a, _) = e(lift.foot_acceleration(&x0[..nq], &x0[nq..], &p1.controls[0]))?;
+        let (a, _) = lift.foot_acceleration(&x0[..nq], &x0[nq..], &p1.controls[0])?;
         liftoff_acceleration = a[1];
         if a[1] < -tol.kinematic {
             v.fail(
@@ -409,7 +405,7 @@ pub fn verify_for(
         if h < -tol.penetration {
             below.push((0, t));
         }
-        e(ss.dynamics(t, &x, &u, &mut xd))?;
+        ss.dynamics(t, &x, &u, &mut xd)?;
         let f = ground_force(robot, &x[..nq], &x[nq..], &xd[nq..]);
         min_stance = min_stance.min(f[1]);
         if f[1] > force_floor {
@@ -463,8 +459,7 @@ pub fn verify_for(
             limits(1, t, &x);
             let (qdd, front) = ds
                 .front_contact(&x, &u)
-                .map_err(|e| format!("double support at t = {t}: {e}"))
-                .map_err(Error::Evaluation)?;
+                .map_err(|e| Error::Evaluation(format!("double support at t = {t}: {e}")))?;
             let total = ground_force(robot, &x[..nq], &x[nq..], &qdd);
             let rear = [total[0] - front[0], total[1] - front[1]];
             for (k, f) in [front, rear].into_iter().enumerate() {

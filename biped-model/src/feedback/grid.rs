@@ -120,15 +120,15 @@ impl FeedbackTable {
 
     /// Reads a table, checking its format and version.
     pub fn from_json(text: &str, file: &str) -> Result<Self, Error> {
-        let t: Self = serde_json::from_str(text)
-            .map_err(|e| {
+        let t: Self = serde_json::from_str(text).map_err(|e| {
+            Error::Feedback({
                 format!(
                     "{file}:{}:{}: not a feedback table: {e}",
                     e.line(),
                     e.column()
                 )
             })
-            .map_err(Error::Feedback)?;
+        })?;
         if t.format != FORMAT || t.version != VERSION {
             return Err(Error::Feedback(format!(
                 "{file}: format {} version {} (this build reads {FORMAT} version {VERSION})",
@@ -182,9 +182,7 @@ pub fn build(
         format: FORMAT.into(),
         version: VERSION,
         model: robot.name().into(),
-        design: serde_json::to_value(design)
-            .map_err(|e| e.to_string())
-            .map_err(Error::Feedback)?,
+        design: serde_json::to_value(design).map_err(|e| Error::Feedback(e.to_string()))?,
         orbit: orbit.clone(),
         grid: grid.clone(),
         coordinates: section_names(robot),

@@ -129,8 +129,7 @@ pub fn touchdown_saltation(
     }
     let mut f = vec![0.0; nx];
     ss.dynamics(0.0, x, u, &mut f)
-        .map_err(|e| e.to_string())
-        .map_err(Error::Feedback)?;
+        .map_err(|e| Error::Feedback(e.to_string()))?;
     let jac = robot.foot_jacobian(q, Foot::Swing);
     let mut grad = DVector::zeros(nx);
     for j in 0..nq {

@@ -88,8 +88,7 @@ pub fn design_orbit(robot: &dyn Robot, plant: &GaitOptions) -> Result<(GaitOptio
             let mut quiet = plant.clone();
             quiet.solver.print_level = 0;
             let plain = crate::solve::solve_gait(robot, &quiet)
-                .map_err(|e| format!("the design gait: {e}"))
-                .map_err(Error::Feedback)?;
+                .map_err(|e| Error::Feedback(format!("the design gait: {e}")))?;
             let from = crate::solve::solve_gait_from(robot, &design, &plain);
             match from {
                 Ok(sol) if sol.verified() => sol,

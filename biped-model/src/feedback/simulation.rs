@@ -125,8 +125,7 @@ impl Plant<'_> {
         let mut f = |t: f64, x: &[f64], xd: &mut [f64]| p.dynamics(t, x, u, xd);
         integrate(&mut f, 0.0, h, x, self.tol)
             .map(|r| r.0)
-            .map_err(|e| format!("integration failed: {e}"))
-            .map_err(Error::Feedback)
+            .map_err(|e| Error::Feedback(format!("integration failed: {e}")))
     }
 
     fn swing_height(&self, x: &[f64]) -> f64 {
@@ -201,8 +200,7 @@ impl Plant<'_> {
         let (qdd, front) = self
             .ds
             .front_contact(x, u)
-            .map_err(|e| e.to_string())
-            .map_err(Error::Feedback)?;
+            .map_err(|e| Error::Feedback(e.to_string()))?;
         let total = ground_force(self.robot, &x[..nq], &x[nq..], &qdd);
         Ok((front, [total[0] - front[0], total[1] - front[1]]))
     }
@@ -318,8 +316,7 @@ impl Walk<'_> {
         let imp = p
             .touchdown
             .apply(q, qd)
-            .map_err(|e| e.to_string())
-            .map_err(Error::Feedback)?;
+            .map_err(|e| Error::Feedback(e.to_string()))?;
         if !p.in_cone(imp.front, p.impulse_floor) {
             return Err(Error::Feedback(format!(
                 "the landing foot's impulse ({:.3}, {:.3}) N s leaves the friction cone",
@@ -331,8 +328,7 @@ impl Walk<'_> {
             let free = p
                 .release
                 .apply(q, qd)
-                .map_err(|e| e.to_string())
-                .map_err(Error::Feedback)?;
+                .map_err(|e| Error::Feedback(e.to_string()))?;
             if free.rear_velocity[1] < 0.0 || !p.in_cone(free.front, p.impulse_floor) {
                 return Err(Error::Feedback(
                     "the impact drives the rear foot into the ground".into(),
