@@ -2,12 +2,14 @@
 //! model rooted at its stance foot that declares a `leg_swap` (docs/model-format.md): which
 //! contacts are the feet, which links exchange labels when the legs exchange roles. Nothing
 //! here names a joint or fixes a dimension. The free robot's quantities (stance reaction,
-//! impacts) come from the model's floating-base variant `<module>_floating` (build.rs compiles
-//! it beside each model), evaluated at base position and velocity zero: q_f = (0, 0, q).
+//! impacts) come from the model's floating-base variant `<module>_floating` (the crate
+//! `biped-robots-floating` compiles one for each model), evaluated at base position and
+//! velocity zero: q_f = (0, 0, q).
 //!
 //! The declared swap is checked to be a symmetry of the model before anything uses it: the
-//! kinetic energy (M(q) = Aᵀ M(Aq) A), the centre of mass and every drawn segment of a link must
-//! be those of its partner after the swap, seen from the other foot.
+//! kinetic energy of motions that keep the swing foot still (Pᵀ M(q) P = Pᵀ Aᵀ M(Aq) A P), the
+//! centre of mass and every drawn segment of a link must be those of its partner after the
+//! swap, seen from the other foot.
 
 use crate::DynamicsModel;
 use biped_model::{Error, Foot, Robot, WithDerivatives};
@@ -43,7 +45,7 @@ pub struct GeneratedBiped {
     swap: Vec<f64>,
     /// Joints from the stance foot to the swing foot.
     chain: Vec<usize>,
-    /// The link of each joint (`None` for none: every joint has one).
+    /// The link each joint moves.
     joint_link: Vec<usize>,
     segments: Vec<Segment>,
     leg: f64,
@@ -116,25 +118,18 @@ impl GeneratedBiped {
             cur = model.link_parents()[l];
         }
         chain.reverse();
-        let partner = |l: usize| {
-            swap.pairs
-                .iter()
-                .find_map(|&(a, b)| (l == a).then_some(b).or((l == b).then_some(a)))
-                .unwrap_or(l)
-        };
+        let partner = |l: usize| swap.partner(l);
         // Leg length: the joint-to-joint distances from the stance foot to the hip, the first
         // link on the chain that keeps its label.
-        let origin = |q: &[f64], l: usize| {
-            let p = &model.link_placements(q)[l].1;
-            [p[0], p[1]]
-        };
+        let placements = model.link_placements(&zeros);
         let mut leg = 0.0;
         let mut prev = [0.0, 0.0];
         for &j in &chain[1..] {
-            let o = origin(&zeros, joint_link[j]);
+            let l = joint_link[j];
+            let o = [placements[l].1[0], placements[l].1[1]];
             leg += (o[0] - prev[0]).hypot(o[1] - prev[1]);
             prev = o;
-            if partner(joint_link[j]) == joint_link[j] {
+            if partner(l) == l {
                 break;
             }
         }

@@ -208,14 +208,7 @@ pub struct LegSwap {
 impl LegSwap {
     /// The link whose label `link` takes after the swap (itself if unpaired).
     pub fn partner(&self, link: usize) -> usize {
-        self.pairs
-            .iter()
-            .find_map(|&(a, b)| match link {
-                l if l == a => Some(b),
-                l if l == b => Some(a),
-                _ => None,
-            })
-            .unwrap_or(link)
+        dynamics_model::leg_swap_partner(&self.pairs, link)
     }
 }
 

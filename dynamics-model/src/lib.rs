@@ -102,6 +102,26 @@ pub struct LegSwap {
     pub pairs: &'static [(usize, usize)],
 }
 
+impl LegSwap {
+    /// The link whose label `link` takes after the swap (itself if unpaired).
+    pub fn partner(&self, link: usize) -> usize {
+        leg_swap_partner(self.pairs, link)
+    }
+}
+
+/// The partner of `link` in the (stance side, swing side) `pairs` of a leg swap; itself if
+/// it is in no pair. The generator's and the run-time view of a leg swap both use it.
+pub fn leg_swap_partner(pairs: &[(usize, usize)], link: usize) -> usize {
+    pairs
+        .iter()
+        .find_map(|&(a, b)| match link {
+            l if l == a => Some(b),
+            l if l == b => Some(a),
+            _ => None,
+        })
+        .unwrap_or(link)
+}
+
 /// (value, forces or impulses stacked per row, [∂value/∂x…], [∂forces/∂x…]).
 pub type ContactDerivatives = (
     DVector<f64>,
