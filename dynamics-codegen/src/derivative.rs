@@ -46,12 +46,12 @@ pub fn jacobian(outputs: &[Expr], vars: &[Expr]) -> Vec<Vec<Expr>> {
             } else {
                 let d = tangent(e, nodes[id], &t);
                 // (a tangent that is a node of the function itself keeps that node's name)
-                match crate::expr::hint(e) {
-                    Some(h) if d.0 as usize >= first_tangent => {
-                        d.named(|| format!("d{h}_d{var_name}"))
+                if d.0 as usize >= first_tangent {
+                    if let Some(h) = crate::expr::hint(e) {
+                        d.named(|| format!("d{h}_d{var_name}"));
                     }
-                    _ => d,
                 }
+                d
             };
         }
         for (i, o) in outputs.iter().enumerate() {

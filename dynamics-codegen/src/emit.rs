@@ -174,6 +174,7 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
     let mut used_args = HashSet::new();
     let mut done_trig: HashSet<u32> = HashSet::new();
     let mut section = 0u32;
+    let mut banners = 0;
     for id in 0..n {
         if !reach[id] || !low.bound[id] || done_trig.contains(&(id as u32)) {
             continue;
@@ -184,15 +185,9 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
         if s != section && !matches!(g.nodes[id], Node::Input(_) | Node::Sin(_) | Node::Cos(_)) {
             section = s;
             if let Some(title) = g.sections.get(s as usize).filter(|t| !t.is_empty()) {
-                let k = match titles.iter().position(|t| t == title) {
-                    Some(k) => k,
-                    None => {
-                        titles.push(title.clone());
-                        titles.len() - 1
-                    }
-                };
-                let k = Literal::usize_unsuffixed(k);
+                let k = Literal::usize_unsuffixed(crate::expr::index_of(titles, title));
                 stmts.push(quote! { __section!(#k); });
+                banners += 1;
             }
         }
         match g.nodes[id] {
@@ -247,17 +242,13 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
         .iter()
         .map(|o| low.render(*o, Prec::Add).0)
         .collect();
-    let lets = stmts.len() - stmts.iter().filter(|t| is_banner(t)).count();
+    let lets = stmts.len() - banners;
     Ok(Body {
         stmts,
         outs,
         used_args,
         lets,
     })
-}
-
-fn is_banner(t: &TokenStream) -> bool {
-    t.to_string().starts_with("__section !")
 }
 
 /// Turns the `__section!(k);` markers of formatted code into `// <titles[k]>` comments.

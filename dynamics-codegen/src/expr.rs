@@ -83,14 +83,19 @@ pub fn section(title: &str) {
         if g.sections.is_empty() {
             g.sections.push(String::new());
         }
-        g.current = match g.sections.iter().position(|t| t == title) {
-            Some(k) => k as u32,
-            None => {
-                g.sections.push(title.to_string());
-                (g.sections.len() - 1) as u32
-            }
-        };
+        g.current = index_of(&mut g.sections, title) as u32;
     })
+}
+
+/// The index of `title` in `list`, appended if it is not there yet.
+pub(crate) fn index_of(list: &mut Vec<String>, title: &str) -> usize {
+    match list.iter().position(|t| t == title) {
+        Some(k) => k,
+        None => {
+            list.push(title.to_string());
+            list.len() - 1
+        }
+    }
 }
 
 /// Exact values longer than this many bits (numerator or denominator) are dropped: the
