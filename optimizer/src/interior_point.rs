@@ -227,7 +227,6 @@ type Stop = (Status, String);
 struct InteriorPoint<'a, 'o, P: Nlp + ?Sized> {
     nlp: &'a P,
     opts: &'o SolverOptions,
-    start: Instant,
     run: Run<'o>,
     sp: Scaled<'a, P>,
     n: usize,
@@ -375,7 +374,6 @@ impl<'a, 'o, P: Nlp + ?Sized> InteriorPoint<'a, 'o, P> {
         let mut ip = Self {
             nlp,
             opts,
-            start,
             run,
             sp,
             n,
@@ -502,7 +500,7 @@ impl<'a, 'o, P: Nlp + ?Sized> InteriorPoint<'a, 'o, P> {
             f,
             x,
             self.iter,
-            self.start,
+            self.run.start,
             go_on,
         ) {
             Some(stop) => Err(stop),
@@ -650,9 +648,7 @@ impl<'a, 'o, P: Nlp + ?Sized> InteriorPoint<'a, 'o, P> {
         let mut alpha = alpha_max;
         loop {
             let pt: Vec<f64> = (0..n + m).map(|k| self.it.p[k] + alpha * d.dp[k]).collect();
-            let mut c_trial = std::mem::take(&mut s.c_trial);
-            let trial = self.trial(&pt, &mut c_trial);
-            s.c_trial = c_trial;
+            let trial = self.trial(&pt, &mut s.c_trial);
             match trial {
                 Ok(ft) => {
                     let (theta_t, phi_t) =
@@ -724,9 +720,7 @@ impl<'a, 'o, P: Nlp + ?Sized> InteriorPoint<'a, 'o, P> {
             );
             let a_soc = self.it.b.max_step(&self.it.p, &dps, d.tau);
             pt_soc = (0..n + m).map(|k| self.it.p[k] + a_soc * dps[k]).collect();
-            let mut c_trial = std::mem::take(&mut s.c_trial);
-            let trial = self.trial(&pt_soc, &mut c_trial);
-            s.c_trial = c_trial;
+            let trial = self.trial(&pt_soc, &mut s.c_trial);
             let Ok(fs) = trial else {
                 break;
             };

@@ -65,7 +65,6 @@ impl Stop {
 struct Sqp<'a, 'o, P: Nlp + ?Sized> {
     nlp: &'a P,
     opts: &'o SolverOptions,
-    start: Instant,
     run: Run<'o>,
     sp: Scaled<'a, P>,
     n: usize,
@@ -168,7 +167,6 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
         Ok(Self {
             nlp,
             opts,
-            start,
             run,
             n,
             m,
@@ -287,7 +285,7 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
             f,
             &self.x,
             self.iter,
-            self.start,
+            self.run.start,
             go_on,
         ) {
             Some((status, message)) => Err(Stop::new(status, message)),
