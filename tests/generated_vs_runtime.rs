@@ -1,6 +1,7 @@
 //! Generated code vs the runtime implementation, to 1e-12 relative:
 //! - every model compiled into this crate (models/, conformance cases), 100 random states each;
-//! - 20+ random tree models generated here, compiled through the generator into a scratch crate
+//! - 20+ random tree models generated here (every other one with its functions split into parts),
+//!   compiled through the generator into a scratch crate
 //!   with rustc, run, and compared on 100 random states each.
 
 use dynamics_codegen::runtime as rt;
@@ -300,6 +301,77 @@ fn compiled_models_agree_with_runtime() {
     }
 }
 
+/// Builds and runs a scratch crate of the generated `models` (module, model, states, code) at
+/// `opt_level` with `-D warnings`; its output, one line per quantity ([`scratch_main`]).
+fn run_scratch(
+    name: &str,
+    models: &[(String, Model, Vec<State>, String)],
+    opt_level: u8,
+) -> String {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(dir.join("src/models")).unwrap();
+    let nalgebra_req = "0.35";
+    std::fs::write(
+        dir.join("Cargo.toml"),
+        format!(
+            "[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n\n[profile.release]\nopt-level = {opt_level}\ndebug = false\n",
+            manifest().join("dynamics-model")
+        ),
+    )
+    .unwrap();
+    let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));
+    let mut modrs = String::new();
+    for (module, _, _, code) in models {
+        std::fs::write(dir.join(format!("src/models/{module}.rs")), code).unwrap();
+        writeln!(modrs, "include!(\"{module}.rs\");").unwrap();
+    }
+    std::fs::write(dir.join("src/models/mod.rs"), modrs).unwrap();
+    let spec: Vec<_> = models
+        .iter()
+        .map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone()))
+        .collect();
+    std::fs::write(dir.join("src/main.rs"), scratch_main(&spec)).unwrap();
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["run", "--release", "--quiet"])
+        .current_dir(&dir)
+        .env("CARGO_TARGET_DIR", dir.join("target"))
+        .env("RUSTFLAGS", "-D warnings")
+        .output()
+        .expect("cargo runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "scratch crate failed:\n{}",
+        err.chars().take(6000).collect::<String>()
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// Parses one output line of the scratch crate (`none`: no value).
+fn parse_line(line: &str) -> Vec<f64> {
+    if line == "none" {
+        vec![]
+    } else {
+        line.split(' ').map(|x| x.parse().unwrap()).collect()
+    }
+}
+
+/// Compares every line of the scratch crate's output with the runtime; the number compared.
+fn compare_scratch_output(text: &str, spec: &[(String, Model, Vec<State>)]) -> usize {
+    let mut lines = text.lines();
+    let mut compared = 0;
+    for (module, m, states) in spec {
+        for (q, qd, tau, active) in states {
+            for (name, want) in runtime_values(m, q, qd, tau, active) {
+                let got = parse_line(lines.next().expect("enough output"));
+                compare(module, &name, &got, &want, m, q, active);
+                compared += 1;
+            }
+        }
+    }
+    compared
+}
+
 /// The scratch crate's main: evaluates every model at its states (a const table per model) and
 /// prints one line of numbers per quantity (or `none`).
 fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
@@ -368,64 +440,157 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
             continue;
         };
         let module = format!("random_{}", models.len());
-        let code = dynamics_codegen::generate_module(&m, &module, &yaml).unwrap();
+        // every other model with its functions cut into parts of ≤ 40 statements, so that the
+        // split code (values passed through the slot array) is compared too
+        let options = dynamics_codegen::Options {
+            max_function_lets: if models.len() % 2 == 1 {
+                40
+            } else {
+                usize::MAX
+            },
+            ..Default::default()
+        };
+        let code = dynamics_codegen::generate_module_with(&m, &module, &yaml, options).unwrap();
+        assert_eq!(
+            code.contains("_part1("),
+            models.len() % 2 == 1,
+            "{module}: split as asked"
+        );
         let states: Vec<_> = (0..100)
             .map(|_| random_state(&mut r, m.nq, m.contacts.len()))
             .collect();
         models.push((module, m, states, code));
     }
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("random-models");
-    std::fs::create_dir_all(dir.join("src/models")).unwrap();
-    let nalgebra_req = "0.35";
-    std::fs::write(
-        dir.join("Cargo.toml"),
-        format!(
-            "[package]\nname = \"random-models\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n\n[profile.release]\nopt-level = 1\ndebug = false\n",
-            manifest().join("dynamics-model")
-        ),
-    )
-    .unwrap();
-    let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));
-    let mut modrs = String::new();
-    for (module, _, _, code) in &models {
-        std::fs::write(dir.join(format!("src/models/{module}.rs")), code).unwrap();
-        writeln!(modrs, "include!(\"{module}.rs\");").unwrap();
-    }
-    std::fs::write(dir.join("src/models/mod.rs"), modrs).unwrap();
     let spec: Vec<_> = models
         .iter()
         .map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone()))
         .collect();
-    std::fs::write(dir.join("src/main.rs"), scratch_main(&spec)).unwrap();
-    let out = std::process::Command::new(env!("CARGO"))
-        .args(["run", "--release", "--quiet"])
-        .current_dir(&dir)
-        .env("CARGO_TARGET_DIR", dir.join("target"))
-        .env("RUSTFLAGS", "-D warnings")
-        .output()
-        .expect("cargo runs");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success(),
-        "scratch crate failed:\n{}",
-        err.chars().take(6000).collect::<String>()
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = run_scratch("random-models", &models, 1);
+    let compared = compare_scratch_output(&text, &spec);
+    assert!(compared > 20 * 100 * 5);
+}
+
+/// Issue 18: the Panda (fixed base), Solo-12 (floating, four feet) and the G1 humanoid (floating,
+/// 35 dofs, two feet), compiled from their URDFs *with* derivatives at `opt-level = 2` (split
+/// functions make that a minute or two), then checked against the runtime (itself checked
+/// against Pinocchio in dynamics-codegen/tests/urdf.rs) and against the physics directly on the
+/// compiled values: q̈ = M⁻¹(τ − h), ∂q̈/∂τ = M⁻¹, held feet do not accelerate, an impact
+/// zeroes every landing foot's velocity and takes energy.
+#[test]
+fn urdf_robots_compiled_with_derivatives_agree_with_runtime_and_physics() {
+    use dynamics_codegen::urdf::{UrdfContact, UrdfOptions};
+    let urdf = manifest().join("models/urdf");
+    let robots = [
+        (
+            "panda",
+            UrdfOptions {
+                weld: vec!["panda_finger_joint1".into(), "panda_finger_joint2".into()],
+                ..Default::default()
+            },
+        ),
+        (
+            "solo12",
+            UrdfOptions {
+                floating: true,
+                contacts: ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+                    .map(UrdfContact::at_origin)
+                    .to_vec(),
+                ..Default::default()
+            },
+        ),
+        (
+            "g1_29dof",
+            UrdfOptions::from_overlay_file(urdf.join("g1_29dof.overlay.yaml")).unwrap(),
+        ),
+    ];
+    let mut r = Rng::new(18);
+    let mut models = Vec::new();
+    for (name, o) in &robots {
+        let (m, code) = dynamics_codegen::compile_file_urdf(
+            &urdf.join(format!("{name}.urdf")),
+            Some(name),
+            dynamics_codegen::Options::default(),
+            o,
+        )
+        .unwrap();
+        assert!(code.contains("pub fn aba_derivatives("), "{name}");
+        let states: Vec<_> = (0..6)
+            .map(|_| {
+                let (q, qd, tau, _) = random_state(&mut r, m.nq, m.contacts.len());
+                // every foot held (and landing) at once: the hardest active set
+                (q, qd, tau, vec![true; m.contacts.len()])
+            })
+            .collect();
+        models.push((name.to_string(), m, states, code));
+    }
+    let spec: Vec<_> = models
+        .iter()
+        .map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone()))
+        .collect();
+    let text = run_scratch("urdf-robots", &models, 2);
+    compare_scratch_output(&text, &spec);
+
+    // the physics, on the compiled values alone
     let mut lines = text.lines();
-    let mut compared = 0;
     for (module, m, states) in &spec {
+        let n = m.nq;
         for (q, qd, tau, active) in states {
-            for (name, want) in runtime_values(m, q, qd, tau, active) {
-                let line = lines.next().expect("enough output");
-                let got: Vec<f64> = if line == "none" {
-                    vec![]
-                } else {
-                    line.split(' ').map(|x| x.parse().unwrap()).collect()
-                };
-                compare(module, &name, &got, &want, m, q, active);
-                compared += 1;
+            let got: std::collections::HashMap<String, Vec<f64>> =
+                runtime_values(m, q, qd, tau, active)
+                    .into_iter()
+                    .map(|(name, _)| (name, parse_line(lines.next().unwrap())))
+                    .collect();
+            let mass = DMatrix::from_row_slice(n, n, &got["mass_matrix"]);
+            let minv = mass
+                .clone()
+                .cholesky()
+                .expect("M positive definite")
+                .inverse();
+            let h = DVector::from_column_slice(&got["bias"]);
+            let tau_v = DVector::from_column_slice(tau);
+            close_tol(
+                &format!("{module}: q̈ = M⁻¹(τ − h)"),
+                &got["qdd"],
+                (&minv * (&tau_v - &h)).as_slice(),
+                1e-9,
+            );
+            let d = &got["aba_derivatives"];
+            let dtau = DMatrix::from_row_slice(n, n, &d[2 * n * n..]);
+            close_tol(
+                &format!("{module}: ∂q̈/∂τ = M⁻¹"),
+                dtau.as_slice(),
+                minv.as_slice(),
+                1e-9,
+            );
+            if m.contacts.is_empty() {
+                continue;
             }
+            let dim = m.contact_dim();
+            let jac = |c: usize| DMatrix::from_row_slice(dim, n, &got[&format!("jacobian {c}")]);
+            let (held, landed) = (&got["constrained"], &got["impulse"]);
+            assert!(
+                !held.is_empty() && !landed.is_empty(),
+                "{module}: all feet held"
+            );
+            let qdd = DVector::from_column_slice(&held[..n]);
+            let qd_plus = DVector::from_column_slice(&landed[..n]);
+            for c in 0..m.contacts.len() {
+                let drift = DVector::from_column_slice(&got[&format!("drift {c}")]);
+                let acc = jac(c) * &qdd + drift;
+                let vel = jac(c) * &qd_plus;
+                let scale = 1.0 + qdd.amax() + DVector::from_column_slice(qd).amax();
+                assert!(acc.amax() < 1e-8 * scale, "{module}: foot {c} accelerates");
+                assert!(
+                    vel.amax() < 1e-9 * scale,
+                    "{module}: foot {c} moves after impact"
+                );
+            }
+            let qd_minus = DVector::from_column_slice(qd);
+            let ke = |v: &DVector<f64>| 0.5 * v.dot(&(&mass * v));
+            assert!(
+                ke(&qd_plus) <= ke(&qd_minus) * (1.0 + 1e-12),
+                "{module}: the impact adds energy"
+            );
         }
     }
-    assert!(compared > 20 * 100 * 5);
 }

@@ -1,15 +1,27 @@
-//! Generation and compile time of the generated module for serial chains of n = 5, 20, 50 links.
-//! `cargo run --release -p dynamics-codegen --example compile_time [-- --derivatives]`
-//! (figures in docs/benchmarks.md).
-//! Each module is compiled as the only code of a scratch crate (nalgebra prebuilt), in release.
+//! Generation and compile time of the generated module for serial chains of n = 5 … 50 links.
+//! `cargo run --release -p dynamics-codegen --example compile_time [-- --derivatives]
+//! [--max-function-lets N] [--sizes 5,10,20]` (figures in docs/benchmarks.md).
+//! Each module is compiled as the only code of a scratch crate (nalgebra prebuilt), in release;
+//! rustc's time is the CPU time of the build (user + system of the waited-for children), which
+//! a shared machine disturbs less than the wall clock.
 
 use dynamics_codegen::testing::chain_model_yaml;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-fn build(dir: &PathBuf) -> f64 {
-    let t = Instant::now();
+/// CPU seconds (user + system) of all waited-for children so far.
+fn children_cpu() -> f64 {
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: getrusage writes into the struct it is given.
+    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(u.ru_utime) + s(u.ru_stime)
+}
+
+/// Builds the scratch crate: (wall, CPU) seconds.
+fn build(dir: &PathBuf) -> (f64, f64) {
+    let (t, cpu) = (Instant::now(), children_cpu());
     let out = Command::new(env!("CARGO"))
         .args(["build", "--release", "--quiet"])
         .current_dir(dir)
@@ -21,7 +33,14 @@ fn build(dir: &PathBuf) -> f64 {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    t.elapsed().as_secs_f64()
+    (t.elapsed().as_secs_f64(), children_cpu() - cpu)
+}
+
+fn arg_value(name: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|k| args.get(k + 1).cloned())
 }
 
 fn main() {
@@ -31,30 +50,39 @@ fn main() {
     std::fs::write(dir.join("Cargo.toml"), format!("[package]\nname = \"ct\"\nversion = \"0.0.0\"\nedition = \"2021\"\n[dependencies]\nnalgebra = \"0.35\"\ndynamics-model = {{ path = {runtime:?} }}\n[workspace]\n[profile.release]\ndebug = false\n")).unwrap();
     std::fs::write(dir.join("src/lib.rs"), "pub fn warm() {}\n").unwrap();
     build(&dir); // nalgebra, once
-                 // `--derivatives` adds the derivative functions (n = 5 and 10 only: at n = 20 the module
-                 // is ~63 000 statements and rustc needs minutes)
     let derivatives = std::env::args().any(|a| a == "--derivatives");
-    let sizes: &[usize] = if derivatives { &[5, 10] } else { &[5, 20, 50] };
-    println!("derivatives: {derivatives}");
+    let max_function_lets = arg_value("--max-function-lets")
+        .map(|v| v.parse().expect("--max-function-lets N"))
+        .unwrap_or(dynamics_codegen::Options::default().max_function_lets);
+    let sizes: Vec<usize> = match arg_value("--sizes") {
+        Some(v) => v
+            .split(',')
+            .map(|n| n.parse().expect("--sizes 5,10,20"))
+            .collect(),
+        None if derivatives => vec![5, 10, 20],
+        None => vec![5, 20, 50],
+    };
+    println!("derivatives: {derivatives}, functions split above {max_function_lets} statements");
     println!(
-        "{:>4} {:>10} {:>12} {:>10} {:>10}",
-        "n", "lines", "statements", "gen (s)", "rustc (s)"
+        "{:>4} {:>10} {:>12} {:>10} {:>12} {:>12}",
+        "n", "lines", "statements", "gen (s)", "rustc wall", "rustc CPU"
     );
-    for &n in sizes {
+    for &n in &sizes {
         let y = chain_model_yaml(n);
         let t = Instant::now();
         let model = dynamics_codegen::Model::from_yaml(&y, "chain.yaml").unwrap();
         let options = dynamics_codegen::Options {
             derivatives,
+            max_function_lets,
             ..Default::default()
         };
         let code = dynamics_codegen::generate_module_with(&model, "chain", &y, options).unwrap();
         let gen = t.elapsed().as_secs_f64();
         std::fs::write(dir.join("src/lib.rs"), &code).unwrap();
-        let lets = code.matches("let ").count();
-        let compile = build(&dir);
+        let lets = dynamics_codegen::generate::statement_count(&code);
+        let (wall, cpu) = build(&dir);
         println!(
-            "{n:>4} {:>10} {lets:>12} {gen:>10.3} {compile:>10.2}",
+            "{n:>4} {:>10} {lets:>12} {gen:>10.3} {wall:>12.2} {cpu:>12.2}",
             code.lines().count()
         );
     }

@@ -19,10 +19,24 @@ enum Prec {
 /// Deepest chain of inlined operations before a `let` is forced (keeps lines readable).
 const MAX_INLINE_DEPTH: u32 = 6;
 
+/// One statement of a lowered body, with the bound nodes it defines and reads (what
+/// [`crate::split`] needs to cut a long body into functions).
+pub struct Stmt {
+    pub code: TokenStream,
+    pub defs: Vec<u32>,
+    pub refs: Vec<u32>,
+    /// The argument an input statement reads (`q` of `let q_hip = q[2];`).
+    pub arg: Option<String>,
+}
+
 /// Lowered function body: `let` statements and one expression per requested output.
 pub struct Body {
-    pub stmts: Vec<TokenStream>,
+    pub stmts: Vec<Stmt>,
     pub outs: Vec<TokenStream>,
+    /// The bound nodes the outputs read.
+    pub out_refs: Vec<u32>,
+    /// Each bound node's local.
+    pub names: HashMap<u32, Ident>,
     /// Argument names (`q`, `qd`, ...) whose entries are read.
     pub used_args: HashSet<String>,
     pub lets: usize,
@@ -120,8 +134,19 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
     // names
     // argument names and the locals of the generated tails
     let mut taken: HashSet<String> = [
-        "q", "qd", "qdd", "tau", "active", "m", "minv_jt", "omega", "rhs", "qdd_free", "t",
+        "q",
+        "qd",
+        "qdd",
+        "tau",
+        "active",
+        "m",
+        "minv_jt",
+        "omega",
+        "rhs",
+        "qdd_free",
+        "t",
         "lambda",
+        crate::split::SLOTS,
     ]
     .iter()
     .map(|s| s.to_string())
@@ -186,7 +211,7 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
             section = s;
             if let Some(title) = g.sections.get(s as usize).filter(|t| !t.is_empty()) {
                 let k = Literal::usize_unsuffixed(crate::expr::index_of(titles, title));
-                stmts.push(quote! { __section!(#k); });
+                stmts.push(Stmt::new(quote! { __section!(#k); }, vec![], vec![]));
                 banners += 1;
             }
         }
@@ -199,9 +224,15 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
                     .parse()
                     .map_err(|_| "bad input index")?;
                 used_args.insert(arg.to_string());
-                let arg = format_ident!("{}", arg);
+                let arg_id = format_ident!("{}", arg);
                 let idx = Literal::usize_unsuffixed(idx);
-                stmts.push(quote! { let #name = #arg[#idx]; });
+                let mut st = Stmt::new(
+                    quote! { let #name = #arg_id[#idx]; },
+                    vec![id as u32],
+                    vec![],
+                );
+                st.arg = Some(arg.to_string());
+                stmts.push(st);
             }
             Node::Sin(a) | Node::Cos(a) => {
                 let is_sin = matches!(g.nodes[id], Node::Sin(_));
@@ -221,20 +252,26 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
                     })
                     .map(|(j, _)| j as u32);
                 let (arg, _) = low.render(a, Prec::Atom);
-                match partner {
+                let refs = low.refs_of(a);
+                let me = id as u32;
+                stmts.push(match partner {
                     Some(p) => {
                         done_trig.insert(p);
                         let other = &low.names[&p];
                         let (s, c) = if is_sin { (name, other) } else { (other, name) };
-                        stmts.push(quote! { let (#s, #c) = #arg.sin_cos(); });
+                        Stmt::new(quote! { let (#s, #c) = #arg.sin_cos(); }, vec![me, p], refs)
                     }
-                    None if is_sin => stmts.push(quote! { let #name = #arg.sin(); }),
-                    None => stmts.push(quote! { let #name = #arg.cos(); }),
-                }
+                    None if is_sin => Stmt::new(quote! { let #name = #arg.sin(); }, vec![me], refs),
+                    None => Stmt::new(quote! { let #name = #arg.cos(); }, vec![me], refs),
+                });
             }
             _ => {
                 let e = low.render_node(id as u32).0;
-                stmts.push(quote! { let #name = #e; });
+                let mut refs = Vec::new();
+                for c in children(g.nodes[id]).into_iter().flatten() {
+                    low.collect_refs(c, &mut refs);
+                }
+                stmts.push(Stmt::new(quote! { let #name = #e; }, vec![id as u32], refs));
             }
         }
     }
@@ -242,13 +279,30 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
         .iter()
         .map(|o| low.render(*o, Prec::Add).0)
         .collect();
+    let mut out_refs = Vec::new();
+    for o in outputs {
+        low.collect_refs(*o, &mut out_refs);
+    }
     let lets = stmts.len() - banners;
     Ok(Body {
         stmts,
         outs,
+        out_refs,
+        names: low.names,
         used_args,
         lets,
     })
+}
+
+impl Stmt {
+    fn new(code: TokenStream, defs: Vec<u32>, refs: Vec<u32>) -> Stmt {
+        Stmt {
+            code,
+            defs,
+            refs,
+            arg: None,
+        }
+    }
 }
 
 /// Turns the `__section!(k);` markers of formatted code into `// <titles[k]>` comments.
@@ -283,6 +337,24 @@ fn wrap(t: TokenStream, p: Prec, min: Prec) -> TokenStream {
 }
 
 impl Lowering<'_> {
+    /// The bound nodes that rendering `e` reads (itself if bound, else through its inlined
+    /// children).
+    fn collect_refs(&self, e: Expr, out: &mut Vec<u32>) {
+        if self.bound[e.0 as usize] {
+            out.push(e.0);
+        } else {
+            for c in children(self.g.nodes[e.0 as usize]).into_iter().flatten() {
+                self.collect_refs(c, out);
+            }
+        }
+    }
+
+    fn refs_of(&self, e: Expr) -> Vec<u32> {
+        let mut v = Vec::new();
+        self.collect_refs(e, &mut v);
+        v
+    }
+
     fn render(&self, e: Expr, min: Prec) -> (TokenStream, Prec) {
         let (t, p) = if self.bound[e.0 as usize] {
             let id = &self.names[&e.0];

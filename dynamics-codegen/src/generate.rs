@@ -3,10 +3,11 @@
 //! impulse.rs, ...). The generated code depends on nalgebra alone.
 
 use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
-use crate::emit::{lower, matrix_let, Body};
+use crate::emit::{lower, matrix_let};
 use crate::expr::{self, Expr};
 use crate::model::Model;
 use crate::spec::{inputs, vector_ctor, FnSpec};
+use crate::split::{split, Split, MAX_LETS, SLOTS};
 use crate::Error;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -27,42 +28,82 @@ fn emit_fn(
     spec: &FnSpec,
     model_name: &str,
     titles: &mut Vec<String>,
+    max_lets: usize,
 ) -> Result<(TokenStream, usize), Error> {
     let (outs, graph) = expr::record(|| (spec.build)());
     let zero: Vec<bool> = outs
         .iter()
         .map(|e| graph.constant_value(*e) == Some(0.0))
         .collect();
-    let Body {
-        stmts,
-        outs: rendered,
-        used_args,
-        lets,
-    } = lower(&graph, &outs, titles).map_err(|m| Error::Generate {
+    let body = lower(&graph, &outs, titles).map_err(|m| Error::Generate {
         model: model_name.to_string(),
         message: format!("{}: {m}", spec.name),
     })?;
-    let tail = (spec.finish)(&rendered, &zero);
+    let tail = (spec.finish)(&body.outs, &zero);
     let name = format_ident!("{}", spec.name);
-    let args = spec.args.iter().map(|(a, ty)| {
-        let id = if used_args.contains(*a) || *a == "active" {
+    let param = |a: &str, ty: &TokenStream, used: bool| {
+        let id = if used || a == "active" {
             format_ident!("{}", a)
         } else {
             format_ident!("_{}", a)
         };
         quote! { #id: #ty }
-    });
+    };
+    let args = spec
+        .args
+        .iter()
+        .map(|(a, ty)| param(a, ty, body.used_args.contains(*a)));
     let ret = &spec.ret;
     let doc = &spec.doc;
+    let (helpers, code) = match split(&body, max_lets) {
+        None => {
+            let stmts = body.stmts.iter().map(|s| &s.code);
+            (TokenStream::new(), quote! { #(#stmts)* })
+        }
+        Some(Split {
+            parts,
+            slots,
+            prelude,
+        }) => {
+            let spill = format_ident!("{}", SLOTS);
+            let slots = Literal::usize_unsuffixed(slots);
+            let count = parts.len();
+            let mut helpers = TokenStream::new();
+            let mut calls = TokenStream::new();
+            for (k, part) in parts.iter().enumerate() {
+                let part_name = format_ident!("{}_part{}", spec.name, k + 1);
+                let part_doc = format!(
+                    " Part {} of {count} of [`{}`] (a long body is split so that rustc's time stays linear).",
+                    k + 1,
+                    spec.name
+                );
+                let read = spec.args.iter().filter(|(a, _)| part.args.contains(*a));
+                let params = read.clone().map(|(a, ty)| param(a, ty, true));
+                let passed = read.map(|(a, _)| format_ident!("{}", a));
+                let part_body = &part.body;
+                helpers.extend(quote! {
+                    #[doc = #part_doc]
+                    #[inline(never)]
+                    fn #part_name(#(#params,)* #spill: &mut [f64; #slots]) { #part_body }
+                });
+                calls.extend(quote! { #part_name(#(#passed,)* &mut #spill); });
+            }
+            (
+                helpers,
+                quote! { let mut #spill = [0.0f64; #slots]; #calls #prelude },
+            )
+        }
+    };
     Ok((
         quote! {
             #[doc = #doc]
             pub fn #name(#(#args),*) -> #ret {
-                #(#stmts)*
+                #code
                 #tail
             }
+            #helpers
         },
-        lets,
+        body.lets,
     ))
 }
 
@@ -74,6 +115,10 @@ pub struct Options {
     pub derivatives: bool,
     /// Generate the floating-base variant of the model ([`Model::with_floating_base`]).
     pub floating_base: bool,
+    /// A function body longer than this many statements is emitted as parts of about equal
+    /// length ([`crate::split`]): rustc's time then stays linear in the module's size. The
+    /// default suits both compile time and speed; 0 or `usize::MAX` are accepted.
+    pub max_function_lets: usize,
 }
 
 impl Default for Options {
@@ -81,6 +126,7 @@ impl Default for Options {
         Options {
             derivatives: true,
             floating_base: false,
+            max_function_lets: MAX_LETS,
         }
     }
 }
@@ -653,7 +699,7 @@ fn functions(
     let mut fns = Vec::new();
     let mut stats = Vec::new();
     for s in &specs {
-        let (f, lets) = emit_fn(s, &model.name, titles)?;
+        let (f, lets) = emit_fn(s, &model.name, titles, options.max_function_lets)?;
         fns.push(f);
         stats.push(format!("{}: {lets}", s.name));
     }
@@ -676,6 +722,20 @@ fn support_code(model: &Model, options: Options) -> TokenStream {
 }
 
 /// The file's header: generator, source and its fingerprint, dofs, contacts, statements.
+/// The statements a generated module's functions have, read from its header (0 if it has none).
+pub fn statement_count(code: &str) -> usize {
+    code.lines()
+        .take(8)
+        .find_map(|l| l.strip_prefix("// Statements per function: "))
+        .map(|l| {
+            l.trim_end_matches('.')
+                .split(", ")
+                .filter_map(|f| f.rsplit(": ").next()?.parse::<usize>().ok())
+                .sum()
+        })
+        .unwrap_or(0)
+}
+
 fn header(model: &Model, source_text: &str, stats: &[String]) -> String {
     format!(
         "// @generated by {GENERATOR} from `{}` (fnv1a64 {:016x}). Do not edit.\n\

@@ -6,7 +6,7 @@
 //! for F(x, λ) = Ω(x) λ + r(x) and G(x, λ) = q̈_f(x) + M⁻¹Jᵀ(x) λ the generated code gives
 //! ∂F/∂x and ∂G/∂x; then dλ/dx = −Ω_A⁻¹ (∂F/∂x)_A and dq̈/dx = ∂G/∂x + M⁻¹Jᵀ dλ/dx.
 
-use crate::algorithms::{aba, contact, impulse, kinematics};
+use crate::algorithms::{aba, contact, kinematics};
 use crate::derivative::jacobian;
 use crate::emit::matrix_let;
 use crate::expr::Expr;
@@ -127,25 +127,6 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
             .map(|r| Expr::input(&format!("lambda[{r}]"), &format!("lambda_{r}")))
             .collect()
     };
-    // F = Ω λ + r and G = base + M⁻¹Jᵀ λ
-    let fg =
-        |op: &contact::Operational<Expr>, r: &[Expr], base: &[Expr], l: &[Expr]| -> Vec<Expr> {
-            let mut out: Vec<Expr> = op
-                .omega
-                .iter()
-                .zip(r)
-                .map(|(row, ri)| contact::dot(row, l) + *ri)
-                .collect();
-            for (i, b) in base.iter().enumerate() {
-                out.push(
-                    op.minv_jt
-                        .iter()
-                        .zip(l)
-                        .fold(*b, |acc, (col, li)| acc + col[i] * *li),
-                );
-            }
-            out
-        };
     let partial_tail = move |outs: &[TokenStream],
                              zero: &[bool],
                              groups: &[&str],
@@ -194,8 +175,15 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
             let l = lambda(&m);
             let fr = kinematics::frames(&m, &q);
             let art = aba::articulated(&m, &fr);
-            let t = contact::contact_terms(&m, &fr, &art, &qd, &tau);
-            let out = fg(&t.op, &t.rhs, &t.qdd_free, &l);
+            // G = q̈_f + M⁻¹Jᵀλ is forward dynamics under τ + Jᵀλ, and F = Ωλ + J q̈_f + J̇q̇ is
+            // the contact rows' acceleration J G + J̇q̇: one articulated-body solve, not one per row
+            let (jac, _) = contact::jacobian_rows(&m, &fr);
+            let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);
+            let tau_c: Vec<Expr> = tau.iter().zip(&jt_l).map(|(t, f)| *t + *f).collect();
+            let g = aba::aba(&m, &fr, &art, &qd, &tau_c);
+            let drift = contact::drift(&m, &fr, &qd);
+            let mut out: Vec<Expr> = jac.iter().zip(&drift).map(|(row, d)| contact::dot(row, &g) + *d).collect();
+            out.extend(g);
             let vars: Vec<Expr> = q.iter().chain(&qd).chain(&tau).copied().collect();
             let jac = jacobian(&out, &vars);
             blocks(&jac, 3, m.nq)
@@ -213,8 +201,13 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
             let l = lambda(&m);
             let fr = kinematics::frames(&m, &q);
             let art = aba::articulated(&m, &fr);
-            let t = impulse::impulse_terms(&m, &fr, &art, &qd);
-            let out = fg(&t.op, &t.rhs, &qd, &l);
+            // G = q̇⁻ + M⁻¹JᵀΛ (one M⁻¹ application), and F = ΩΛ + J q̇⁻ = J G
+            let (jac, _) = contact::jacobian_rows(&m, &fr);
+            let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);
+            let dv = aba::minv_times(&m, &fr, &art, &jt_l, "M⁻¹ J_cᵀ Λ: ABA passes 2–3 on the impulses' torques");
+            let g: Vec<Expr> = qd.iter().zip(&dv).map(|(v, d)| *v + *d).collect();
+            let mut out: Vec<Expr> = jac.iter().map(|row| contact::dot(row, &g)).collect();
+            out.extend(g);
             let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
             let jac = jacobian(&out, &vars);
             blocks(&jac, 2, m.nq)

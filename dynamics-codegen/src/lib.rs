@@ -39,6 +39,7 @@ pub mod runtime;
 pub mod scalar;
 pub mod spatial;
 mod spec;
+mod split;
 pub mod testing;
 pub mod urdf;
 
@@ -112,9 +113,9 @@ pub fn compile_file_urdf(
     Ok((model, code))
 }
 
-/// Generated statements beyond which a build warns (rustc needs about 0.1 ms per statement in
-/// release at this size, and more as functions grow).
-const LARGE_MODULE: usize = 20_000;
+/// Generated statements beyond which a build warns: rustc needs about 0.4 ms per statement at
+/// `opt-level = 2` (0.6 ms at 3) once long functions are split, so this is about a minute.
+const LARGE_MODULE: usize = 150_000;
 
 /// One compiled model, as reported by [`Builder::compile`].
 #[derive(Debug, Clone)]
@@ -192,6 +193,13 @@ impl Builder {
         self
     }
 
+    /// Split generated functions longer than `lets` statements into parts
+    /// ([`Options::max_function_lets`]).
+    pub fn max_function_lets(mut self, lets: usize) -> Self {
+        self.options.max_function_lets = lets;
+        self
+    }
+
     /// Whether to generate the derivative functions (default on).
     pub fn derivatives(mut self, on: bool) -> Self {
         self.options.derivatives = on;
@@ -261,7 +269,7 @@ impl Builder {
                         ),
                     });
                 }
-                let statements = code.matches("let ").count();
+                let statements = generate::statement_count(&code);
                 if self.cargo_directives && statements > LARGE_MODULE {
                     println!(
                         "cargo:warning={}: the generated module has {statements} statements and will take long to compile{}",

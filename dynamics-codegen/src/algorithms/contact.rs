@@ -25,24 +25,7 @@ pub fn operational<S: Scalar>(
     fr: &Frames<S>,
     art: &Articulated<S>,
 ) -> Operational<S> {
-    let dim = model.contact_dim();
-    let axes = ["x", "y", "z"];
-    S::section("Contact Jacobians J_c (world frame), one row per contact component");
-    let mut jac = Vec::new();
-    let mut rows = Vec::new();
-    for c in &model.contacts {
-        let cols = contact_jacobian(model, fr, c);
-        for k in 0..dim {
-            let row = format!("{}_{}", c.name, axes[k]);
-            jac.push(
-                cols.iter()
-                    .enumerate()
-                    .map(|(j, col)| col[k].named(&|| format!("j_{row}_{}", model.joint_names[j])))
-                    .collect::<Vec<S>>(),
-            );
-            rows.push(row);
-        }
-    }
+    let (jac, rows) = jacobian_rows(model, fr);
     let minv_jt: Vec<Vec<S>> = jac
         .iter()
         .zip(&rows)
@@ -61,6 +44,40 @@ pub fn operational<S: Scalar>(
         minv_jt,
         omega,
     }
+}
+
+/// J_c, one row of length nq per contact component, and the rows' names (`foot_x`, ...).
+pub fn jacobian_rows<S: Scalar>(model: &Model, fr: &Frames<S>) -> (Vec<Vec<S>>, Vec<String>) {
+    let dim = model.contact_dim();
+    let axes = ["x", "y", "z"];
+    S::section("Contact Jacobians J_c (world frame), one row per contact component");
+    let mut jac = Vec::new();
+    let mut rows = Vec::new();
+    for c in &model.contacts {
+        let cols = contact_jacobian(model, fr, c);
+        for k in 0..dim {
+            let row = format!("{}_{}", c.name, axes[k]);
+            jac.push(
+                cols.iter()
+                    .enumerate()
+                    .map(|(j, col)| col[k].named(&|| format!("j_{row}_{}", model.joint_names[j])))
+                    .collect::<Vec<S>>(),
+            );
+            rows.push(row);
+        }
+    }
+    (jac, rows)
+}
+
+/// J_cᵀ λ: the joint torques of contact forces (or impulses) λ stacked per row.
+pub fn jacobian_transpose_times<S: Scalar>(jac: &[Vec<S>], lambda: &[S], nq: usize) -> Vec<S> {
+    (0..nq)
+        .map(|i| {
+            jac.iter()
+                .zip(lambda)
+                .fold(S::zero(), |acc, (row, l)| acc + row[i] * *l)
+        })
+        .collect()
 }
 
 pub fn dot<S: Scalar>(a: &[S], b: &[S]) -> S {

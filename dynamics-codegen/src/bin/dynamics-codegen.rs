@@ -28,6 +28,9 @@ struct Cli {
     /// Leave out the derivative functions (for models beyond 40 joints, or a faster build).
     #[arg(long)]
     no_derivatives: bool,
+    /// Emit a function longer than this many statements as parts (rustc's time stays linear)
+    #[arg(long, default_value_t = dynamics_codegen::generate::Options::default().max_function_lets)]
+    max_function_lets: usize,
     /// URDF only: weld these joints at their zero (mimic joints, a gripper's fingers).
     #[arg(long, value_delimiter = ',')]
     weld: Vec<String>,
@@ -92,8 +95,7 @@ fn convert(cli: ConvertCli) -> ExitCode {
             let c = dynamics_codegen::urdf::to_yaml(&text, &file, &o).map_err(|e| e.to_string())?;
             dynamics_codegen::urdf::model(&text, &file, &o).map_err(|e| e.to_string())?;
             if cli.output.as_os_str() == "-" {
-                print!("{}", c.yaml);
-                Ok(())
+                to_stdout(&c.yaml).map_err(|e| e.to_string())
             } else {
                 dynamics_codegen::write_if_changed(&cli.output, &c.yaml).map_err(|e| e.to_string())
             }
@@ -104,6 +106,18 @@ fn convert(cli: ConvertCli) -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Writes to standard output; a reader that closed the pipe early (`| head`) is no error.
+fn to_stdout(text: &str) -> Result<(), dynamics_codegen::Error> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(dynamics_codegen::Error::Io {
+            path: "standard output".into(),
+            source: e,
+        }),
+        _ => Ok(()),
     }
 }
 
@@ -150,6 +164,7 @@ fn main() -> ExitCode {
     let options = dynamics_codegen::Options {
         floating_base: cli.floating && !is_urdf,
         derivatives: !cli.no_derivatives,
+        max_function_lets: cli.max_function_lets,
     };
     let result = if cli.check {
         dynamics_codegen::Model::from_file_with(&cli.model, &urdf)
@@ -177,8 +192,7 @@ fn main() -> ExitCode {
         dynamics_codegen::compile_file_urdf(&cli.model, cli.module.as_deref(), options, &urdf)
             .and_then(|(_, code)| {
                 if cli.output.as_os_str() == "-" {
-                    print!("{code}");
-                    Ok(())
+                    to_stdout(&code)
                 } else {
                     dynamics_codegen::write_if_changed(&cli.output, &code)
                 }
