@@ -118,6 +118,14 @@ fn runtime_values(
     // exact first derivatives (generated) vs forward-mode dual numbers (runtime)
     let (_, d) = rt::aba_derivatives(m, q, qd, tau);
     out.push(("aba_derivatives".into(), d.iter().flat_map(flat).collect()));
+    // (τ stands in for q̈ in the scratch crate)
+    out.push((
+        "rnea_derivatives".into(),
+        rt::rnea_derivatives(m, q, qd, tau)
+            .iter()
+            .flat_map(flat)
+            .collect(),
+    ));
     if !m.contacts.is_empty() {
         out.push((
             "drift_derivatives".into(),
@@ -274,6 +282,14 @@ fn compiled_models_agree_with_runtime() {
                 "aba_derivatives".into(),
                 d.1.iter().flat_map(flat).collect(),
             ));
+            got.push((
+                "rnea_derivatives".into(),
+                gm.rnea_derivatives(&q, &qd, &tau)
+                    .unwrap()
+                    .iter()
+                    .flat_map(flat)
+                    .collect(),
+            ));
             if !m.contacts.is_empty() {
                 got.push((
                     "drift_derivatives".into(),
@@ -412,6 +428,7 @@ fn scratch_main(models: &[(String, Model, Vec<State>)]) -> String {
             s += "        match m::impulse(&q, &qd, active) {\n            Some((a, f)) => flat(a, f),\n            None => println!(\"none\"),\n        }\n";
         }
         s += "        let d = m::aba_derivatives(&q, &qd, &tau);\n        p(&[rows(&d.dq), rows(&d.dqd), rows(&d.dtau)].concat());\n";
+        s += "        let (a, b) = m::rnea_derivatives(&q, &qd, &tau);\n        p(&[rows(&a), rows(&b)].concat());\n";
         if nc > 0 {
             s += "        let (a, b) = m::contact_drift_derivatives(&q, &qd);\n        p(&[rows(&a), rows(&b)].concat());\n";
             s += "        match m::constrained_dynamics_derivatives(&q, &qd, &tau, active) {\n            Some(d) => {\n                let mut v = [d.qdd.as_slice(), d.forces.as_slice()].concat();\n                for (a, b) in [(&d.dqdd_dq, &d.dforces_dq), (&d.dqdd_dqd, &d.dforces_dqd), (&d.dqdd_dtau, &d.dforces_dtau)] {\n                    v.extend(rows(a));\n                    v.extend(rows(b));\n                }\n                p(&v)\n            }\n            None => println!(\"none\"),\n        }\n";
@@ -447,6 +464,12 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
                 40
             } else {
                 usize::MAX
+            },
+            // and every third one with −M⁻¹ ∂RNEA derivatives instead of forward-mode ones
+            derivative_algorithm: if models.len() % 3 == 2 {
+                dynamics_codegen::DerivativeAlgorithm::RneaMinv
+            } else {
+                dynamics_codegen::DerivativeAlgorithm::ForwardMode
             },
             ..Default::default()
         };

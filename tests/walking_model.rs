@@ -545,6 +545,7 @@ impl biped::DynamicsModel for Altered {
         constrained_dynamics(q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)>;
         impulse(q: &[f64], qd: &[f64], active: &[bool]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DVector<f64>>)>;
         aba_derivatives(q: &[f64], qd: &[f64], tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)>;
+        rnea_derivatives(q: &[f64], qd: &[f64], qdd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>>;
         contact_drift_derivatives(q: &[f64], qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>>;
         constrained_dynamics_derivatives(q: &[f64], qd: &[f64], tau: &[f64], active: &[bool]) -> Option<dynamics_model::ContactDerivatives>;
         impulse_derivatives(q: &[f64], qd: &[f64], active: &[bool]) -> Option<dynamics_model::ContactDerivatives>;

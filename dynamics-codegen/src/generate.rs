@@ -5,6 +5,7 @@
 use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
 use crate::emit::{lower, matrix_let};
 use crate::expr::{self, Expr};
+pub use crate::generate_derivatives::DerivativeAlgorithm;
 use crate::model::Model;
 use crate::spec::{inputs, vector_ctor, FnSpec};
 use crate::split::{split, Split, MAX_LETS, SLOTS};
@@ -119,6 +120,9 @@ pub struct Options {
     /// length ([`crate::split`]): rustc's time then stays linear in the module's size. The
     /// default suits both compile time and speed; 0 or `usize::MAX` are accepted.
     pub max_function_lets: usize,
+    /// How `aba_derivatives` is computed (forward-mode tangents of ABA for small models,
+    /// ∂RNEA and M⁻¹ for large ones, by default).
+    pub derivative_algorithm: DerivativeAlgorithm,
 }
 
 impl Default for Options {
@@ -127,6 +131,7 @@ impl Default for Options {
             derivatives: true,
             floating_base: false,
             max_function_lets: MAX_LETS,
+            derivative_algorithm: DerivativeAlgorithm::Auto,
         }
     }
 }
@@ -694,7 +699,10 @@ fn functions(
         specs.extend(contact_specs(model));
     }
     if options.derivatives {
-        specs.extend(crate::generate_derivatives::specs(model));
+        specs.extend(crate::generate_derivatives::specs(
+            model,
+            options.derivative_algorithm,
+        ));
     }
     let mut fns = Vec::new();
     let mut stats = Vec::new();
@@ -709,13 +717,14 @@ fn functions(
 /// The output types and the numeric tails of the functions (contact solves, derivatives).
 fn support_code(model: &Model, options: Options) -> TokenStream {
     let mut code = TokenStream::new();
+    let forward = options.derivative_algorithm.forward_mode(model.nq);
     if options.derivatives {
-        code.extend(crate::generate_derivatives::support());
+        code.extend(crate::generate_derivatives::support(forward));
     }
     if !model.contacts.is_empty() {
         code.extend(contact_support());
         if options.derivatives {
-            code.extend(crate::generate_derivatives::contact_support());
+            code.extend(crate::generate_derivatives::contact_support(forward));
         }
     }
     code

@@ -6,7 +6,7 @@
 //! for F(x, λ) = Ω(x) λ + r(x) and G(x, λ) = q̈_f(x) + M⁻¹Jᵀ(x) λ the generated code gives
 //! ∂F/∂x and ∂G/∂x; then dλ/dx = −Ω_A⁻¹ (∂F/∂x)_A and dq̈/dx = ∂G/∂x + M⁻¹Jᵀ dλ/dx.
 
-use crate::algorithms::{aba, contact, kinematics};
+use crate::algorithms::{aba, contact, kinematics, rnea};
 use crate::derivative::jacobian;
 use crate::emit::matrix_let;
 use crate::expr::Expr;
@@ -47,7 +47,36 @@ fn blocks(jac: &[Vec<Expr>], groups: usize, nq: usize) -> Vec<Expr> {
     out
 }
 
-pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
+/// How `aba_derivatives` is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DerivativeAlgorithm {
+    /// Forward-mode tangents of the articulated-body algorithm for up to
+    /// [`FORWARD_MODE_UP_TO`] dofs, [`DerivativeAlgorithm::RneaMinv`] beyond.
+    Auto,
+    /// Symbolic forward-mode tangents of ABA itself: straight-line code, fastest for small
+    /// models, but its size grows with nq × the ABA.
+    ForwardMode,
+    /// Carpentier & Mansard (RSS 2018): ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, ∂q̈/∂τ = M⁻¹.
+    /// The generated `rnea_derivatives` gives ∂RNEA (tangents of RNEA, whose recursion has no
+    /// articulated inertias to differentiate) and M⁻¹ comes from the generated M by Cholesky.
+    RneaMinv,
+}
+
+/// [`DerivativeAlgorithm::Auto`] differentiates ABA itself up to this many dofs.
+pub const FORWARD_MODE_UP_TO: usize = 8;
+
+impl DerivativeAlgorithm {
+    /// Whether the model's `aba_derivatives` is the forward-mode one.
+    pub fn forward_mode(self, nq: usize) -> bool {
+        match self {
+            DerivativeAlgorithm::Auto => nq <= FORWARD_MODE_UP_TO,
+            DerivativeAlgorithm::ForwardMode => true,
+            DerivativeAlgorithm::RneaMinv => false,
+        }
+    }
+}
+
+pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec> {
     let nq = model.nq;
     let nc = model.contacts.len();
     let nr = nc * model.contact_dim();
@@ -56,6 +85,28 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
 
     let m = model.clone();
     specs.push(FnSpec {
+        name: "rnea_derivatives",
+        doc: " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ = RNEA(q, q̇, q̈) at fixed q̈ (∂τ/∂q̈ is M), as Pinocchio's `computeRNEADerivatives`.".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone())],
+        ret: quote! { (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) },
+        build: Box::new(move || {
+            let (q, qd, qdd) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "qdd"));
+            let fr = kinematics::frames(&m, &q);
+            let tau = rnea::rnea(&m, &fr, &qd, &qdd, true);
+            let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
+            blocks(&jacobian(&tau, &vars), 2, m.nq)
+        }),
+        finish: Box::new(move |outs, zero| {
+            let s = nq * nq;
+            let dq = mat("dq", nq, nq, quote! { NQ }, quote! { NQ }, &outs[..s], &zero[..s]);
+            let dqd = mat("dqd", nq, nq, quote! { NQ }, quote! { NQ }, &outs[s..2 * s], &zero[s..2 * s]);
+            quote! { #dq #dqd (dq, dqd) }
+        }),
+    });
+
+    let m = model.clone();
+    if algorithm.forward_mode(nq) {
+        specs.push(FnSpec {
         name: "aba_derivatives",
         doc: " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹), sharing one evaluation.".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
@@ -81,6 +132,7 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
             quote! { let qdd = #qdd; #dq #dqd #dtau AbaDerivatives { qdd, dq, dqd, dtau } }
         }),
     });
+    }
     if nc == 0 {
         return specs;
     }
@@ -164,6 +216,88 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
         }
         quote! { #lets #ty { #(#fields),* } }
     };
+    if algorithm.forward_mode(nq) {
+        specs.extend(forward_partials(model, lambda, partial_tail));
+        return specs;
+    }
+    // −M⁻¹ ∂RNEA: the implicit partials at the solution's acceleration (velocity), so that only
+    // RNEA and the contact kinematics are differentiated
+    let m = model.clone();
+    specs.push(FnSpec {
+        name: "contact_acceleration_partials",
+        doc: " J, and at fixed q̈ and λ: ∂/∂(q, q̇) of RNEA(q, q̇, q̈) − Jᵀλ and of the contact rows' acceleration J q̈ + J̇q̇ (what `contact_partials` needs of the model).".into(),
+        args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
+        ret: quote! { AccelerationPartials },
+        build: Box::new(move || {
+            let (q, qd, qdd) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "qdd"));
+            let l = lambda(&m);
+            let fr = kinematics::frames(&m, &q);
+            let (jac, _) = contact::jacobian_rows(&m, &fr);
+            let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);
+            let tau = rnea::rnea(&m, &fr, &qd, &qdd, true);
+            let mut rows: Vec<Expr> = tau.iter().zip(&jt_l).map(|(t, f)| *t - *f).collect();
+            let drift = contact::drift(&m, &fr, &qd);
+            rows.extend(jac.iter().zip(&drift).map(|(row, d)| contact::dot(row, &qdd) + *d));
+            let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
+            let mut out: Vec<Expr> = jac.iter().flatten().copied().collect();
+            out.extend(blocks(&jacobian(&rows, &vars), 2, m.nq));
+            out
+        }),
+        finish: Box::new(move |outs, zero| {
+            let (j, t, a) = (nr * nq, nq * nq, nr * nq);
+            let mut k = j;
+            let mut lets = mat("j", nr, nq, quote! { NR }, quote! { NQ }, &outs[..j], &zero[..j]);
+            for g in ["dq", "dqd"] {
+                lets.extend(mat(&format!("dtau_{g}"), nq, nq, quote! { NQ }, quote! { NQ }, &outs[k..k + t], &zero[k..k + t]));
+                k += t;
+                lets.extend(mat(&format!("dacc_{g}"), nr, nq, quote! { NR }, quote! { NQ }, &outs[k..k + a], &zero[k..k + a]));
+                k += a;
+            }
+            quote! { #lets AccelerationPartials { j, dtau_dq, dacc_dq, dtau_dqd, dacc_dqd } }
+        }),
+    });
+    let m = model.clone();
+    specs.push(FnSpec {
+        name: "impulse_velocity_partials",
+        doc: " J, and at fixed Δq̇, q̇⁺ and Λ: ∂/∂q of M(q) Δq̇ − JᵀΛ (RNEA at zero velocity, no gravity) and of the contact rows' velocity J q̇⁺ (what `impulse_partials` needs of the model).".into(),
+        args: vec![("q", vq.clone()), ("dv", vq.clone()), ("qd_plus", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
+        ret: quote! { VelocityPartials },
+        build: Box::new(move || {
+            let (q, dv, qd_plus) = (inputs(&m, "q"), inputs(&m, "dv"), inputs(&m, "qd_plus"));
+            let l = lambda(&m);
+            let fr = kinematics::frames(&m, &q);
+            let (jac, _) = contact::jacobian_rows(&m, &fr);
+            let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);
+            let still = vec![Expr::constant(0.0); m.nq];
+            let m_dv = rnea::rnea(&m, &fr, &still, &dv, false);
+            let mut rows: Vec<Expr> = m_dv.iter().zip(&jt_l).map(|(t, f)| *t - *f).collect();
+            rows.extend(jac.iter().map(|row| contact::dot(row, &qd_plus)));
+            let mut out: Vec<Expr> = jac.iter().flatten().copied().collect();
+            out.extend(blocks(&jacobian(&rows, &q), 1, m.nq));
+            out
+        }),
+        finish: Box::new(move |outs, zero| {
+            let (j, t) = (nr * nq, nq * nq);
+            let lets = [
+                mat("j", nr, nq, quote! { NR }, quote! { NQ }, &outs[..j], &zero[..j]),
+                mat("dtau_dq", nq, nq, quote! { NQ }, quote! { NQ }, &outs[j..j + t], &zero[j..j + t]),
+                mat("dvel_dq", nr, nq, quote! { NR }, quote! { NQ }, &outs[j + t..], &zero[j + t..]),
+            ];
+            quote! { #(#lets)* VelocityPartials { j, dtau_dq, dvel_dq } }
+        }),
+    });
+    specs
+}
+
+/// `contact_partials` and `impulse_partials` by forward-mode tangents of one articulated-body
+/// solve each (small models).
+fn forward_partials(
+    model: &Model,
+    lambda: impl Fn(&Model) -> Vec<Expr> + Copy + 'static,
+    partial_tail: impl Fn(&[TokenStream], &[bool], &[&str], TokenStream) -> TokenStream + Copy + 'static,
+) -> Vec<FnSpec> {
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let mut specs = Vec::new();
     let m = model.clone();
     specs.push(FnSpec {
         name: "contact_partials",
@@ -217,9 +351,76 @@ pub(crate) fn specs(model: &Model) -> Vec<FnSpec> {
     specs
 }
 
-/// Types and numeric tails of the derivative functions (need contacts).
-pub(crate) fn contact_support() -> TokenStream {
+/// Types and numeric tails of the derivative functions (need contacts); with
+/// [`DerivativeAlgorithm::RneaMinv`], `contact_partials` and `impulse_partials` themselves.
+pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
+    let analytical = (!forward_mode).then(|| {
+        quote! {
+            /// Output of [`contact_acceleration_partials`].
+            #[derive(Clone, Debug)]
+            pub struct AccelerationPartials {
+                pub j: nalgebra::SMatrix<f64, NR, NQ>,
+                pub dtau_dq: nalgebra::SMatrix<f64, NQ, NQ>,
+                pub dacc_dq: nalgebra::SMatrix<f64, NR, NQ>,
+                pub dtau_dqd: nalgebra::SMatrix<f64, NQ, NQ>,
+                pub dacc_dqd: nalgebra::SMatrix<f64, NR, NQ>,
+            }
+
+            /// Output of [`impulse_velocity_partials`].
+            #[derive(Clone, Debug)]
+            pub struct VelocityPartials {
+                pub j: nalgebra::SMatrix<f64, NR, NQ>,
+                pub dtau_dq: nalgebra::SMatrix<f64, NQ, NQ>,
+                pub dvel_dq: nalgebra::SMatrix<f64, NR, NQ>,
+            }
+
+            /// ∂F/∂(q, q̇, τ) and ∂G/∂(q, q̇, τ) at fixed λ for F = Ω λ + J q̈_f + J̇ q̇ and
+            /// G = q̈_f + M⁻¹Jᵀ λ. G solves RNEA(q, q̇, G) − Jᵀλ = τ, so ∂G/∂x = −M⁻¹ ∂(RNEA − Jᵀλ)/∂x
+            /// at G, ∂G/∂τ = M⁻¹; F = J G + J̇q̇, so ∂F/∂x = J ∂G/∂x + ∂(J q̈ + J̇q̇)/∂x at q̈ = G.
+            pub fn contact_partials(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                tau: &nalgebra::SVector<f64, NQ>,
+                lambda: &nalgebra::SVector<f64, NR>,
+            ) -> ContactPartials {
+                let t = contact_terms(q, qd, tau);
+                let g = t.qdd_free + t.minv_jt * lambda;
+                let p = contact_acceleration_partials(q, qd, &g, lambda);
+                let minv = mass_matrix_inverse(q);
+                let dg_dq = -(minv * p.dtau_dq);
+                let dg_dqd = -(minv * p.dtau_dqd);
+                ContactPartials {
+                    df_dq: p.j * dg_dq + p.dacc_dq,
+                    dg_dq,
+                    df_dqd: p.j * dg_dqd + p.dacc_dqd,
+                    dg_dqd,
+                    df_dtau: p.j * minv,
+                    dg_dtau: minv,
+                }
+            }
+
+            /// ∂F/∂(q, q̇⁻) and ∂G/∂(q, q̇⁻) at fixed Λ for F = Ω Λ + J q̇⁻ and G = q̇⁻ + M⁻¹JᵀΛ.
+            /// M(q)(G − q̇⁻) = JᵀΛ gives ∂G/∂q = −M⁻¹ ∂(M Δq̇ − JᵀΛ)/∂q at Δq̇ = G − q̇⁻, ∂G/∂q̇⁻ = I;
+            /// F = J G.
+            pub fn impulse_partials(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                lambda: &nalgebra::SVector<f64, NR>,
+            ) -> ImpulsePartials {
+                let dv = impulse_terms(q, qd).minv_jt * lambda;
+                let p = impulse_velocity_partials(q, &dv, &(qd + dv), lambda);
+                let dg_dq = -(mass_matrix_inverse(q) * p.dtau_dq);
+                ImpulsePartials {
+                    df_dq: p.j * dg_dq + p.dvel_dq,
+                    dg_dq,
+                    df_dqd: p.j,
+                    dg_dqd: nalgebra::SMatrix::identity(),
+                }
+            }
+        }
+    });
     quote! {
+        #analytical
         /// Output of [`contact_partials`] (F rows: NR, G rows: NQ).
         #[derive(Clone, Debug)]
         pub struct ContactPartials {
@@ -315,9 +516,34 @@ pub(crate) fn contact_support() -> TokenStream {
     }
 }
 
-/// Types of the derivative functions that exist for every model.
-pub(crate) fn support() -> TokenStream {
+/// Types of the derivative functions that exist for every model, and `aba_derivatives` itself
+/// when it is [`DerivativeAlgorithm::RneaMinv`]'s.
+pub(crate) fn support(forward_mode: bool) -> TokenStream {
+    let aba_derivatives = (!forward_mode).then(|| quote! {
+        /// Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier
+        /// & Mansard's identities: differentiating RNEA(q, q̇, q̈(q, q̇, τ)) = τ gives
+        /// ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at the solution q̈.
+        pub fn aba_derivatives(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd: &nalgebra::SVector<f64, NQ>,
+            tau: &nalgebra::SVector<f64, NQ>,
+        ) -> AbaDerivatives {
+            let qdd = aba(q, qd, tau);
+            let (dtau_dq, dtau_dqd) = rnea_derivatives(q, qd, &qdd);
+            let dtau = mass_matrix_inverse(q);
+            AbaDerivatives { qdd, dq: -(dtau * dtau_dq), dqd: -(dtau * dtau_dqd), dtau }
+        }
+
+        /// M(q)⁻¹ by Cholesky of the generated mass matrix. M is positive definite for every
+        /// model the generator accepts; entries would be NaN if rounding ever made it not so.
+        pub fn mass_matrix_inverse(q: &nalgebra::SVector<f64, NQ>) -> nalgebra::SMatrix<f64, NQ, NQ> {
+            mass_matrix(q)
+                .cholesky()
+                .map_or_else(|| nalgebra::SMatrix::repeat(f64::NAN), |c| c.inverse())
+        }
+    });
     quote! {
+        #aba_derivatives
         /// Output of [`aba_derivatives`].
         #[derive(Clone, Debug)]
         pub struct AbaDerivatives {

@@ -44,7 +44,9 @@ pub mod testing;
 pub mod urdf;
 
 pub use error::{Error, ModelError};
-pub use generate::{generate_module, generate_module_with, Options, GENERATOR};
+pub use generate::{
+    generate_module, generate_module_with, DerivativeAlgorithm, Options, GENERATOR,
+};
 pub use model::Model;
 
 use std::path::{Path, PathBuf};
@@ -197,6 +199,12 @@ impl Builder {
     /// ([`Options::max_function_lets`]).
     pub fn max_function_lets(mut self, lets: usize) -> Self {
         self.options.max_function_lets = lets;
+        self
+    }
+
+    /// How `aba_derivatives` is computed ([`DerivativeAlgorithm`], default `Auto`).
+    pub fn derivative_algorithm(mut self, a: DerivativeAlgorithm) -> Self {
+        self.options.derivative_algorithm = a;
         self
     }
 

@@ -193,6 +193,14 @@ pub fn aba_derivatives(
     )
 }
 
+/// ∂τ/∂q and ∂τ/∂q̇ of τ = RNEA(q, q̇, q̈) at fixed q̈ (the third argument).
+pub fn rnea_derivatives(model: &Model, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<DMatrix<f64>> {
+    let f = |q: &[Dual], qd: &[Dual], qdd: &[Dual]| {
+        rnea::rnea(model, &kinematics::frames(model, q), qd, qdd, true)
+    };
+    jacobians(model.nq, [q, qd, qdd], &[0, 1], &f)
+}
+
 /// ∂(J̇ q̇)/∂q and ∂(J̇ q̇)/∂q̇ of all contact rows.
 pub fn contact_drift_derivatives(model: &Model, q: &[f64], qd: &[f64]) -> Vec<DMatrix<f64>> {
     let f = |q: &[Dual], qd: &[Dual], _tau: &[Dual]| {

@@ -72,6 +72,8 @@ pub trait DynamicsModel: Sync {
         qd: &[f64],
         tau: &[f64],
     ) -> Option<(DVector<f64>, Vec<DMatrix<f64>>)>;
+    /// [∂τ/∂q, ∂τ/∂q̇] of τ = RNEA(q, q̇, q̈) at fixed q̈; `None` if the module has no derivatives.
+    fn rnea_derivatives(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Option<Vec<DMatrix<f64>>>;
     /// [∂(J̇q̇)/∂q, ∂(J̇q̇)/∂q̇] of all contact rows; `None` without derivatives or contacts.
     fn contact_drift_derivatives(&self, q: &[f64], qd: &[f64]) -> Option<Vec<DMatrix<f64>>>;
     /// The contact algorithm with derivatives w.r.t. q, q̇, τ (forces stacked per row).
@@ -214,6 +216,7 @@ macro_rules! dyn_model {
     };
     (@derivs $m:ident, $kind:ident, no_derivatives) => {
         fn aba_derivatives(&self, _q: &[f64], _qd: &[f64], _tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)> { None }
+        fn rnea_derivatives(&self, _q: &[f64], _qd: &[f64], _qdd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> { None }
         fn contact_drift_derivatives(&self, _q: &[f64], _qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> { None }
         fn constrained_dynamics_derivatives(&self, _q: &[f64], _qd: &[f64], _tau: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
         fn impulse_derivatives(&self, _q: &[f64], _qd: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
@@ -223,6 +226,10 @@ macro_rules! dyn_model {
             let d = $m::aba_derivatives(&Self::v(q), &Self::v(qd), &Self::v(tau));
             Some(($crate::dv(&d.qdd), vec![$crate::dm(&d.dq), $crate::dm(&d.dqd), $crate::dm(&d.dtau)]))
         }
+        fn rnea_derivatives(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> {
+            let (a, b) = $m::rnea_derivatives(&Self::v(q), &Self::v(qd), &Self::v(qdd));
+            Some(vec![$crate::dm(&a), $crate::dm(&b)])
+        }
         fn contact_drift_derivatives(&self, _q: &[f64], _qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> { None }
         fn constrained_dynamics_derivatives(&self, _q: &[f64], _qd: &[f64], _tau: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
         fn impulse_derivatives(&self, _q: &[f64], _qd: &[f64], _active: &[bool]) -> Option<$crate::ContactDerivatives> { None }
@@ -231,6 +238,10 @@ macro_rules! dyn_model {
         fn aba_derivatives(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<(nalgebra::DVector<f64>, Vec<nalgebra::DMatrix<f64>>)> {
             let d = $m::aba_derivatives(&Self::v(q), &Self::v(qd), &Self::v(tau));
             Some(($crate::dv(&d.qdd), vec![$crate::dm(&d.dq), $crate::dm(&d.dqd), $crate::dm(&d.dtau)]))
+        }
+        fn rnea_derivatives(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> {
+            let (a, b) = $m::rnea_derivatives(&Self::v(q), &Self::v(qd), &Self::v(qdd));
+            Some(vec![$crate::dm(&a), $crate::dm(&b)])
         }
         fn contact_drift_derivatives(&self, q: &[f64], qd: &[f64]) -> Option<Vec<nalgebra::DMatrix<f64>>> {
             let (a, b) = $m::contact_drift_derivatives(&Self::v(q), &Self::v(qd));

@@ -5,6 +5,13 @@ use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Algorithm {
+    Auto,
+    ForwardMode,
+    RneaMinv,
+}
+
 #[derive(Parser)]
 #[command(
     version,
@@ -31,6 +38,10 @@ struct Cli {
     /// Emit a function longer than this many statements as parts (rustc's time stays linear)
     #[arg(long, default_value_t = dynamics_codegen::generate::Options::default().max_function_lets)]
     max_function_lets: usize,
+    /// How aba_derivatives is computed: forward-mode tangents of ABA (small models), or
+    /// −M⁻¹ ∂RNEA (large ones); auto picks by the number of dofs
+    #[arg(long, value_enum, default_value_t = Algorithm::Auto)]
+    derivative_algorithm: Algorithm,
     /// URDF only: weld these joints at their zero (mimic joints, a gripper's fingers).
     #[arg(long, value_delimiter = ',')]
     weld: Vec<String>,
@@ -165,6 +176,11 @@ fn main() -> ExitCode {
         floating_base: cli.floating && !is_urdf,
         derivatives: !cli.no_derivatives,
         max_function_lets: cli.max_function_lets,
+        derivative_algorithm: match cli.derivative_algorithm {
+            Algorithm::Auto => dynamics_codegen::DerivativeAlgorithm::Auto,
+            Algorithm::ForwardMode => dynamics_codegen::DerivativeAlgorithm::ForwardMode,
+            Algorithm::RneaMinv => dynamics_codegen::DerivativeAlgorithm::RneaMinv,
+        },
     };
     let result = if cli.check {
         dynamics_codegen::Model::from_file_with(&cli.model, &urdf)
