@@ -1,7 +1,10 @@
 //! ABA on serial chains of n = 2, 5, 10, 20, 50 links, generated vs runtime (linear growth), and
 //! the generator's own time. `cargo bench --features bench-models --bench chains`.
 
-use biped::models::{chain_10, chain_2, chain_20, chain_5, chain_50};
+use biped::models::{
+    chain_10, chain_10_forward_mode, chain_10_rnea_minv, chain_2, chain_20, chain_20_forward_mode,
+    chain_20_rnea_minv, chain_5, chain_50, chain_5_forward_mode, chain_5_rnea_minv,
+};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use dynamics_codegen::runtime as rt;
 use dynamics_codegen::testing::chain_model_yaml;
@@ -69,6 +72,57 @@ macro_rules! chain_derivatives {
     }};
 }
 
+/// The two derivative algorithms on the same chain, measured in one run.
+macro_rules! algorithms {
+    ($g:expr, $forward:ident, $rnea_minv:ident, $n:expr) => {{
+        let q = SVector::<f64, $n>::from_fn(|i, _| 0.1 * (i as f64 + 1.0).sin());
+        let qd = SVector::<f64, $n>::from_fn(|i, _| 0.3 * (i as f64).cos());
+        let tau = SVector::<f64, $n>::from_fn(|i, _| (0.5 * i as f64).sin());
+        let active = [true];
+        $g.bench_with_input(BenchmarkId::new("aba/forward_mode", $n), &$n, |b, _| {
+            b.iter(|| $forward::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+        });
+        $g.bench_with_input(BenchmarkId::new("aba/rnea_minv", $n), &$n, |b, _| {
+            b.iter(|| $rnea_minv::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+        });
+        $g.bench_with_input(BenchmarkId::new("contact/forward_mode", $n), &$n, |b, _| {
+            b.iter(|| {
+                $forward::constrained_dynamics_derivatives(
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&tau),
+                    &active,
+                )
+            })
+        });
+        $g.bench_with_input(BenchmarkId::new("contact/rnea_minv", $n), &$n, |b, _| {
+            b.iter(|| {
+                $rnea_minv::constrained_dynamics_derivatives(
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&tau),
+                    &active,
+                )
+            })
+        });
+        $g.bench_with_input(BenchmarkId::new("impulse/forward_mode", $n), &$n, |b, _| {
+            b.iter(|| $forward::impulse_derivatives(black_box(&q), black_box(&qd), &active))
+        });
+        $g.bench_with_input(BenchmarkId::new("impulse/rnea_minv", $n), &$n, |b, _| {
+            b.iter(|| $rnea_minv::impulse_derivatives(black_box(&q), black_box(&qd), &active))
+        });
+    }};
+}
+
+/// Forward-mode tangents of ABA against −M⁻¹ ∂RNEA (`DerivativeAlgorithm`), n = 5, 10, 20.
+fn derivative_algorithms(c: &mut Criterion) {
+    let mut g = c.benchmark_group("derivative_algorithm");
+    algorithms!(g, chain_5_forward_mode, chain_5_rnea_minv, 5);
+    algorithms!(g, chain_10_forward_mode, chain_10_rnea_minv, 10);
+    algorithms!(g, chain_20_forward_mode, chain_20_rnea_minv, 20);
+    g.finish();
+}
+
 fn derivatives(c: &mut Criterion) {
     let mut g = c.benchmark_group("aba_derivatives_chain");
     chain_derivatives!(g, chain_5, 5);
@@ -90,5 +144,11 @@ fn generation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, aba_chains, derivatives, generation);
+criterion_group!(
+    benches,
+    aba_chains,
+    derivatives,
+    derivative_algorithms,
+    generation
+);
 criterion_main!(benches);

@@ -92,6 +92,22 @@ fn bench(c: &mut Criterion) {
     g.bench_function("impulse_4_feet/runtime", |b| {
         b.iter(|| rt::impulse(&sm, black_box(q.as_slice()), qd.as_slice(), &all))
     });
+    g.bench_function("aba_derivatives/generated", |b| {
+        b.iter(|| solo::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("contact_dynamics_4_feet_derivatives/generated", |b| {
+        b.iter(|| {
+            solo::constrained_dynamics_derivatives(
+                black_box(&q),
+                black_box(&qd),
+                black_box(&tau),
+                &all,
+            )
+        })
+    });
+    g.bench_function("impulse_4_feet_derivatives/generated", |b| {
+        b.iter(|| solo::impulse_derivatives(black_box(&q), black_box(&qd), &all))
+    });
     g.finish();
 
     let overlay =
@@ -128,6 +144,29 @@ fn bench(c: &mut Criterion) {
                 black_box(q.as_slice()),
                 qd.as_slice(),
                 tau.as_slice(),
+                &both,
+            )
+        })
+    });
+    g.bench_function("aba_derivatives/generated", |b| {
+        b.iter(|| g1::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("rnea_derivatives/generated", |b| {
+        b.iter(|| g1::rnea_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("mass_matrix_inverse/generated", |b| {
+        b.iter(|| g1::mass_matrix_inverse(black_box(&q)))
+    });
+    let mi = g1::mass_matrix_inverse(&q);
+    g.bench_function("minv_times_35x35", |b| {
+        b.iter(|| black_box(&mi) * black_box(&mi))
+    });
+    g.bench_function("contact_dynamics_2_feet_derivatives/generated", |b| {
+        b.iter(|| {
+            g1::constrained_dynamics_derivatives(
+                black_box(&q),
+                black_box(&qd),
+                black_box(&tau),
                 &both,
             )
         })

@@ -38,14 +38,32 @@ fn main() {
                 .unwrap_or_else(|e| fail(&e));
             compiled.extend(chain);
         }
-        // Robots from URDF (models/urdf/, issue 18): the Panda with derivatives (its fingers,
-        // one mimicking the other, welded), Solo-12 free-floating on four feet without them
-        // (with them its module is 157 000 lines).
-        let urdf = |file: &str, o: dynamics_codegen::urdf::UrdfOptions, derivatives: bool| {
+        // both derivative algorithms on the same chains, for the benchmark that sets the
+        // default's threshold (DerivativeAlgorithm::Auto)
+        for n in [5, 10, 20] {
+            let path = out_dir.join(format!("chain_{n}.yaml"));
+            for (suffix, a) in [
+                (
+                    "forward_mode",
+                    dynamics_codegen::DerivativeAlgorithm::ForwardMode,
+                ),
+                ("rnea_minv", dynamics_codegen::DerivativeAlgorithm::RneaMinv),
+            ] {
+                let chain = dynamics_codegen::Builder::new()
+                    .out_dir(&out_dir)
+                    .derivative_algorithm(a)
+                    .model_as(&path, &format!("chain_{n}_{suffix}"))
+                    .compile()
+                    .unwrap_or_else(|e| fail(&e));
+                compiled.extend(chain);
+            }
+        }
+        // Robots from URDF (models/urdf/, issue 18), all with derivatives: the Panda (its
+        // fingers, one mimicking the other, welded), Solo-12 free-floating on four feet.
+        let urdf = |file: &str, o: dynamics_codegen::urdf::UrdfOptions| {
             dynamics_codegen::Builder::new()
                 .out_dir(&out_dir)
                 .cargo_directives(false)
-                .derivatives(derivatives)
                 .urdf_options(o)
                 .model(format!("models/urdf/{file}"))
                 .compile()
@@ -57,7 +75,6 @@ fn main() {
                 weld: vec!["panda_finger_joint1".into(), "panda_finger_joint2".into()],
                 ..Default::default()
             },
-            true,
         ));
         compiled.extend(urdf(
             "solo12.urdf",
@@ -68,15 +85,13 @@ fn main() {
                     .to_vec(),
                 ..Default::default()
             },
-            false,
         ));
-        // The G1 humanoid (35 dofs) from its URDF and the overlay beside it, without
-        // derivatives (with them its module is 460 000 lines).
+        // The G1 humanoid (35 dofs) from its URDF and the overlay beside it.
         let g1 = dynamics_codegen::urdf::UrdfOptions::from_overlay_file(
             "models/urdf/g1_29dof.overlay.yaml",
         )
         .unwrap_or_else(|e| fail(&e.into()));
-        compiled.extend(urdf("g1_29dof.urdf", g1, false));
+        compiled.extend(urdf("g1_29dof.urdf", g1));
     }
     let registry = dynamics_codegen::registry_source(&compiled);
     dynamics_codegen::write_if_changed(&out_dir.join("registry.rs"), &registry)

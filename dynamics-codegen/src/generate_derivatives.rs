@@ -58,7 +58,7 @@ pub enum DerivativeAlgorithm {
     ForwardMode,
     /// Carpentier & Mansard (RSS 2018): ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, ∂q̈/∂τ = M⁻¹.
     /// The generated `rnea_derivatives` gives ∂RNEA (tangents of RNEA, whose recursion has no
-    /// articulated inertias to differentiate) and M⁻¹ comes from the generated M by Cholesky.
+    /// articulated inertias to differentiate) and M⁻¹ from the generated M by the tree-sparse LᵀL factorisation.
     RneaMinv,
 }
 
@@ -534,12 +534,12 @@ pub(crate) fn support(forward_mode: bool) -> TokenStream {
             AbaDerivatives { qdd, dq: -(dtau * dtau_dq), dqd: -(dtau * dtau_dqd), dtau }
         }
 
-        /// M(q)⁻¹ by Cholesky of the generated mass matrix. M is positive definite for every
-        /// model the generator accepts; entries would be NaN if rounding ever made it not so.
+        /// M(q)⁻¹ by the tree-sparse LᵀL factorisation of the generated mass matrix
+        /// ([`dynamics_model::ltl`]). M is positive definite for every model the generator
+        /// accepts; entries would be NaN if rounding ever made it not so.
         pub fn mass_matrix_inverse(q: &nalgebra::SVector<f64, NQ>) -> nalgebra::SMatrix<f64, NQ, NQ> {
-            mass_matrix(q)
-                .cholesky()
-                .map_or_else(|| nalgebra::SMatrix::repeat(f64::NAN), |c| c.inverse())
+            dynamics_model::ltl::tree_inverse(&mass_matrix(q), &DOF_PARENTS)
+                .unwrap_or_else(|| nalgebra::SMatrix::repeat(f64::NAN))
         }
     });
     quote! {

@@ -1,11 +1,13 @@
 //! The run-time view of a generated dynamics module: [`DynamicsModel`] (dynamic-size vectors,
 //! for tools that pick a model at run time) and [`dyn_model!`], which implements it for a
-//! module, and [`contact`], the active-set solve every generated contact algorithm shares. No
+//! module, [`contact`], the active-set solve every generated contact algorithm shares, and
+//! [`ltl`], the tree-sparse M⁻¹ of the large models' derivatives. No
 //! syn, no serde: what the generated code and its users need at run time, apart from nalgebra.
 
 use nalgebra::{DMatrix, DVector};
 
 pub mod contact;
+pub mod ltl;
 
 /// A compiled model seen through dynamic-size vectors (for the CLI, tests and tools that pick
 /// a model at run time). Embedding code should call the generated module's functions directly.

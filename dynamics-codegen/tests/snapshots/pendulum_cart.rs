@@ -30,6 +30,8 @@ pub mod pendulum_cart {
     /// Link names in topological order (parent before child).
     pub const LINK_NAMES: [&str; 2] = ["cart", "pole"];
     pub const CONTACT_NAMES: [&str; NC] = ["tip"];
+    /// Each dof's parent dof (the tree of M's sparsity; `None`: a root).
+    pub const DOF_PARENTS: [Option<usize>; NQ] = [None, Some(0)];
     /// Each link's parent link (`None`: the world).
     pub const LINK_PARENTS: [Option<usize>; 2] = [None, Some(0)];
     /// Each link's joint, as an index into q.

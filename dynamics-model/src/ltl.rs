@@ -1,0 +1,112 @@
+//! M⁻¹ by Featherstone's LᵀL factorisation (RBDA §6.5, Table 6.3), which keeps the
+//! branch-induced sparsity of a tree's mass matrix: M_ij ≠ 0 only when dof i and dof j lie on one
+//! path to the root, L has that pattern too, and so has L⁻¹. Factorising costs Σ depth² instead
+//! of N³/6 (a humanoid's legs and arms do not couple), and the generated derivative code
+//! (`aba_derivatives` = −M⁻¹ ∂RNEA for large models) calls it once per evaluation.
+
+use nalgebra::SMatrix;
+
+/// M⁻¹ for the mass matrix `m` of a tree whose dof i has the parent dof `parents[i]`
+/// (`parents[i] < i`, `None` at a root); `None` if M is not positive definite.
+pub fn tree_inverse<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    parents: &[Option<usize>; N],
+) -> Option<SMatrix<f64, N, N>> {
+    let ancestors = |i: usize| std::iter::successors(parents[i], |&j| parents[j]);
+    // H ← L in place, from the leaves up: M = LᵀL, L lower triangular (RBDA Table 6.3)
+    let mut h = *m;
+    for k in (0..N).rev() {
+        // (NaN fails this too)
+        if h[(k, k)].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let d = h[(k, k)].sqrt();
+        h[(k, k)] = d;
+        for i in ancestors(k) {
+            h[(k, i)] /= d;
+        }
+        for i in ancestors(k) {
+            let hki = h[(k, i)];
+            for j in std::iter::once(i).chain(ancestors(i)) {
+                h[(i, j)] -= hki * h[(k, j)];
+            }
+        }
+    }
+    // X = L⁻¹, row by row from the root (X_ij ≠ 0 only for j on i's path to the root):
+    // X_ij = (δ_ij − Σ_{k ancestor of i} L_ik X_kj) / L_ii
+    let mut x = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        for j in std::iter::once(i).chain(ancestors(i)) {
+            let mut s = if i == j { 1.0 } else { 0.0 };
+            for k in ancestors(i) {
+                if k < j {
+                    break; // the path below j is all that reaches column j
+                }
+                s -= h[(i, k)] * x[(k, j)];
+            }
+            x[(i, j)] = s / h[(i, i)];
+        }
+    }
+    // M⁻¹ = L⁻¹ L⁻ᵀ
+    Some(x * x.transpose())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tree's mass-matrix pattern (i, j on one root path) filled SPD: Σ over links k of
+    /// w_k s_k s_kᵀ with s_k the indicator of k's path to the root, plus a diagonal.
+    fn tree_spd<const N: usize>(parents: &[Option<usize>; N], seed: u64) -> SMatrix<f64, N, N> {
+        let mut r = seed;
+        let mut next = || {
+            r = r
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut m = SMatrix::<f64, N, N>::zeros();
+        for k in 0..N {
+            let path: Vec<usize> = std::iter::once(k)
+                .chain(std::iter::successors(parents[k], |&j| parents[j]))
+                .collect();
+            let w = 0.5 + next();
+            for &a in &path {
+                for &b in &path {
+                    m[(a, b)] += w * (0.5 + next()).min(1.0) * if a == b { 2.0 } else { 0.3 };
+                }
+            }
+        }
+        (m + m.transpose()) * 0.5 + SMatrix::identity() * 0.1
+    }
+
+    #[test]
+    fn the_inverse_of_a_branching_tree_and_of_a_chain() {
+        // a floating base of three dofs, two legs of three and an arm of two
+        let tree = [
+            None,
+            Some(0),
+            Some(1),
+            Some(2),
+            Some(3),
+            Some(4),
+            Some(2),
+            Some(6),
+            Some(7),
+            Some(2),
+            Some(9),
+        ];
+        let chain: [Option<usize>; 6] = std::array::from_fn(|i| i.checked_sub(1));
+        for seed in 0..20 {
+            let m = tree_spd(&tree, seed);
+            let inv = tree_inverse(&m, &tree).unwrap();
+            assert!((inv * m - SMatrix::<f64, 11, 11>::identity()).amax() < 1e-12);
+            let m = tree_spd(&chain, seed);
+            let inv = tree_inverse(&m, &chain).unwrap();
+            assert!((inv * m - SMatrix::<f64, 6, 6>::identity()).amax() < 1e-12);
+        }
+        let mut m = tree_spd(&chain, 1);
+        m[(3, 3)] = -1.0;
+        assert!(tree_inverse(&m, &chain).is_none(), "not positive definite");
+    }
+}
