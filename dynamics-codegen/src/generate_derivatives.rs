@@ -6,7 +6,7 @@
 //! for F(x, λ) = Ω(x) λ + r(x) and G(x, λ) = q̈_f(x) + M⁻¹Jᵀ(x) λ the generated code gives
 //! ∂F/∂x and ∂G/∂x; then dλ/dx = −Ω_A⁻¹ (∂F/∂x)_A and dq̈/dx = ∂G/∂x + M⁻¹Jᵀ dλ/dx.
 
-use crate::algorithms::{aba, contact, kinematics, rnea};
+use crate::algorithms::{aba, contact, kinematics, rnea_derivatives};
 use crate::derivative::jacobian;
 use crate::emit::matrix_let;
 use crate::expr::Expr;
@@ -57,8 +57,9 @@ pub enum DerivativeAlgorithm {
     /// models, but its size grows with nq × the ABA.
     ForwardMode,
     /// Carpentier & Mansard (RSS 2018): ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, ∂q̈/∂τ = M⁻¹.
-    /// The generated `rnea_derivatives` gives ∂RNEA (tangents of RNEA, whose recursion has no
-    /// articulated inertias to differentiate) and M⁻¹ from the generated M by the tree-sparse LᵀL factorisation.
+    /// The generated `rnea_derivatives` gives ∂RNEA by the world-frame recursion of
+    /// [`crate::algorithms::rnea_derivatives`] (two dot products per joint pair), and M⁻¹
+    /// comes from the generated M by the tree-sparse LᵀL factorisation.
     RneaMinv,
 }
 
@@ -86,15 +87,14 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
     let m = model.clone();
     specs.push(FnSpec {
         name: "rnea_derivatives",
-        doc: " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ = RNEA(q, q̇, q̈) at fixed q̈ (∂τ/∂q̈ is M), as Pinocchio's `computeRNEADerivatives`.".into(),
+        doc: " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ = RNEA(q, q̇, q̈) at fixed q̈ (∂τ/∂q̈ is M), as Pinocchio's `computeRNEADerivatives`: world-frame composites, two dot products per joint pair.".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone())],
         ret: quote! { (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) },
         build: Box::new(move || {
             let (q, qd, qdd) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "qdd"));
             let fr = kinematics::frames(&m, &q);
-            let tau = rnea::rnea(&m, &fr, &qd, &qdd, true);
-            let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
-            blocks(&jacobian(&tau, &vars), 2, m.nq)
+            let (dq, dqd) = rnea_derivatives::rnea_derivatives(&m, &fr, &qd, &qdd, true);
+            dq.into_iter().chain(dqd).flatten().collect()
         }),
         finish: Box::new(move |outs, zero| {
             let s = nq * nq;
@@ -234,13 +234,25 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
             let fr = kinematics::frames(&m, &q);
             let (jac, _) = contact::jacobian_rows(&m, &fr);
             let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);
-            let tau = rnea::rnea(&m, &fr, &qd, &qdd, true);
-            let mut rows: Vec<Expr> = tau.iter().zip(&jt_l).map(|(t, f)| *t - *f).collect();
+            // ∂RNEA analytically; the contact terms (kinematics only) by forward tangents
+            let (rq, rqd) = rnea_derivatives::rnea_derivatives(&m, &fr, &qd, &qdd, true);
+            let mut rows: Vec<Expr> = jt_l.iter().map(|f| -*f).collect();
             let drift = contact::drift(&m, &fr, &qd);
             rows.extend(jac.iter().zip(&drift).map(|(row, d)| contact::dot(row, &qdd) + *d));
             let vars: Vec<Expr> = q.iter().chain(&qd).copied().collect();
+            let mut d = blocks(&jacobian(&rows, &vars), 2, m.nq);
+            // d: per group, nq rows of −∂(Jᵀλ) then nr rows of ∂(J q̈ + J̇q̇); add ∂RNEA
+            let per = (m.nq + nr) * m.nq;
+            for (g, r) in [rq, rqd].iter().enumerate() {
+                for (i, row) in r.iter().enumerate() {
+                    for (jj, x) in row.iter().enumerate() {
+                        let k = g * per + i * m.nq + jj;
+                        d[k] = d[k] + *x;
+                    }
+                }
+            }
             let mut out: Vec<Expr> = jac.iter().flatten().copied().collect();
-            out.extend(blocks(&jacobian(&rows, &vars), 2, m.nq));
+            out.extend(d);
             out
         }),
         finish: Box::new(move |outs, zero| {
@@ -268,12 +280,19 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
             let fr = kinematics::frames(&m, &q);
             let (jac, _) = contact::jacobian_rows(&m, &fr);
             let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);
+            // ∂(M Δq̇)/∂q is ∂RNEA/∂q at q̇ = 0 without gravity, analytically
             let still = vec![Expr::constant(0.0); m.nq];
-            let m_dv = rnea::rnea(&m, &fr, &still, &dv, false);
-            let mut rows: Vec<Expr> = m_dv.iter().zip(&jt_l).map(|(t, f)| *t - *f).collect();
+            let (rq, _) = rnea_derivatives::rnea_derivatives(&m, &fr, &still, &dv, false);
+            let mut rows: Vec<Expr> = jt_l.iter().map(|f| -*f).collect();
             rows.extend(jac.iter().map(|row| contact::dot(row, &qd_plus)));
+            let mut d = blocks(&jacobian(&rows, &q), 1, m.nq);
+            for (i, row) in rq.iter().enumerate() {
+                for (jj, x) in row.iter().enumerate() {
+                    d[i * m.nq + jj] = d[i * m.nq + jj] + *x;
+                }
+            }
             let mut out: Vec<Expr> = jac.iter().flatten().copied().collect();
-            out.extend(blocks(&jacobian(&rows, &q), 1, m.nq));
+            out.extend(d);
             out
         }),
         finish: Box::new(move |outs, zero| {

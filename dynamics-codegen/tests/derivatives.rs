@@ -198,3 +198,36 @@ fn drift_derivatives_match_finite_differences() {
         );
     }
 }
+
+/// The world-frame analytical ∂RNEA (algorithms/rnea_derivatives.rs) against the runtime's dual
+/// numbers, on the biped and the random trees (planar and spatial, prismatic and fixed joints).
+#[test]
+fn analytical_rnea_derivatives_match_dual_numbers() {
+    use dynamics_codegen::algorithms::{kinematics, rnea_derivatives::rnea_derivatives};
+    let mut r = Rng::new(77);
+    for m in models() {
+        for _ in 0..10 {
+            let (q, qd, qdd) = (
+                r.vec(m.nq, -2.0, 2.0),
+                r.vec(m.nq, -2.0, 2.0),
+                r.vec(m.nq, -5.0, 5.0),
+            );
+            let (dq, dqd) = rnea_derivatives(&m, &kinematics::frames(&m, &q), &qd, &qdd, true);
+            let want = rt::rnea_derivatives(&m, &q, &qd, &qdd);
+            for (name, got, want) in [("q", &dq, &want[0]), ("qd", &dqd, &want[1])] {
+                let scale = want.amax().max(1.0);
+                for i in 0..m.nq {
+                    for j in 0..m.nq {
+                        assert!(
+                            (got[i][j] - want[(i, j)]).abs() < 1e-10 * scale,
+                            "{}: dτ{i}/d{name}{j}: analytical {} vs dual {}",
+                            m.name,
+                            got[i][j],
+                            want[(i, j)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

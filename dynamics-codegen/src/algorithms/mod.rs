@@ -10,3 +10,4 @@ pub mod energy;
 pub mod impulse;
 pub mod kinematics;
 pub mod rnea;
+pub mod rnea_derivatives;
