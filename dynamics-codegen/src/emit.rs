@@ -418,7 +418,12 @@ impl Lowering<'_> {
     }
 }
 
-/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero.
+/// Matrices with more nonzero entries than this are built from one row-major array literal:
+/// thousands of `m[(r, c)] =` index calls in one function are slow to compile.
+const INDEXED_ENTRIES: usize = 256;
+
+/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero (or, for
+/// a large matrix, `from_row_slice` of all entries).
 pub fn matrix_let(
     name: &Ident,
     ty: TokenStream,
@@ -429,6 +434,16 @@ pub fn matrix_let(
 ) -> TokenStream {
     if zero.iter().all(|z| *z) {
         return quote! { let #name = #ty::zeros(); };
+    }
+    if zero.iter().filter(|z| !**z).count() > INDEXED_ENTRIES {
+        let entries = outs.iter().zip(zero).map(|(e, z)| {
+            if *z {
+                quote! { 0.0 }
+            } else {
+                e.clone()
+            }
+        });
+        return quote! { let #name = #ty::from_row_slice(&[#(#entries),*]); };
     }
     let body = assign_matrix(name, rows, cols, outs, zero);
     quote! { let mut #name = #ty::zeros(); #body }

@@ -155,17 +155,18 @@ pub fn preflight(model: &Model, module: &str, options: Options) -> Result<(), Er
     if options.derivatives && model.nq > MAX_DOFS_WITH_DERIVATIVES {
         return Err(refuse(format!(
             "{} degrees of freedom; the derivative functions are generated for at most {MAX_DOFS_WITH_DERIVATIVES} \
-             (their code grows as n^2.5: 40 joints give 320 000 lines and 1 GB to generate, beyond what rustc compiles \
-             in reasonable time); leave them out with Builder::derivatives(false) or --no-derivatives",
+             (their code grows with the number of joint pairs: a 64-joint chain gives 220 000 lines that rustc \
+             needs 90 s to compile); leave them out with Builder::derivatives(false) or --no-derivatives",
             model.nq
         )));
     }
     Ok(())
 }
 
-/// The most degrees of freedom for which the derivative functions are generated (measured: a
-/// 40-joint chain gives 320 000 lines in 5 s and 1 GB; 100 joints took 400 s and 6 GB).
-pub const MAX_DOFS_WITH_DERIVATIVES: usize = 40;
+/// The most degrees of freedom for which the derivative functions are generated (measured with
+/// `examples/compile_time.rs`: a 64-joint chain gives 88 000 statements in 2.4 s, and rustc
+/// needs 90 s for them at `opt-level = 2`).
+pub const MAX_DOFS_WITH_DERIVATIVES: usize = 64;
 
 /// The functions of every model: M, h, RNEA, ABA, the energies, the centre of mass, the link
 /// placements.

@@ -550,7 +550,12 @@ pub(crate) fn support(forward_mode: bool) -> TokenStream {
             let qdd = aba(q, qd, tau);
             let (dtau_dq, dtau_dqd) = rnea_derivatives(q, qd, &qdd);
             let dtau = mass_matrix_inverse(q);
-            AbaDerivatives { qdd, dq: -(dtau * dtau_dq), dqd: -(dtau * dtau_dqd), dtau }
+            // (gemm writes each product once, into its place)
+            let mut dq = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
+            dq.gemm(-1.0, &dtau, &dtau_dq, 0.0);
+            let mut dqd = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
+            dqd.gemm(-1.0, &dtau, &dtau_dqd, 0.0);
+            AbaDerivatives { qdd, dq, dqd, dtau }
         }
 
         /// M(q)⁻¹ by the tree-sparse LᵀL factorisation of the generated mass matrix

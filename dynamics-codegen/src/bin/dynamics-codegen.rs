@@ -32,7 +32,7 @@ struct Cli {
     /// Compile the floating-base variant: the planar root set free by x and y joints.
     #[arg(long)]
     floating: bool,
-    /// Leave out the derivative functions (for models beyond 40 joints, or a faster build).
+    /// Leave out the derivative functions (for models beyond 64 joints, or a faster build).
     #[arg(long)]
     no_derivatives: bool,
     /// Emit a function longer than this many statements as parts (rustc's time stays linear)

@@ -388,7 +388,7 @@ pub mod pendulum_cart {
             rhs,
         }
     }
-    /// ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ = RNEA(q, q̇, q̈) at fixed q̈ (∂τ/∂q̈ is M), as Pinocchio's `computeRNEADerivatives`.
+    /// ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ = RNEA(q, q̇, q̈) at fixed q̈ (∂τ/∂q̈ is M), as Pinocchio's `computeRNEADerivatives`: world-frame composites, two dot products per joint pair.
     pub fn rnea_derivatives(
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
