@@ -498,7 +498,8 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
 /// functions make that a minute or two), then checked against the runtime (itself checked
 /// against Pinocchio in dynamics-codegen/tests/urdf.rs) and against the physics directly on the
 /// compiled values: q̈ = M⁻¹(τ − h), ∂q̈/∂τ = M⁻¹, held feet do not accelerate, an impact
-/// zeroes every landing foot's velocity and takes energy.
+/// zeroes every landing foot's velocity and takes energy, and the energy's rate along the free
+/// motion is the power q̇ᵀτ.
 #[test]
 fn urdf_robots_compiled_with_derivatives_agree_with_runtime_and_physics() {
     use dynamics_codegen::urdf::{UrdfContact, UrdfOptions};
@@ -537,13 +538,27 @@ fn urdf_robots_compiled_with_derivatives_agree_with_runtime_and_physics() {
         )
         .unwrap();
         assert!(code.contains("pub fn aba_derivatives("), "{name}");
-        let states: Vec<_> = (0..6)
-            .map(|_| {
-                let (q, qd, tau, _) = random_state(&mut r, m.nq, m.contacts.len());
-                // every foot held (and landing) at once: the hardest active set
-                (q, qd, tau, vec![true; m.contacts.len()])
-            })
-            .collect();
+        // each state with its neighbours along the free motion, (q ± h q̇, q̇ ± h q̈), for the
+        // power balance; every foot held (and landing) at once: the hardest active set
+        let mut states = Vec::new();
+        for _ in 0..4 {
+            let (q, qd, tau, _) = random_state(&mut r, m.nq, m.contacts.len());
+            let qdd = dynamics_codegen::runtime::aba(&m, &q, &qd, &tau);
+            for sign in [0.0, 1.0, -1.0] {
+                let step = |x: &[f64], dx: &[f64]| -> Vec<f64> {
+                    x.iter()
+                        .zip(dx)
+                        .map(|(a, b)| a + sign * POWER_STEP * b)
+                        .collect()
+                };
+                states.push((
+                    step(&q, &qd),
+                    step(&qd, qdd.as_slice()),
+                    tau.clone(),
+                    vec![true; m.contacts.len()],
+                ));
+            }
+        }
         models.push((name.to_string(), m, states, code));
     }
     let spec: Vec<_> = models
@@ -557,12 +572,14 @@ fn urdf_robots_compiled_with_derivatives_agree_with_runtime_and_physics() {
     let mut lines = text.lines();
     for (module, m, states) in &spec {
         let n = m.nq;
+        let mut energies = Vec::new();
         for (q, qd, tau, active) in states {
             let got: std::collections::HashMap<String, Vec<f64>> =
                 runtime_values(m, q, qd, tau, active)
                     .into_iter()
                     .map(|(name, _)| (name, parse_line(lines.next().unwrap())))
                     .collect();
+            energies.push(got["energy"][0] + got["energy"][1]);
             let mass = DMatrix::from_row_slice(n, n, &got["mass_matrix"]);
             let minv = mass
                 .clone()
@@ -615,5 +632,18 @@ fn urdf_robots_compiled_with_derivatives_agree_with_runtime_and_physics() {
                 "{module}: the impact adds energy"
             );
         }
+        // power balance of the free motion: dE/dt = q̇ᵀτ (central difference over ±h)
+        for (k, e) in energies.chunks(3).enumerate() {
+            let (_, qd, tau, _) = &states[3 * k];
+            let power: f64 = qd.iter().zip(tau).map(|(a, b)| a * b).sum();
+            let rate = (e[1] - e[2]) / (2.0 * POWER_STEP);
+            assert!(
+                (rate - power).abs() < 1e-5 * (1.0 + power.abs() + e[0].abs()),
+                "{module}: dE/dt {rate} against q̇ᵀτ {power}"
+            );
+        }
     }
 }
+
+/// The time step of the power balance's central difference.
+const POWER_STEP: f64 = 1e-6;
