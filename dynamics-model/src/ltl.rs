@@ -7,11 +7,15 @@
 use nalgebra::SMatrix;
 
 /// M⁻¹ for the mass matrix `m` of a tree whose dof i has the parent dof `parents[i]`
-/// (`parents[i] < i`, `None` at a root); `None` if M is not positive definite.
+/// (`parents[i] < i`, `None` at a root); `None` if M is not positive definite or the parents
+/// are not in that order.
 pub fn tree_inverse<const N: usize>(
     m: &SMatrix<f64, N, N>,
     parents: &[Option<usize>; N],
 ) -> Option<SMatrix<f64, N, N>> {
+    if (0..N).any(|i| parents[i].is_some_and(|p| p >= i)) {
+        return None;
+    }
     let ancestors = |i: usize| std::iter::successors(parents[i], |&j| parents[j]);
     // H ← L in place, from the leaves up: M = LᵀL, L lower triangular (RBDA Table 6.3)
     let mut h = *m;
