@@ -647,3 +647,62 @@ fn urdf_robots_compiled_with_derivatives_agree_with_runtime_and_physics() {
 
 /// The time step of the power balance's central difference.
 const POWER_STEP: f64 = 1e-6;
+
+/// A debug build (full debug info, the dev profile's default) of a module with long
+/// functions: unsplit, chain-10's forward-mode derivatives (6 560 nested `let`s in one
+/// function) made rustc overflow its stack while it wrote the debug info; split (the default)
+/// it builds, and runs.
+#[test]
+fn a_debug_build_of_long_generated_functions_compiles() {
+    let yaml = dynamics_codegen::testing::chain_model_yaml(10);
+    let m = Model::from_yaml(&yaml, "chain_10.yaml").unwrap();
+    let options = dynamics_codegen::Options {
+        derivative_algorithm: dynamics_codegen::DerivativeAlgorithm::ForwardMode,
+        ..Default::default()
+    };
+    let code = dynamics_codegen::generate_module_with(&m, "chain", &yaml, options).unwrap();
+    assert!(
+        code.contains("fn contact_partials_part1("),
+        "split by default"
+    );
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("debug-build");
+    std::fs::create_dir_all(dir.join("src")).unwrap();
+    std::fs::write(
+        dir.join("Cargo.toml"),
+        format!(
+            "[package]\nname = \"debug-build\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"0.35\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n",
+            manifest().join("dynamics-model")
+        ),
+    )
+    .unwrap();
+    let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));
+    std::fs::write(dir.join("src/chain.rs"), &code).unwrap();
+    std::fs::write(
+        dir.join("src/main.rs"),
+        "#[allow(dead_code)]\nmod chain {\n    include!(\"chain.rs\");\n}\nfn main() {\n    let q = nalgebra::SVector::<f64, 10>::from_fn(|i, _| 0.1 * i as f64);\n    let d = chain::chain::aba_derivatives(&q, &q, &q);\n    let p = chain::chain::contact_partials(&q, &q, &q, &nalgebra::SVector::zeros());\n    println!(\"{} {}\", d.dq[(3, 4)], p.dg_dq[(1, 2)]);\n}\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["run", "--quiet"])
+        .current_dir(&dir)
+        .env("CARGO_TARGET_DIR", dir.join("target"))
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "debug build failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+            .chars()
+            .take(3000)
+            .collect::<String>()
+    );
+    // the same numbers as the runtime's dual numbers
+    let text = String::from_utf8(out.stdout).unwrap();
+    let got: Vec<f64> = text
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let q: Vec<f64> = (0..10).map(|i| 0.1 * i as f64).collect();
+    let (_, d) = rt::aba_derivatives(&m, &q, &q, &q);
+    assert!((got[0] - d[0][(3, 4)]).abs() < 1e-9 * d[0][(3, 4)].abs().max(1.0));
+}
