@@ -324,40 +324,58 @@ fn run_scratch(
     models: &[(String, Model, Vec<State>, String)],
     opt_level: u8,
 ) -> String {
+    let mut files: Vec<(String, String)> = Vec::new();
+    let mut modrs = String::new();
+    for (module, _, _, code) in models {
+        files.push((format!("models/{module}.rs"), code.clone()));
+        writeln!(modrs, "include!(\"{module}.rs\");").unwrap();
+    }
+    files.push(("models/mod.rs".into(), modrs));
+    let spec: Vec<_> = models
+        .iter()
+        .map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone()))
+        .collect();
+    files.push(("main.rs".into(), scratch_main(&spec)));
+    cargo_run_scratch(name, &files, Some(opt_level))
+}
+
+/// Writes a scratch crate that depends on nalgebra and dynamics-model (`files`: paths below
+/// `src/` and their text) and `cargo run`s it: in release at `opt_level` with `-D warnings`, or
+/// with `None` in the dev profile (full debug info). Its standard output.
+fn cargo_run_scratch(name: &str, files: &[(String, String)], opt_level: Option<u8>) -> String {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::create_dir_all(dir.join("src/models")).unwrap();
     let nalgebra_req = "0.35";
+    let profile = opt_level.map_or(String::new(), |o| {
+        format!("\n[profile.release]\nopt-level = {o}\ndebug = false\n")
+    });
+    std::fs::create_dir_all(dir.join("src")).unwrap();
     std::fs::write(
         dir.join("Cargo.toml"),
         format!(
-            "[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n\n[profile.release]\nopt-level = {opt_level}\ndebug = false\n",
+            "[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"{nalgebra_req}\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n{profile}",
             manifest().join("dynamics-model")
         ),
     )
     .unwrap();
     let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));
-    let mut modrs = String::new();
-    for (module, _, _, code) in models {
-        std::fs::write(dir.join(format!("src/models/{module}.rs")), code).unwrap();
-        writeln!(modrs, "include!(\"{module}.rs\");").unwrap();
+    for (path, text) in files {
+        let path = dir.join("src").join(path);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, text).unwrap();
     }
-    std::fs::write(dir.join("src/models/mod.rs"), modrs).unwrap();
-    let spec: Vec<_> = models
-        .iter()
-        .map(|(a, b, c, _)| (a.clone(), b.clone(), c.clone()))
-        .collect();
-    std::fs::write(dir.join("src/main.rs"), scratch_main(&spec)).unwrap();
-    let out = std::process::Command::new(env!("CARGO"))
-        .args(["run", "--release", "--quiet"])
+    let mut cargo = std::process::Command::new(env!("CARGO"));
+    cargo
+        .args(["run", "--quiet"])
         .current_dir(&dir)
-        .env("CARGO_TARGET_DIR", dir.join("target"))
-        .env("RUSTFLAGS", "-D warnings")
-        .output()
-        .expect("cargo runs");
+        .env("CARGO_TARGET_DIR", dir.join("target"));
+    if opt_level.is_some() {
+        cargo.arg("--release").env("RUSTFLAGS", "-D warnings");
+    }
+    let out = cargo.output().expect("cargo runs");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
-        "scratch crate failed:\n{}",
+        "scratch crate {name} failed:\n{}",
         err.chars().take(6000).collect::<String>()
     );
     String::from_utf8(out.stdout).unwrap()
@@ -665,39 +683,10 @@ fn a_debug_build_of_long_generated_functions_compiles() {
         code.contains("fn contact_partials_part1("),
         "split by default"
     );
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("debug-build");
-    std::fs::create_dir_all(dir.join("src")).unwrap();
-    std::fs::write(
-        dir.join("Cargo.toml"),
-        format!(
-            "[package]\nname = \"debug-build\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n[dependencies]\nnalgebra = \"0.35\"\ndynamics-model = {{ path = {:?} }}\n\n[workspace]\n",
-            manifest().join("dynamics-model")
-        ),
-    )
-    .unwrap();
-    let _ = std::fs::copy(manifest().join("Cargo.lock"), dir.join("Cargo.lock"));
-    std::fs::write(dir.join("src/chain.rs"), &code).unwrap();
-    std::fs::write(
-        dir.join("src/main.rs"),
-        "#[allow(dead_code)]\nmod chain {\n    include!(\"chain.rs\");\n}\nfn main() {\n    let q = nalgebra::SVector::<f64, 10>::from_fn(|i, _| 0.1 * i as f64);\n    let d = chain::chain::aba_derivatives(&q, &q, &q);\n    let p = chain::chain::contact_partials(&q, &q, &q, &nalgebra::SVector::zeros());\n    println!(\"{} {}\", d.dq[(3, 4)], p.dg_dq[(1, 2)]);\n}\n",
-    )
-    .unwrap();
-    let out = std::process::Command::new(env!("CARGO"))
-        .args(["run", "--quiet"])
-        .current_dir(&dir)
-        .env("CARGO_TARGET_DIR", dir.join("target"))
-        .output()
-        .expect("cargo runs");
-    assert!(
-        out.status.success(),
-        "debug build failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-            .chars()
-            .take(3000)
-            .collect::<String>()
-    );
+    let main = "#[allow(dead_code)]\nmod chain {\n    include!(\"chain.rs\");\n}\nfn main() {\n    let q = nalgebra::SVector::<f64, 10>::from_fn(|i, _| 0.1 * i as f64);\n    let d = chain::chain::aba_derivatives(&q, &q, &q);\n    let p = chain::chain::contact_partials(&q, &q, &q, &nalgebra::SVector::zeros());\n    println!(\"{} {}\", d.dq[(3, 4)], p.dg_dq[(1, 2)]);\n}\n";
+    let files = [("chain.rs".into(), code), ("main.rs".into(), main.into())];
+    let text = cargo_run_scratch("debug-build", &files, None);
     // the same numbers as the runtime's dual numbers
-    let text = String::from_utf8(out.stdout).unwrap();
     let got: Vec<f64> = text
         .split_whitespace()
         .map(|x| x.parse().unwrap())
