@@ -402,7 +402,18 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
                 tau: &nalgebra::SVector<f64, NQ>,
                 lambda: &nalgebra::SVector<f64, NR>,
             ) -> ContactPartials {
-                let t = contact_terms(q, qd, tau);
+                contact_partials_with(q, qd, tau, &contact_terms(q, qd, tau), lambda)
+            }
+
+            /// [`contact_partials`] from the [`contact_terms`] at (q, q̇, τ), which the caller
+            /// has already computed.
+            fn contact_partials_with(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                _tau: &nalgebra::SVector<f64, NQ>,
+                t: &ContactTerms,
+                lambda: &nalgebra::SVector<f64, NR>,
+            ) -> ContactPartials {
                 let g = t.qdd_free + t.minv_jt * lambda;
                 let p = contact_acceleration_partials(q, qd, &g, lambda);
                 let minv = mass_matrix_inverse(q);
@@ -426,7 +437,18 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
                 qd: &nalgebra::SVector<f64, NQ>,
                 lambda: &nalgebra::SVector<f64, NR>,
             ) -> ImpulsePartials {
-                let dv = impulse_terms(q, qd).minv_jt * lambda;
+                impulse_partials_with(q, qd, &impulse_terms(q, qd), lambda)
+            }
+
+            /// [`impulse_partials`] from the [`impulse_terms`] at (q, q̇⁻), which the caller
+            /// has already computed.
+            fn impulse_partials_with(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                t: &ImpulseTerms,
+                lambda: &nalgebra::SVector<f64, NR>,
+            ) -> ImpulsePartials {
+                let dv = t.minv_jt * lambda;
                 let p = impulse_velocity_partials(q, &dv, &(qd + dv), lambda);
                 let dg_dq = -(mass_matrix_inverse(q) * p.dtau_dq);
                 ImpulsePartials {
@@ -438,8 +460,32 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
             }
         }
     });
+    // forward mode's partials are generated whole; the terms the caller has are not needed
+    let forward = forward_mode.then(|| {
+        quote! {
+            fn contact_partials_with(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                tau: &nalgebra::SVector<f64, NQ>,
+                _t: &ContactTerms,
+                lambda: &nalgebra::SVector<f64, NR>,
+            ) -> ContactPartials {
+                contact_partials(q, qd, tau, lambda)
+            }
+
+            fn impulse_partials_with(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                _t: &ImpulseTerms,
+                lambda: &nalgebra::SVector<f64, NR>,
+            ) -> ImpulsePartials {
+                impulse_partials(q, qd, lambda)
+            }
+        }
+    });
     quote! {
         #analytical
+        #forward
         /// Output of [`contact_partials`] (F rows: NR, G rows: NQ).
         #[derive(Clone, Debug)]
         pub struct ContactPartials {
@@ -495,7 +541,7 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
             let t = contact_terms(q, qd, tau);
             let chol = masked_cholesky(&t.omega, active)?;
             let lambda = -chol.solve(&mask_rows(t.rhs, active));
-            let p = contact_partials(q, qd, tau, &lambda);
+            let p = contact_partials_with(q, qd, tau, &t, &lambda);
             let dl_dq = -chol.solve(&mask_rows(p.df_dq, active));
             let dl_dqd = -chol.solve(&mask_rows(p.df_dqd, active));
             let dl_dtau = -chol.solve(&mask_rows(p.df_dtau, active));
@@ -520,7 +566,7 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
             let t = impulse_terms(q, qd_minus);
             let chol = masked_cholesky(&t.omega, active)?;
             let lambda = -chol.solve(&mask_rows(t.rhs, active));
-            let p = impulse_partials(q, qd_minus, &lambda);
+            let p = impulse_partials_with(q, qd_minus, &t, &lambda);
             let dl_dq = -chol.solve(&mask_rows(p.df_dq, active));
             let dl_dqd = -chol.solve(&mask_rows(p.df_dqd, active));
             Some(ImpulseDerivatives {

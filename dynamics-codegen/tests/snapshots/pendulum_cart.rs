@@ -779,6 +779,23 @@ pub mod pendulum_cart {
         let lambda = solve_active(&t.omega, &t.rhs, active)?;
         Some((qd_minus + t.minv_jt * lambda, split(&lambda)))
     }
+    fn contact_partials_with(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        tau: &nalgebra::SVector<f64, NQ>,
+        _t: &ContactTerms,
+        lambda: &nalgebra::SVector<f64, NR>,
+    ) -> ContactPartials {
+        contact_partials(q, qd, tau, lambda)
+    }
+    fn impulse_partials_with(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        _t: &ImpulseTerms,
+        lambda: &nalgebra::SVector<f64, NR>,
+    ) -> ImpulsePartials {
+        impulse_partials(q, qd, lambda)
+    }
     /// Output of [`contact_partials`] (F rows: NR, G rows: NQ).
     #[derive(Clone, Debug)]
     pub struct ContactPartials {
@@ -830,7 +847,7 @@ pub mod pendulum_cart {
         let t = contact_terms(q, qd, tau);
         let chol = masked_cholesky(&t.omega, active)?;
         let lambda = -chol.solve(&mask_rows(t.rhs, active));
-        let p = contact_partials(q, qd, tau, &lambda);
+        let p = contact_partials_with(q, qd, tau, &t, &lambda);
         let dl_dq = -chol.solve(&mask_rows(p.df_dq, active));
         let dl_dqd = -chol.solve(&mask_rows(p.df_dqd, active));
         let dl_dtau = -chol.solve(&mask_rows(p.df_dtau, active));
@@ -854,7 +871,7 @@ pub mod pendulum_cart {
         let t = impulse_terms(q, qd_minus);
         let chol = masked_cholesky(&t.omega, active)?;
         let lambda = -chol.solve(&mask_rows(t.rhs, active));
-        let p = impulse_partials(q, qd_minus, &lambda);
+        let p = impulse_partials_with(q, qd_minus, &t, &lambda);
         let dl_dq = -chol.solve(&mask_rows(p.df_dq, active));
         let dl_dqd = -chol.solve(&mask_rows(p.df_dqd, active));
         Some(ImpulseDerivatives {
