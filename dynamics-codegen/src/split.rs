@@ -50,6 +50,13 @@ pub fn split(body: &Body, max_lets: usize) -> Option<Split> {
             seen += 1;
         }
     }
+    // part_of never decreases: each part is a contiguous run of statements
+    let ranges: Vec<std::ops::Range<usize>> = (0..n_parts)
+        .map(|p| {
+            let start = part_of.partition_point(|&q| q < p);
+            start..part_of.partition_point(|&q| q <= p)
+        })
+        .collect();
     let mut def_part: BTreeMap<u32, usize> = BTreeMap::new();
     for (st, &p) in body.stmts.iter().zip(&part_of) {
         for &d in &st.defs {
@@ -98,7 +105,7 @@ pub fn split(body: &Body, max_lets: usize) -> Option<Split> {
             loads.push(code);
             break;
         }
-        for (st, _) in body.stmts.iter().zip(&part_of).filter(|(_, &q)| q == p) {
+        for st in &body.stmts[ranges[p].clone()] {
             code.extend(st.code.clone());
         }
         for v in &exports[p] {
@@ -117,12 +124,9 @@ pub fn split(body: &Body, max_lets: usize) -> Option<Split> {
         .into_iter()
         .enumerate()
         .map(|(p, body_code)| Part {
-            args: body
-                .stmts
+            args: body.stmts[ranges[p].clone()]
                 .iter()
-                .zip(&part_of)
-                .filter(|(_, &q)| q == p)
-                .filter_map(|(st, _)| st.arg.clone())
+                .filter_map(|st| st.arg.clone())
                 .collect(),
             body: body_code,
         })
