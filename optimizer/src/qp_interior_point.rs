@@ -333,9 +333,14 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
                 }
             };
         }
-        // Inertia correction: keep δ_w from earlier iterations, raise it until K has inertia (n, m).
-        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, delta_w, opts.delta_w_init)
-        {
+        // Inertia correction as IPOPT's: try the floor first, then a third of the last shift,
+        // raising it until K has inertia (n, m).
+        let first = if delta_w > qp.delta_w_min {
+            (delta_w / 3.0).max(qp.delta_w_min)
+        } else {
+            opts.delta_w_init
+        };
+        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, qp.delta_w_min, first) {
             Some(d) => {
                 for j in 0..n {
                     rd[j] += (d - delta_w) * st.d[j].v;

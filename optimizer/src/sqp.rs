@@ -409,10 +409,11 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
                     );
                 }
             }
-            // A step that raises f without reducing the violation is no descent direction for
-            // any merit function: the working-set convexification was not enough.
-            let ascent =
-                dot(&self.g, &sol.d) > 0.0 && viol - sol.linear_violation <= 1e-12 * (1.0 + viol);
+            // A step along which the QP's own ℓ1 penalty f + ν v rises to first order is no
+            // descent direction for any merit function: the QP is nonconvex along it (a local
+            // minimiser of a nonconvex QP need not descend), so the working-set
+            // convexification was not enough.
+            let ascent = dot(&self.g, &sol.d) - self.nu * (viol - sol.linear_violation) > 0.0;
             if (on_guard || ascent) && !full_convexification {
                 // Negative curvature outside the working set: make H + δI ≻ 0 everywhere.
                 full_convexification = true;

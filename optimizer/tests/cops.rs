@@ -34,10 +34,10 @@ const KNOWN_FAILURES: [(&str, Algorithm, &str); 2] = [
     (
         "steering",
         Algorithm::Sqp,
-        "the exact-Hessian SQP creeps (issue 17, defect 7): the working-set \
-         convexification needs a shift δ ≈ 2e-3–2e-2 against ‖H‖∞ = 3e-3 at every iterate, \
-         the steps stay near 1e-2 and after 147 iterations the acceptable tolerances stop it \
-         0.5 % above t_f*",
+        "the exact-Hessian SQP creeps (issue 17, defect 7, open here): the working-set \
+         convexification needs a shift δ ≈ 1e-3–4e-3 against ‖H‖∞ = 3.5e-3 at every iterate \
+         (negative reduced curvature of the costate-weighted dynamics), the steps stay near \
+         1e-2 and after 411 iterations the acceptable tolerances stop it 6e-5 above t_f*",
     ),
     (
         "hang glider",
@@ -234,6 +234,17 @@ fn robot_arm_reaches_the_cops_time() {
         let ocp = Ocp::new(vec![spec]).boundary(&b).mayer(&mayer);
         let r = run("robot arm", &ocp, algorithm);
         check("robot arm", algorithm, &r, r.objective, 9.14101, 1e-4);
+        if algorithm == Algorithm::Sqp {
+            // Issue 17, defect 5: the SQP's restoration here meets constraint curvature that
+            // needs a shift far above its proximal term; convexified uniformly it crawled to
+            // "Acceptable" in 255 iterations. The proximal-linear step restores in a few.
+            assert!(
+                r.status == optimizer::Status::Solved && r.iterations <= 60,
+                "robot arm, SQP: {:?} in {} iterations",
+                r.status,
+                r.iterations
+            );
+        }
     }
 }
 

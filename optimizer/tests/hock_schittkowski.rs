@@ -15,12 +15,15 @@ use optimizer::{solve, Algorithm, SolverOptions, Status};
 /// - hs002: the interior point (and the SQP with BFGS) finds the global minimum 0.0504 at
 ///   (1.224, 1.5); the book's f* = 4.9412 is the local one near x₁ = −1.2.
 /// - hs044, a nonconvex QP: the interior point's central path from (0, 0, 0, 0) leads to the
-///   vertex (3, 0, 4, 0) with f = −13 (f* = −15 is at the vertex (0, 3, 0, 4)).
+///   vertex (3, 0, 4, 0) with f = −13 (f* = −15 is at the vertex (0, 3, 0, 4)); so does the
+///   exact-Hessian SQP, whose QP is nonconvex there.
+/// - hs097 (SQP, exact Hessian): the vertex (0.26856, 0, 0, 0, 0.028, 0.0134), f = 3.1358091,
+///   the book's point, a strict local minimum 3.3e-6 above IPOPT's f* (1.05e-6 relative).
 /// - hs059: both algorithms end at the local minimum f = −6.7495 (f* = −7.8028; IPOPT
 ///   reaches f*).
 fn other_local_minimum(algorithm: Algorithm, exact: bool) -> &'static [&'static str] {
     match (algorithm, exact) {
-        (Algorithm::Sqp, true) => &["hs016", "hs055", "hs059", "hs097"],
+        (Algorithm::Sqp, true) => &["hs016", "hs044", "hs055", "hs059", "hs097", "hs098"],
         (Algorithm::Sqp, false) => &["hs002", "hs016", "hs055", "hs059", "hs097", "hs098"],
         (Algorithm::InteriorPoint, _) => &[
             "hs002", "hs016", "hs044", "hs055", "hs059", "hs097", "hs098",
@@ -49,19 +52,18 @@ const FLAT_START: (&str, &str) = (
 const BADLY_SCALED: &str = "variables from 1e-3 to 1e8 with no variable scaling: \
      gradients in x₃ and x₆ of 1e-8 meet the dual tolerance far from the optimum \
      (IPOPT, exact Hessian, 15 iterations)";
-const KNOWN_SQP_EXACT: [(&str, &str); 4] = [
+const KNOWN_SQP_EXACT: [(&str, &str); 3] = [
     FLAT_START,
     (
-        "hs097",
-        "the line search stalls 1.1e-6 above f* after 928 iterations of steps near 1e-8",
+        "hs111",
+        "ends at a stationary point with x₁₀ = −50.5, where every term in e^{x₁₀} (1e-22) is \
+         flat to the tolerances, f = −47.659 (f* = −47.761; in y = eˣ the problem is convex)",
     ),
     (
-        "hs098",
-        "steps of the exact-Hessian SQP on bilinear rows creep to max_iter (issue 17, defect 7)",
-    ),
-    (
-        "hs114",
-        "creeps to max_iter with f within 4e-4 of f* (defect 7)",
+        "hs116",
+        "ends \"Solved\" at a KKT point (f = 97.5910, f* = 97.5875) where its working set's \
+         reduced Hessian needs a shift of 0.1 — not a minimum: IPOPT started there leaves it \
+         for f* in 21 iterations; the SQP has no negative-curvature step",
     ),
 ];
 const KNOWN_SQP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
