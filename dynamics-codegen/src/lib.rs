@@ -42,6 +42,7 @@ mod spec;
 mod split;
 pub mod testing;
 pub mod urdf;
+pub mod urdf_export;
 
 pub use error::{Error, ModelError};
 pub use generate::{

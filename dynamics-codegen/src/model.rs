@@ -630,7 +630,10 @@ fn explicit_inertia(
                 .eigenvalues;
             let mut e = [eig[0], eig[1], eig[2]];
             e.sort_by(|a, b| a.total_cmp(b));
-            if e[0] < 0.0 || (raw.mass > 0.0 && e[0] <= 0.0 && e[1] <= 0.0) {
+            // A thin rod's zero moment comes out of a rotated tensor as ±1e-18: round-off of
+            // the largest moment is no negative inertia.
+            let round_off = 1e-12 * e[2].abs();
+            if e[0] < -round_off || (raw.mass > 0.0 && e[1] <= round_off) {
                 return Err(ctx.err(
                     &field,
                     format!(

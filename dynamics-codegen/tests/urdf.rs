@@ -3,7 +3,7 @@
 //! physics with the runtime recursive algorithms, and every malformed file a located error.
 
 use dynamics_codegen::urdf::UrdfOptions;
-use dynamics_codegen::{runtime, urdf, Model};
+use dynamics_codegen::{runtime, urdf, urdf_export, Model};
 use nalgebra::DVector;
 
 fn convert(text: &str) -> Model {
@@ -600,4 +600,90 @@ fn the_g1_humanoid_from_its_urdf_and_overlay() {
         .collect();
     let qd: Vec<f64> = (0..n).map(|i| 0.4 * ((i as f64) * 0.7).cos()).collect();
     feet_held_then_landing(&g1, &q, &qd, &tau);
+}
+
+/// `export-urdf`, read back by the URDF reader, is the same robot: M, q̈ = ABA, the energies and
+/// JᵀJ of every contact agree to round-off at random states (the world turned so that gravity
+/// is −z changes none of them), for the bipeds, chains and random planar and spatial trees with
+/// prismatic joints, unbounded and bounded.
+#[test]
+fn an_exported_urdf_reads_back_to_the_same_dynamics() {
+    use dynamics_codegen::testing::{chain_model_yaml, random_model_yaml, Rng};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut models: Vec<Model> = ["five_link_biped", "seven_link_biped"]
+        .iter()
+        .map(|f| Model::from_file(&root.join(format!("models/{f}.yaml"))).unwrap())
+        .collect();
+    for n in [5, 10] {
+        models.push(Model::from_yaml(&chain_model_yaml(n), "chain.yaml").unwrap());
+    }
+    for seed in 0..12 {
+        let yaml = random_model_yaml(seed, 3 + seed as usize % 6, seed % 2 == 0);
+        models.push(Model::from_yaml(&yaml, "random.yaml").unwrap());
+    }
+    for m in &mut models {
+        // URDF has no gravity: its readers assume 9.81 m/s² (the random trees' is 9.817).
+        let norm = m.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
+        m.gravity = m.gravity.map(|g| g * urdf_export::STANDARD_GRAVITY / norm);
+    }
+    let mut rng = Rng::new(7);
+    for m in &models {
+        let text = urdf_export::to_urdf(m);
+        let o = UrdfOptions {
+            contacts: m
+                .contacts
+                .iter()
+                .map(|c| urdf::UrdfContact::at_origin(&c.name))
+                .collect(),
+            ..UrdfOptions::default()
+        };
+        let back = urdf::model(&text, "exported.urdf", &o)
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", m.name));
+        assert_eq!(back.joint_names, m.joint_names, "{}", m.name);
+        assert_eq!(back.contacts.len(), m.contacts.len(), "{}", m.name);
+        let n = m.nq;
+        let mut worst: f64 = 0.0;
+        let mut differ = |a: &[f64], b: &[f64]| {
+            for (x, y) in a.iter().zip(b) {
+                worst = worst.max((x - y).abs() / (1.0 + y.abs()));
+            }
+        };
+        for _ in 0..5 {
+            let (q, qd, tau) = (
+                rng.vec(n, -1.0, 1.0),
+                rng.vec(n, -1.0, 1.0),
+                rng.vec(n, -1.0, 1.0),
+            );
+            differ(
+                runtime::mass_matrix(&back, &q).as_slice(),
+                runtime::mass_matrix(m, &q).as_slice(),
+            );
+            differ(
+                runtime::aba(&back, &q, &qd, &tau).as_slice(),
+                runtime::aba(m, &q, &qd, &tau).as_slice(),
+            );
+            differ(
+                &[
+                    runtime::kinetic_energy(&back, &q, &qd),
+                    runtime::potential_energy(&back, &q),
+                ],
+                &[
+                    runtime::kinetic_energy(m, &q, &qd),
+                    runtime::potential_energy(m, &q),
+                ],
+            );
+            for k in 0..m.contacts.len() {
+                let (a, b) = (
+                    runtime::contact_jacobian(&back, &q, k),
+                    runtime::contact_jacobian(m, &q, k),
+                );
+                differ(
+                    (a.transpose() * &a).as_slice(),
+                    (b.transpose() * &b).as_slice(),
+                );
+            }
+        }
+        println!("{}: worst relative difference {worst:.1e}", m.name);
+        assert!(worst < 1e-11, "{}: {worst:e}", m.name);
+    }
 }

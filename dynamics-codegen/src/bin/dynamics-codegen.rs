@@ -1,5 +1,6 @@
 //! `dynamics-codegen MODEL.yaml -o OUT.rs`: compile a model (YAML, or URDF) to a Rust module;
-//! `dynamics-codegen convert ROBOT.urdf -o ROBOT.yaml`: a URDF as this generator's YAML.
+//! `dynamics-codegen convert ROBOT.urdf -o ROBOT.yaml`: a URDF as this generator's YAML;
+//! `dynamics-codegen export-urdf MODEL.yaml -o MODEL.urdf`: a model as URDF.
 
 use clap::Parser;
 use std::path::PathBuf;
@@ -77,6 +78,36 @@ struct ConvertCli {
     overlay: Option<PathBuf>,
 }
 
+#[derive(Parser)]
+#[command(about = "Write a model as URDF (gravity turned to -z, contact points as fixed links)")]
+struct ExportCli {
+    /// The model file (YAML, or `*.urdf`).
+    model: PathBuf,
+    /// Where to write the URDF ("-" for standard output).
+    #[arg(short, long, default_value = "-")]
+    output: PathBuf,
+}
+
+/// `export-urdf`: the model is checked as it is read.
+fn export_urdf(cli: ExportCli) -> ExitCode {
+    let result = dynamics_codegen::Model::from_file(&cli.model)
+        .map(|m| dynamics_codegen::urdf_export::to_urdf(&m))
+        .and_then(|text| {
+            if cli.output.as_os_str() == "-" {
+                to_stdout(&text)
+            } else {
+                dynamics_codegen::write_if_changed(&cli.output, &text)
+            }
+        });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 /// The URDF options: the overlay file's, then the flags'.
 fn urdf_options(
     overlay: &Option<PathBuf>,
@@ -133,12 +164,18 @@ fn to_stdout(text: &str) -> Result<(), dynamics_codegen::Error> {
 }
 
 fn main() -> ExitCode {
-    if std::env::args_os().nth(1).is_some_and(|a| a == "convert") {
-        let args = std::env::args_os()
+    let subcommand = std::env::args_os().nth(1);
+    let rest = || {
+        std::env::args_os()
             .enumerate()
             .filter(|(k, _)| *k != 1)
-            .map(|(_, a)| a);
-        return convert(ConvertCli::parse_from(args));
+            .map(|(_, a)| a)
+    };
+    if subcommand.as_ref().is_some_and(|a| a == "convert") {
+        return convert(ConvertCli::parse_from(rest()));
+    }
+    if subcommand.as_ref().is_some_and(|a| a == "export-urdf") {
+        return export_urdf(ExportCli::parse_from(rest()));
     }
     let cli = Cli::parse();
     if let Some(m) = &cli.module {
