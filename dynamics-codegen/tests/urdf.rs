@@ -418,6 +418,30 @@ fn the_cli_converts_compiles_and_locates_errors() {
         err.contains("bad.urdf:6:3: joint `j1`: type `floating`"),
         "{err}"
     );
+    // export-urdf writes a URDF that reads back; a model error is its file and line, exit 1.
+    let exported = dir.join("two_again.urdf");
+    let out = run(&[
+        "export-urdf",
+        yaml.to_str().unwrap(),
+        "-o",
+        exported.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        Model::from_file(&exported).unwrap().joint_names,
+        Model::from_file(&yaml).unwrap().joint_names
+    );
+    let bad_yaml = dir.join("bad.yaml");
+    std::fs::write(&bad_yaml, "name: x\nplanar: true\nlinks: 3\n").unwrap();
+    let out = run(&["export-urdf", bad_yaml.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("bad.yaml:3"), "{err}");
+    assert!(out.stdout.is_empty());
     // URDF-only flags on a YAML model: exit 2, said why.
     let out = run(&[yaml.to_str().unwrap(), "--weld", "j1", "--check"]);
     let err = String::from_utf8_lossy(&out.stderr);

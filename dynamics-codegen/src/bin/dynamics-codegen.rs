@@ -91,14 +91,21 @@ struct ExportCli {
 /// `export-urdf`: the model is checked as it is read.
 fn export_urdf(cli: ExportCli) -> ExitCode {
     let result = dynamics_codegen::Model::from_file(&cli.model)
-        .map(|m| dynamics_codegen::urdf_export::to_urdf(&m))
-        .and_then(|text| {
-            if cli.output.as_os_str() == "-" {
-                to_stdout(&text)
-            } else {
-                dynamics_codegen::write_if_changed(&cli.output, &text)
-            }
-        });
+        .and_then(|m| write_output(&cli.output, &dynamics_codegen::urdf_export::to_urdf(&m)));
+    exit(result)
+}
+
+/// Writes `text` to `path` ("-": standard output).
+fn write_output(path: &std::path::Path, text: &str) -> Result<(), dynamics_codegen::Error> {
+    if path.as_os_str() == "-" {
+        to_stdout(text)
+    } else {
+        dynamics_codegen::write_if_changed(path, text)
+    }
+}
+
+/// The exit status of a command, its error on standard error.
+fn exit<E: std::fmt::Display>(result: Result<(), E>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -136,19 +143,9 @@ fn convert(cli: ConvertCli) -> ExitCode {
             let o = urdf_options(&cli.overlay, &cli.weld, cli.floating, &cli.contacts)?;
             let c = dynamics_codegen::urdf::to_yaml(&text, &file, &o).map_err(|e| e.to_string())?;
             dynamics_codegen::urdf::model(&text, &file, &o).map_err(|e| e.to_string())?;
-            if cli.output.as_os_str() == "-" {
-                to_stdout(&c.yaml).map_err(|e| e.to_string())
-            } else {
-                dynamics_codegen::write_if_changed(&cli.output, &c.yaml).map_err(|e| e.to_string())
-            }
+            write_output(&cli.output, &c.yaml).map_err(|e| e.to_string())
         });
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    exit(result)
 }
 
 /// Writes to standard output; a reader that closed the pipe early (`| head`) is no error.
@@ -243,19 +240,7 @@ fn main() -> ExitCode {
             })
     } else {
         dynamics_codegen::compile_file_urdf(&cli.model, cli.module.as_deref(), options, &urdf)
-            .and_then(|(_, code)| {
-                if cli.output.as_os_str() == "-" {
-                    to_stdout(&code)
-                } else {
-                    dynamics_codegen::write_if_changed(&cli.output, &code)
-                }
-            })
+            .and_then(|(_, code)| write_output(&cli.output, &code))
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    exit(result)
 }
