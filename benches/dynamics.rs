@@ -49,6 +49,12 @@ fn bench(c: &mut Criterion) {
             gen::constrained_dynamics(black_box(&q), black_box(&qd), black_box(&tau), &active)
         })
     });
+    // the run-time masked Cholesky the per-active-set solve replaces (same run: the ratio)
+    g.bench_function("constrained_dynamics/generated_any_set", |b| {
+        b.iter(|| {
+            gen::constrained_dynamics_any(black_box(&q), black_box(&qd), black_box(&tau), &active)
+        })
+    });
     g.bench_function("constrained_dynamics/runtime", |b| {
         b.iter(|| {
             rt::constrained_dynamics(
@@ -62,6 +68,9 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("impulse/generated", |b| {
         b.iter(|| gen::impulse(black_box(&q), black_box(&qd), &active))
+    });
+    g.bench_function("impulse/generated_any_set", |b| {
+        b.iter(|| gen::impulse_any(black_box(&q), black_box(&qd), &active))
     });
     g.bench_function("impulse/runtime", |b| {
         b.iter(|| rt::impulse(&model, black_box(qs), black_box(qds), &active))

@@ -695,3 +695,62 @@ fn a_debug_build_of_long_generated_functions_compiles() {
     let (_, d) = rt::aba_derivatives(&m, &q, &q, &q);
     assert!((got[0] - d[0][(3, 4)]).abs() < 1e-9 * d[0][(3, 4)].abs().max(1.0));
 }
+
+/// The per-active-set solves (`constrained_dynamics_swing_foot`, …: Ω_A's Cholesky unrolled)
+/// that `constrained_dynamics` and `impulse` dispatch to give what the run-time masked solve
+/// (`…_any`) gives, for every active set of the compiled bipeds, and refuse the same sets.
+#[test]
+fn per_active_set_solves_agree_with_the_masked_solve() {
+    macro_rules! check {
+        ($m:ident) => {{
+            use biped::models::$m as m;
+            use nalgebra::SVector;
+            let mut r = Rng::new(11);
+            let (mut specialised, mut worst) = (0, 0.0f64);
+            for _ in 0..200 {
+                let q = SVector::<f64, { m::NQ }>::from_fn(|_, _| r.range(-3.0, 3.0));
+                let qd = SVector::<f64, { m::NQ }>::from_fn(|_, _| r.range(-3.0, 3.0));
+                let tau = SVector::<f64, { m::NQ }>::from_fn(|_, _| r.range(-10.0, 10.0));
+                for mask in 0..1usize << m::NC {
+                    let active: [bool; m::NC] = std::array::from_fn(|c| mask & (1 << c) != 0);
+                    let pairs = [
+                        (
+                            m::constrained_dynamics(&q, &qd, &tau, &active),
+                            m::constrained_dynamics_any(&q, &qd, &tau, &active),
+                        ),
+                        (
+                            m::impulse(&q, &qd, &active),
+                            m::impulse_any(&q, &qd, &active),
+                        ),
+                    ];
+                    for (a, b) in pairs {
+                        match (a, b) {
+                            (Some((x, f)), Some((y, g))) => {
+                                specialised += 1;
+                                worst = worst.max((x - y).amax() / (1.0 + y.amax()));
+                                for (f, g) in f.iter().zip(&g) {
+                                    worst = worst.max((f - g).amax() / (1.0 + g.amax()));
+                                }
+                            }
+                            (None, None) => {}
+                            (a, b) => panic!(
+                                "{}: {active:?}: per-set {:?}, masked {:?}",
+                                stringify!($m),
+                                a.is_some(),
+                                b.is_some()
+                            ),
+                        }
+                    }
+                }
+            }
+            println!(
+                "{}: {specialised} solves, worst {worst:.1e}",
+                stringify!($m)
+            );
+            assert!(specialised > 200, "{specialised}");
+            assert!(worst < 1e-10, "{}: {worst:e}", stringify!($m));
+        }};
+    }
+    check!(five_link_biped);
+    check!(seven_link_biped);
+}

@@ -189,7 +189,7 @@ fn mass_matrix_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m1 = model.clone();
     FnSpec {
-        name: "mass_matrix",
+        name: "mass_matrix".into(),
         doc: " Joint-space mass matrix M(q) (CRBA).".into(),
         args: vec![("q", vq.clone())],
         ret: quote! { nalgebra::SMatrix<f64, NQ, NQ> },
@@ -219,7 +219,7 @@ fn bias_spec(model: &Model) -> FnSpec {
     let tq = quote! { nalgebra::SVector<f64, NQ> };
     let m2 = model.clone();
     FnSpec {
-        name: "bias",
+        name: "bias".into(),
         doc: " Bias forces h(q, q̇) (Coriolis, centrifugal, gravity) with M q̈ + h = τ (RNEA at q̈ = 0).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
         ret: tq.clone(),
@@ -238,7 +238,7 @@ fn rnea_spec(model: &Model) -> FnSpec {
     let tq = quote! { nalgebra::SVector<f64, NQ> };
     let m3 = model.clone();
     FnSpec {
-        name: "rnea",
+        name: "rnea".into(),
         doc: " Inverse dynamics τ = M(q) q̈ + h(q, q̇) (RNEA).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone())],
         ret: tq.clone(),
@@ -257,7 +257,7 @@ fn aba_spec(model: &Model) -> FnSpec {
     let tq = quote! { nalgebra::SVector<f64, NQ> };
     let m4 = model.clone();
     FnSpec {
-        name: "aba",
+        name: "aba".into(),
         doc: " Forward dynamics q̈ = M⁻¹(τ − h) by the articulated-body algorithm, O(N).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
         ret: tq.clone(),
@@ -276,7 +276,7 @@ fn kinetic_energy_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m5 = model.clone();
     FnSpec {
-        name: "kinetic_energy",
+        name: "kinetic_energy".into(),
         doc: " Kinetic energy ½ q̇ᵀ M q̇.".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
         ret: quote! { f64 },
@@ -294,7 +294,7 @@ fn potential_energy_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m6 = model.clone();
     FnSpec {
-        name: "potential_energy",
+        name: "potential_energy".into(),
         doc: " Potential energy −Σ mᵢ g·cᵢ (zero at the world origin).".into(),
         args: vec![("q", vq.clone())],
         ret: quote! { f64 },
@@ -312,7 +312,7 @@ fn center_of_mass_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m7 = model.clone();
     FnSpec {
-        name: "center_of_mass",
+        name: "center_of_mass".into(),
         doc: " Centre of mass in world coordinates.".into(),
         args: vec![("q", vq.clone())],
         ret: quote! { nalgebra::SVector<f64, DIM> },
@@ -332,7 +332,7 @@ fn link_placements_spec(model: &Model) -> FnSpec {
     let nl_l = Literal::usize_unsuffixed(nl);
     let m7b = model.clone();
     FnSpec {
-        name: "link_placements",
+        name: "link_placements".into(),
         doc: " Each link's placement (Pinocchio's `oMi`): rotation link → world, frame origin."
             .into(),
         args: vec![("q", vq.clone())],
@@ -457,6 +457,174 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
         contact_terms_spec(model),
         impulse_terms_spec(model),
     ]
+    .into_iter()
+    .chain(specialized_active_sets(model).iter().flat_map(|set| {
+        [
+            active_set_spec(model, set, Solve::Contact),
+            active_set_spec(model, set, Solve::Impulse),
+        ]
+    }))
+    .collect()
+}
+
+/// Contacts up to which the contact and collision algorithms are also generated for each
+/// active set, their Cholesky of Ω_A unrolled (2^NC − 1 sets: 7 at three contacts). Above
+/// it only the run-time masked solve is generated (Solo-12's four feet would need 15 sets).
+pub const MAX_CONTACTS_PER_SET: usize = 3;
+
+/// The active sets (contact indices, increasing) that get their own unrolled solve: every
+/// non-empty set of a model with at most [`MAX_CONTACTS_PER_SET`] contacts whose Ω_A is
+/// positive definite at three test configurations. A set with a contact that cannot move
+/// (the biped's stance foot, pinned at the base: zero rows of J) is left to the run-time
+/// solve, which refuses it; unrolled, its zero pivot would fold to a division by zero.
+pub fn specialized_active_sets(model: &Model) -> Vec<Vec<usize>> {
+    let nc = model.contacts.len();
+    if nc == 0 || nc > MAX_CONTACTS_PER_SET {
+        return Vec::new();
+    }
+    let configurations: Vec<Vec<f64>> = (0..3)
+        .map(|k| {
+            (0..model.nq)
+                .map(|i| 0.4 * (1.3 * i as f64 + k as f64).sin())
+                .collect()
+        })
+        .collect();
+    let regular = |set: &[usize]| {
+        configurations.iter().all(|q| {
+            let m = crate::runtime::mass_matrix(model, q);
+            let Some(m) = m.cholesky() else {
+                return false;
+            };
+            let rows: Vec<_> = set
+                .iter()
+                .map(|&c| crate::runtime::contact_jacobian(model, q, c))
+                .collect();
+            let j =
+                nalgebra::DMatrix::from_fn(set.len() * model.contact_dim(), model.nq, |r, c| {
+                    rows[r / model.contact_dim()][(r % model.contact_dim(), c)]
+                });
+            let omega = &j * m.solve(&j.transpose());
+            let scale = omega.diagonal().amax();
+            omega.cholesky().is_some_and(|l| {
+                (0..l.l_dirty().nrows()).all(|r| l.l_dirty()[(r, r)].powi(2) > 1e-9 * scale)
+            })
+        })
+    };
+    (1..1usize << nc)
+        .map(|mask| (0..nc).filter(|c| mask & (1 << c) != 0).collect::<Vec<_>>())
+        .filter(|set| regular(set))
+        .collect()
+}
+
+/// The solve an active-set function does: the contact algorithm or the collision algorithm.
+#[derive(Clone, Copy, PartialEq)]
+enum Solve {
+    Contact,
+    Impulse,
+}
+
+/// The function name of an active set's solve: `constrained_dynamics_swing_foot`,
+/// `impulse_stance_foot_and_swing_foot`.
+fn active_set_name(model: &Model, set: &[usize], solve: Solve) -> String {
+    let names: Vec<&str> = set
+        .iter()
+        .map(|&c| model.contacts[c].name.as_str())
+        .collect();
+    let stem = match solve {
+        Solve::Contact => "constrained_dynamics",
+        Solve::Impulse => "impulse",
+    };
+    format!("{stem}_{}", names.join("_and_"))
+}
+
+/// One active set's contact (paper eqs. 4–5) or collision (eq. 6) algorithm, straight-line:
+/// only the active rows' M⁻¹Jᵀ, the Cholesky of Ω_A unrolled, and its pivots checked as the
+/// run-time solve checks them (`None` when Ω_A is degenerate at this q).
+fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
+    let (nc, dim, nq) = (model.contacts.len(), model.contact_dim(), model.nq);
+    let na = set.len() * dim;
+    let rows: Vec<bool> = (0..nc * dim).map(|r| set.contains(&(r / dim))).collect();
+    let names: Vec<String> = set
+        .iter()
+        .map(|&c| format!("`{}`", model.contacts[c].name))
+        .collect();
+    let vq = quote! { &nalgebra::SVector<f64, NQ> };
+    let m = model.clone();
+    let (doc, args) = match solve {
+        Solve::Contact => (
+            format!(
+                " The contact algorithm (paper eqs. 4–5) with exactly {} held, its Ω_A Cholesky \
+                 unrolled: q̈ and the contact forces, `None` if Ω_A is degenerate at q. \
+                 [`constrained_dynamics`] calls it for this active set.",
+                names.join(" and ")
+            ),
+            vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
+        ),
+        Solve::Impulse => (
+            format!(
+                " The collision algorithm (paper eq. 6) at exactly {}, its Ω_A Cholesky unrolled: \
+                 q̇⁺ and the impulses, `None` if Ω_A is degenerate at q. [`impulse`] calls it \
+                 for this active set.",
+                names.join(" and ")
+            ),
+            vec![("q", vq.clone()), ("qd_minus", vq.clone())],
+        ),
+    };
+    let set_fin = set.to_vec();
+    FnSpec {
+        name: active_set_name(model, set, solve).into(),
+        doc,
+        args,
+        ret: quote! { Option<(nalgebra::SVector<f64, NQ>, [nalgebra::SVector<f64, DIM>; NC])> },
+        build: Box::new(move || {
+            let q = inputs(&m, "q");
+            let fr = kinematics::frames(&m, &q);
+            let art = aba::articulated(&m, &fr);
+            let (base, op, rhs) = match solve {
+                Solve::Contact => {
+                    let (qd, tau) = (inputs(&m, "qd"), inputs(&m, "tau"));
+                    let t = contact::contact_terms(&m, &fr, &art, &qd, &tau);
+                    (t.qdd_free, t.op, t.rhs)
+                }
+                Solve::Impulse => {
+                    let qd = inputs(&m, "qd_minus");
+                    let t = impulse::impulse_terms(&m, &fr, &art, &qd);
+                    (qd, t.op, t.rhs)
+                }
+            };
+            <Expr as crate::scalar::Scalar>::section(
+                "Cholesky of Ω_A on the active rows, λ_A = −Ω_A⁻¹ rhs_A",
+            );
+            let (lambda, pivots) = contact::cholesky_solve(&op.omega, &rhs, &rows);
+            let active: Vec<usize> = (0..rows.len()).filter(|&r| rows[r]).collect();
+            let mut out: Vec<Expr> = (0..nq)
+                .map(|i| {
+                    active
+                        .iter()
+                        .fold(base[i], |acc, &r| acc + op.minv_jt[r][i] * lambda[r])
+                })
+                .collect();
+            out.extend(active.iter().map(|&r| lambda[r]));
+            out.extend(pivots);
+            out.extend(active.iter().map(|&r| op.omega[r][r]));
+            out
+        }),
+        finish: Box::new(move |outs, _| {
+            let result = vector_ctor(quote! { NQ }, &outs[..nq]);
+            let (lambda, rest) = outs[nq..].split_at(na);
+            let (pivots, diagonal) = rest.split_at(na);
+            let mut next = lambda.chunks(dim);
+            let per_contact = (0..nc).map(|c| match set_fin.contains(&c) {
+                true => vector_ctor(quote! { DIM }, next.next().unwrap_or_default()),
+                false => quote! { nalgebra::SVector::<f64, DIM>::zeros() },
+            });
+            quote! {
+                // None when Ω_A is degenerate, as the run-time solve judges it.
+                dynamics_model::contact::regular_pivots(&[#(#pivots),*], &[#(#diagonal),*])
+                    .then_some((#result, [#(#per_contact),*]))
+            }
+        }),
+    }
 }
 
 /// `contact_positions`'s spec.
@@ -466,7 +634,7 @@ fn contact_positions_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m8 = model.clone();
     FnSpec {
-        name: "contact_positions",
+        name: "contact_positions".into(),
         doc: " World positions of the contact points, in the order of `CONTACT_NAMES`.".into(),
         args: vec![("q", vq.clone())],
         ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
@@ -490,7 +658,7 @@ fn contact_velocities_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m9 = model.clone();
     FnSpec {
-        name: "contact_velocities",
+        name: "contact_velocities".into(),
         doc: " World velocities of the contact points (J_c q̇).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
         ret: quote! { [nalgebra::SVector<f64, DIM>; NC] },
@@ -516,7 +684,7 @@ fn contact_jacobians_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m10 = model.clone();
     FnSpec {
-        name: "contact_jacobians",
+        name: "contact_jacobians".into(),
         doc: " Contact Jacobians J_c (DIM × NQ each, world frame).".into(),
         args: vec![("q", vq.clone())],
         ret: quote! { [nalgebra::SMatrix<f64, DIM, NQ>; NC] },
@@ -561,7 +729,7 @@ fn contact_drifts_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m11 = model.clone();
     FnSpec {
-        name: "contact_drifts",
+        name: "contact_drifts".into(),
         doc: " Contact drifts J̇_c q̇: the contact points' accelerations at q̈ = 0, without gravity."
             .into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
@@ -584,7 +752,7 @@ fn contact_terms_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m12 = model.clone();
     FnSpec {
-        name: "contact_terms",
+        name: "contact_terms".into(),
         doc: " Terms of the contact algorithm for all contact rows (paper eq. 4): the free \
               acceleration q̈_f, M⁻¹J_cᵀ, Ω = J_c M⁻¹ J_cᵀ and J_c q̈_f + J̇_c q̇."
             .into(),
@@ -618,7 +786,7 @@ fn impulse_terms_spec(model: &Model) -> FnSpec {
     let vq = quote! { &nalgebra::SVector<f64, NQ> };
     let m13 = model.clone();
     FnSpec {
-        name: "impulse_terms",
+        name: "impulse_terms".into(),
         doc: " Terms of the collision algorithm for all contact rows (paper eq. 6): M⁻¹J_cᵀ, Ω \
               and the contact velocities J_c q̇⁻."
             .into(),
@@ -723,7 +891,7 @@ fn support_code(model: &Model, options: Options) -> TokenStream {
         code.extend(crate::generate_derivatives::support(forward));
     }
     if !model.contacts.is_empty() {
-        code.extend(contact_support());
+        code.extend(contact_support(model));
         if options.derivatives {
             code.extend(crate::generate_derivatives::contact_support(forward));
         }
@@ -954,10 +1122,31 @@ fn index_modules(model: &Model) -> TokenStream {
     }
 }
 
-/// The contact and collision algorithms' entry points; their numeric tail (choose the active
-/// rows, solve the small Ω system by Cholesky) is `dynamics_model::contact`, shared by every
-/// module.
-fn contact_support() -> TokenStream {
+/// The contact and collision algorithms' entry points: each active set of
+/// [`specialized_active_sets`] goes to its own unrolled solve, any other to the run-time one
+/// (choose the active rows, solve the small Ω system by Cholesky: `dynamics_model::contact`,
+/// shared by every module).
+fn contact_support(model: &Model) -> TokenStream {
+    let sets = specialized_active_sets(model);
+    let nc = model.contacts.len();
+    let pattern = |set: &Vec<usize>| {
+        let flags = (0..nc).map(|c| set.contains(&c));
+        quote! { [#(#flags),*] }
+    };
+    let contact_arms = sets.iter().map(|set| {
+        let (p, f) = (
+            pattern(set),
+            format_ident!("{}", active_set_name(model, set, Solve::Contact)),
+        );
+        quote! { #p => #f(q, qd, tau), }
+    });
+    let impulse_arms = sets.iter().map(|set| {
+        let (p, f) = (
+            pattern(set),
+            format_ident!("{}", active_set_name(model, set, Solve::Impulse)),
+        );
+        quote! { #p => #f(q, qd_minus), }
+    });
     quote! {
         /// Output of [`contact_terms`].
         #[derive(Clone, Debug)]
@@ -980,8 +1169,22 @@ fn contact_support() -> TokenStream {
         pub use dynamics_model::contact::{mask_rows, masked_cholesky, solve_active, split};
 
         /// The contact algorithm (paper eqs. 4–5): q̈ with the active contacts held, and their
-        /// forces on the robot (zero for inactive contacts), M q̈ + h = τ + Σ J_iᵀ f_i.
+        /// forces on the robot (zero for inactive contacts), M q̈ + h = τ + Σ J_iᵀ f_i; `None`
+        /// if the active contacts are degenerate (Ω_A singular).
         pub fn constrained_dynamics(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd: &nalgebra::SVector<f64, NQ>,
+            tau: &nalgebra::SVector<f64, NQ>,
+            active: &[bool; NC],
+        ) -> Option<(nalgebra::SVector<f64, NQ>, [nalgebra::SVector<f64, DIM>; NC])> {
+            match *active {
+                #(#contact_arms)*
+                _ => constrained_dynamics_any(q, qd, tau, active),
+            }
+        }
+
+        /// [`constrained_dynamics`] by the run-time masked Cholesky of Ω, for any active set.
+        pub fn constrained_dynamics_any(
             q: &nalgebra::SVector<f64, NQ>,
             qd: &nalgebra::SVector<f64, NQ>,
             tau: &nalgebra::SVector<f64, NQ>,
@@ -993,8 +1196,21 @@ fn contact_support() -> TokenStream {
         }
 
         /// The collision algorithm (paper eq. 6): q̇⁺ after an inelastic impact at the active
-        /// contacts, and their impulses on the robot, M (q̇⁺ − q̇⁻) = Σ J_iᵀ Λ_i.
+        /// contacts, and their impulses on the robot, M (q̇⁺ − q̇⁻) = Σ J_iᵀ Λ_i; `None` if the
+        /// active contacts are degenerate.
         pub fn impulse(
+            q: &nalgebra::SVector<f64, NQ>,
+            qd_minus: &nalgebra::SVector<f64, NQ>,
+            active: &[bool; NC],
+        ) -> Option<(nalgebra::SVector<f64, NQ>, [nalgebra::SVector<f64, DIM>; NC])> {
+            match *active {
+                #(#impulse_arms)*
+                _ => impulse_any(q, qd_minus, active),
+            }
+        }
+
+        /// [`impulse`] by the run-time masked Cholesky of Ω, for any active set.
+        pub fn impulse_any(
             q: &nalgebra::SVector<f64, NQ>,
             qd_minus: &nalgebra::SVector<f64, NQ>,
             active: &[bool; NC],

@@ -86,7 +86,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
 
     let m = model.clone();
     specs.push(FnSpec {
-        name: "rnea_derivatives",
+        name: "rnea_derivatives".into(),
         doc: " ∂τ/∂q and ∂τ/∂q̇ of inverse dynamics τ = RNEA(q, q̇, q̈) at fixed q̈ (∂τ/∂q̈ is M), as Pinocchio's `computeRNEADerivatives`: world-frame composites, two dot products per joint pair.".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone())],
         ret: quote! { (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) },
@@ -107,7 +107,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
     let m = model.clone();
     if algorithm.forward_mode(nq) {
         specs.push(FnSpec {
-        name: "aba_derivatives",
+        name: "aba_derivatives".into(),
         doc: " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹), sharing one evaluation.".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
         ret: quote! { AbaDerivatives },
@@ -139,7 +139,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
 
     let m = model.clone();
     specs.push(FnSpec {
-        name: "contact_drift_derivatives",
+        name: "contact_drift_derivatives".into(),
         doc: " ∂(J̇_c q̇)/∂q and ∂(J̇_c q̇)/∂q̇ of all contact rows (NR × NQ each).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone())],
         ret: quote! { (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) },
@@ -224,7 +224,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
     // RNEA and the contact kinematics are differentiated
     let m = model.clone();
     specs.push(FnSpec {
-        name: "contact_acceleration_partials",
+        name: "contact_acceleration_partials".into(),
         doc: " J, and at fixed q̈ and λ: ∂/∂(q, q̇) of RNEA(q, q̇, q̈) − Jᵀλ and of the contact rows' acceleration J q̈ + J̇q̇ (what `contact_partials` needs of the model).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("qdd", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
         ret: quote! { AccelerationPartials },
@@ -270,7 +270,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
     });
     let m = model.clone();
     specs.push(FnSpec {
-        name: "impulse_velocity_partials",
+        name: "impulse_velocity_partials".into(),
         doc: " J, and at fixed Δq̇, q̇⁺ and Λ: ∂/∂q of M(q) Δq̇ − JᵀΛ (RNEA at zero velocity, no gravity) and of the contact rows' velocity J q̇⁺ (what `impulse_partials` needs of the model).".into(),
         args: vec![("q", vq.clone()), ("dv", vq.clone()), ("qd_plus", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
         ret: quote! { VelocityPartials },
@@ -319,7 +319,7 @@ fn forward_partials(
     let mut specs = Vec::new();
     let m = model.clone();
     specs.push(FnSpec {
-        name: "contact_partials",
+        name: "contact_partials".into(),
         doc: " ∂F/∂(q, q̇, τ) and ∂G/∂(q, q̇, τ) at fixed λ for F = Ω λ + J q̈_f + J̇ q̇ and G = q̈_f + M⁻¹Jᵀ λ (the contact algorithm's implicit derivatives).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
         ret: quote! { ContactPartials },
@@ -345,7 +345,7 @@ fn forward_partials(
     });
     let m = model.clone();
     specs.push(FnSpec {
-        name: "impulse_partials",
+        name: "impulse_partials".into(),
         doc: " ∂F/∂(q, q̇⁻) and ∂G/∂(q, q̇⁻) at fixed Λ for F = Ω Λ + J q̇⁻ and G = q̇⁻ + M⁻¹Jᵀ Λ (the impulse map's implicit derivatives).".into(),
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("lambda", quote! { &nalgebra::SVector<f64, NR> })],
         ret: quote! { ImpulsePartials },

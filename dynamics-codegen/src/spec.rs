@@ -26,7 +26,7 @@ pub(crate) type Finish = Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>;
 
 /// A generated function: its arguments, its return type and how its outputs become the value.
 pub(crate) struct FnSpec {
-    pub name: &'static str,
+    pub name: std::borrow::Cow<'static, str>,
     pub doc: String,
     pub args: Vec<(&'static str, TokenStream)>,
     pub ret: TokenStream,

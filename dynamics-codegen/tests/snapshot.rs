@@ -44,7 +44,9 @@ fn generated_code_matches_the_snapshot() {
         );
     }
     // a prismatic joint needs no trigonometry; the hinge gets one sin_cos per function at most
-    assert!(!code.contains("s_slide") && !code.contains("c_slide"));
+    // (whole identifiers: `qd_minus_slide` is an input)
+    let mut words = code.split(|c: char| !c.is_ascii_alphanumeric() && c != '_');
+    assert!(!words.any(|w| w == "s_slide" || w == "c_slide"));
     for f in code.split("pub fn ").skip(1) {
         assert!(
             f.matches(".sin_cos()").count() <= 1,

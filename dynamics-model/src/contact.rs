@@ -60,6 +60,15 @@ pub fn solve_active<const NR: usize, const NC: usize>(
     Some(-chol.solve(&mask_rows(*rhs, active)))
 }
 
+/// Whether the Cholesky pivots Ω_jj − Σ_k L_jk² of an unrolled Ω_A solve are those of a
+/// regular active set, as [`masked_cholesky`] judges: every pivot above 1e-12 of Ω_A's largest
+/// diagonal entry (a NaN pivot is not). The generated per-active-set solves call it once, at
+/// their end (a branch inside their straight-line code would also cost clippy minutes).
+pub fn regular_pivots(pivots: &[f64], diagonal: &[f64]) -> bool {
+    let scale = diagonal.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    pivots.iter().all(|&d| d > 1e-12 * scale)
+}
+
 /// The stacked rows as one DIM-vector per contact.
 pub fn split<const NR: usize, const NC: usize, const DIM: usize>(
     lambda: &SVector<f64, NR>,
@@ -94,5 +103,10 @@ mod tests {
         stuck.column_mut(2).fill(0.0);
         assert!(solve_active(&stuck, &rhs, &[false, true]).is_none());
         assert!(solve_active(&stuck, &rhs, &[true, false]).is_some());
+        // The unrolled solves' test agrees: a zero or NaN pivot, or one at round-off, is not.
+        assert!(regular_pivots(&[4.0, 2.75], &[4.0, 3.0]));
+        assert!(!regular_pivots(&[4.0, 0.0], &[4.0, 3.0]));
+        assert!(!regular_pivots(&[4.0, 1e-13], &[4.0, 3.0]));
+        assert!(!regular_pivots(&[f64::NAN, 1.0], &[4.0, 3.0]));
     }
 }

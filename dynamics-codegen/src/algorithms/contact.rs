@@ -160,14 +160,28 @@ pub fn solve_active_generic<S: Scalar>(
     rhs: &[S],
     active_rows: &[bool],
 ) -> Vec<S> {
+    cholesky_solve(omega, rhs, active_rows).0
+}
+
+/// [`solve_active_generic`] and the Cholesky pivots Ω_jj − Σ_k L_jk² of the active rows (before
+/// their square roots): the generated per-active-set solves return them, so that the caller can
+/// refuse a degenerate set (a pivot ≤ 1e-12 of Ω_A's largest diagonal entry) as
+/// [`solve_active`] does, without a branch in the straight-line code.
+pub fn cholesky_solve<S: Scalar>(
+    omega: &[Vec<S>],
+    rhs: &[S],
+    active_rows: &[bool],
+) -> (Vec<S>, Vec<S>) {
     let idx: Vec<usize> = (0..rhs.len()).filter(|&r| active_rows[r]).collect();
     let m = idx.len();
     let mut l = vec![vec![S::zero(); m]; m];
+    let mut pivots = Vec::with_capacity(m);
     for j in 0..m {
         let mut d = omega[idx[j]][idx[j]];
         for k in 0..j {
             d = d - l[j][k] * l[j][k];
         }
+        pivots.push(d);
         let ljj = d.sqrt();
         l[j][j] = ljj;
         for i in j + 1..m {
@@ -195,5 +209,5 @@ pub fn solve_active_generic<S: Scalar>(
     for (i, &r) in idx.iter().enumerate() {
         out[r] = y[i];
     }
-    out
+    (out, pivots)
 }
