@@ -224,3 +224,29 @@ fn a_degenerate_walk_is_a_status_not_a_panic() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 17: the SQP's gait refinement stalled (LineSearchFailed after 191 iterations at
+/// f = 731.6, violation 3e-8): a QP step held by the trust region was taken elastic although it
+/// left the linearisation more violated than d = 0 (ν = 330 below the multipliers, 328), and
+/// every line search backtracked to round-off. Such a step now raises ν.
+#[test]
+fn the_sqp_finds_a_verified_gait_from_the_direct_starts() {
+    let dir = std::env::temp_dir().join(format!("sqp-walk-{}", std::process::id()));
+    let (ok, stdout, stderr) = biped(&[
+        "walk",
+        "--solver",
+        "sqp",
+        "--starts",
+        "direct",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("Gait: optimal and verified (Solved, SQP)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("passes every check"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

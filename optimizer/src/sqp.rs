@@ -368,6 +368,7 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
         let mut previous_violation: Option<f64> = None;
         let mut nu_raised = false;
         let mut stalls = 0;
+        let nu_first = self.nu;
         let inconsistent;
         loop {
             let qp = Qp {
@@ -439,7 +440,15 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
             } else {
                 stalls = 0;
             }
+            let held_raw = held_by_trust_region(&sol.d, &self.x, self.radius);
             if stalls >= 3 {
+                if held_raw {
+                    // The region, not ν, limits the linearisation (hs013's degenerate optimum,
+                    // whose multipliers are unbounded): the Sℓ1QP step with the first ν.
+                    self.nu = nu_first;
+                    inconsistent = false;
+                    break;
+                }
                 // The linearisation is inconsistent whatever ν: keep the smaller penalty.
                 self.nu /= 10.0;
                 inconsistent = elastic;
@@ -447,9 +456,12 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
             }
             // A step held by the trust region may leave the linearisation elastic: that is
             // the Sℓ1QP step; a larger ν would only inflate the multipliers (and the Hessian).
-            let held = held_by_trust_region(&sol.d, &self.x, self.radius);
+            // Not one that leaves it more violated than d = 0 does: that is ν below the
+            // multipliers trading feasibility for f (the gait's refinement stalled at v 3e-8,
+            // v_lin 5e-7, ν 330 against ‖y‖ 328, backtracking to round-off).
+            let held = held_raw && sol.linear_violation < viol;
             if !elastic || self.nu >= self.nu_max || held {
-                inconsistent = elastic && !held;
+                inconsistent = elastic && !held_raw;
                 break;
             }
             previous_violation = Some(sol.linear_violation);
