@@ -447,8 +447,9 @@ fn op_tail(outs: &[TokenStream], zero: &[bool], extra: usize, nq: usize, nr: usi
 }
 
 /// The contact functions (models with contact points): positions, velocities, Jacobians,
-/// drifts, and the terms of the contact and impulse algorithms.
-fn contact_specs(model: &Model) -> Vec<FnSpec> {
+/// drifts, the terms of the contact and impulse algorithms, and their solves for each of
+/// `sets` ([`specialized_active_sets`]).
+fn contact_specs(model: &Model, sets: &[Vec<usize>]) -> Vec<FnSpec> {
     vec![
         contact_positions_spec(model),
         contact_velocities_spec(model),
@@ -458,7 +459,7 @@ fn contact_specs(model: &Model) -> Vec<FnSpec> {
         impulse_terms_spec(model),
     ]
     .into_iter()
-    .chain(specialized_active_sets(model).iter().flat_map(|set| {
+    .chain(sets.iter().flat_map(|set| {
         [
             active_set_spec(model, set, Solve::Contact),
             active_set_spec(model, set, Solve::Impulse),
@@ -482,27 +483,27 @@ pub fn specialized_active_sets(model: &Model) -> Vec<Vec<usize>> {
     if nc == 0 || nc > MAX_CONTACTS_PER_SET {
         return Vec::new();
     }
-    let configurations: Vec<Vec<f64>> = (0..3)
+    let dim = model.contact_dim();
+    // M's Cholesky factor and every contact's Jacobian at each test configuration
+    let configurations: Vec<_> = (0..3)
         .map(|k| {
-            (0..model.nq)
+            let q: Vec<f64> = (0..model.nq)
                 .map(|i| 0.4 * (1.3 * i as f64 + k as f64).sin())
-                .collect()
+                .collect();
+            let jacobians: Vec<_> = (0..nc)
+                .map(|c| crate::runtime::contact_jacobian(model, &q, c))
+                .collect();
+            (crate::runtime::mass_matrix(model, &q).cholesky(), jacobians)
         })
         .collect();
     let regular = |set: &[usize]| {
-        configurations.iter().all(|q| {
-            let m = crate::runtime::mass_matrix(model, q);
-            let Some(m) = m.cholesky() else {
+        configurations.iter().all(|(m, jacobians)| {
+            let Some(m) = m else {
                 return false;
             };
-            let rows: Vec<_> = set
-                .iter()
-                .map(|&c| crate::runtime::contact_jacobian(model, q, c))
-                .collect();
-            let j =
-                nalgebra::DMatrix::from_fn(set.len() * model.contact_dim(), model.nq, |r, c| {
-                    rows[r / model.contact_dim()][(r % model.contact_dim(), c)]
-                });
+            let j = nalgebra::DMatrix::from_fn(set.len() * dim, model.nq, |r, c| {
+                jacobians[set[r / dim]][(r % dim, c)]
+            });
             let omega = &j * m.solve(&j.transpose());
             let scale = omega.diagonal().amax();
             omega.cholesky().is_some_and(|l| {
@@ -817,8 +818,10 @@ pub fn generate_module_with(
 ) -> Result<String, Error> {
     preflight(model, module, options)?;
     let mut titles = Vec::new();
-    let (fns, stats) = functions(model, options, &mut titles)?;
-    let support = support_code(model, options);
+    // one list for the per-set functions and for the dispatch that calls them
+    let sets = specialized_active_sets(model);
+    let (fns, stats) = functions(model, &sets, options, &mut titles)?;
+    let support = support_code(model, &sets, options);
     let sizes = size_constants(model);
     let tables = model_tables(model);
     let tree = tree_constants(model);
@@ -860,12 +863,13 @@ pub fn generate_module_with(
 /// Every generated function, and its statement count for the header.
 fn functions(
     model: &Model,
+    sets: &[Vec<usize>],
     options: Options,
     titles: &mut Vec<String>,
 ) -> Result<(Vec<TokenStream>, Vec<String>), Error> {
     let mut specs = dynamics_specs(model);
     if !model.contacts.is_empty() {
-        specs.extend(contact_specs(model));
+        specs.extend(contact_specs(model, sets));
     }
     if options.derivatives {
         specs.extend(crate::generate_derivatives::specs(
@@ -884,14 +888,14 @@ fn functions(
 }
 
 /// The output types and the numeric tails of the functions (contact solves, derivatives).
-fn support_code(model: &Model, options: Options) -> TokenStream {
+fn support_code(model: &Model, sets: &[Vec<usize>], options: Options) -> TokenStream {
     let mut code = TokenStream::new();
     let forward = options.derivative_algorithm.forward_mode(model.nq);
     if options.derivatives {
         code.extend(crate::generate_derivatives::support(forward));
     }
     if !model.contacts.is_empty() {
-        code.extend(contact_support(model));
+        code.extend(contact_support(model, sets));
         if options.derivatives {
             code.extend(crate::generate_derivatives::contact_support(forward));
         }
@@ -1126,8 +1130,7 @@ fn index_modules(model: &Model) -> TokenStream {
 /// [`specialized_active_sets`] goes to its own unrolled solve, any other to the run-time one
 /// (choose the active rows, solve the small Ω system by Cholesky: `dynamics_model::contact`,
 /// shared by every module).
-fn contact_support(model: &Model) -> TokenStream {
-    let sets = specialized_active_sets(model);
+fn contact_support(model: &Model, sets: &[Vec<usize>]) -> TokenStream {
     let nc = model.contacts.len();
     let pattern = |set: &Vec<usize>| {
         let flags = (0..nc).map(|c| set.contains(&c));

@@ -12,7 +12,7 @@
 //! say that a joint is passive (the bipeds' ankle): every exported joint is an ordinary one.
 
 use crate::model::{JointKind, Model, Pose};
-use crate::spatial::mat_mul;
+use crate::spatial::{cross, dot3, mat_mul};
 use std::fmt::Write;
 
 /// The magnitude URDF readers assume (URDF has no gravity element).
@@ -30,8 +30,7 @@ pub fn to_urdf(model: &Model) -> String {
         model.source,
         env!("CARGO_PKG_VERSION")
     );
-    let g = model.gravity;
-    let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    let g_norm = dot3(model.gravity, model.gravity).sqrt();
     if (g_norm - STANDARD_GRAVITY).abs() > 1e-12 {
         let _ = writeln!(
             s,
@@ -121,13 +120,13 @@ pub fn to_urdf(model: &Model) -> String {
 
 /// The turn of the world that takes the model's gravity to −z (the identity without gravity).
 fn gravity_down(g: [f64; 3]) -> Pose {
-    let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    let norm = dot3(g, g).sqrt();
     if norm == 0.0 {
         return Pose::IDENTITY;
     }
-    let a = [g[0] / norm, g[1] / norm, g[2] / norm];
+    let a = g.map(|x| x / norm);
     let b = [0.0, 0.0, -1.0];
-    let cos = a[2] * b[2];
+    let cos = dot3(a, b);
     if cos < -1.0 + 1e-12 {
         // Gravity along +z: half a turn about x.
         return Pose {
@@ -136,7 +135,7 @@ fn gravity_down(g: [f64; 3]) -> Pose {
         };
     }
     // Rodrigues' formula for the turn a → b: R = I + [v]× + [v]×² / (1 + cos), v = a × b.
-    let v = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], 0.0];
+    let v = cross(a, b);
     let k = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
     let k2 = mat_mul(&k, &k);
     let rot = std::array::from_fn(|r| {

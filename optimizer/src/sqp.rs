@@ -440,9 +440,9 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
             } else {
                 stalls = 0;
             }
-            let held_raw = held_by_trust_region(&sol.d, &self.x, self.radius);
+            let held = held_by_trust_region(&sol.d, &self.x, self.radius);
             if stalls >= 3 {
-                if held_raw {
+                if held {
                     // The region, not ν, limits the linearisation (hs013's degenerate optimum,
                     // whose multipliers are unbounded): the Sℓ1QP step with the first ν.
                     self.nu = nu_first;
@@ -459,9 +459,9 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
             // Not one that leaves it more violated than d = 0 does: that is ν below the
             // multipliers trading feasibility for f (the gait's refinement stalled at v 3e-8,
             // v_lin 5e-7, ν 330 against ‖y‖ 328, backtracking to round-off).
-            let held = held_raw && sol.linear_violation < viol;
-            if !elastic || self.nu >= self.nu_max || held {
-                inconsistent = elastic && !held_raw;
+            let sl1qp_step = held && sol.linear_violation < viol;
+            if !elastic || self.nu >= self.nu_max || sl1qp_step {
+                inconsistent = elastic && !held;
                 break;
             }
             previous_violation = Some(sol.linear_violation);
