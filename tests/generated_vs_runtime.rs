@@ -706,7 +706,7 @@ fn per_active_set_solves_agree_with_the_masked_solve() {
             use biped::models::$m as m;
             use nalgebra::SVector;
             let mut r = Rng::new(11);
-            let (mut specialised, mut worst) = (0, 0.0f64);
+            let (mut solved, mut worst) = (0, 0.0f64);
             for _ in 0..200 {
                 let q = SVector::<f64, { m::NQ }>::from_fn(|_, _| r.range(-3.0, 3.0));
                 let qd = SVector::<f64, { m::NQ }>::from_fn(|_, _| r.range(-3.0, 3.0));
@@ -726,7 +726,7 @@ fn per_active_set_solves_agree_with_the_masked_solve() {
                     for (a, b) in pairs {
                         match (a, b) {
                             (Some((x, f)), Some((y, g))) => {
-                                specialised += 1;
+                                solved += 1;
                                 worst = worst.max((x - y).amax() / (1.0 + y.amax()));
                                 for (f, g) in f.iter().zip(&g) {
                                     worst = worst.max((f - g).amax() / (1.0 + g.amax()));
@@ -743,11 +743,8 @@ fn per_active_set_solves_agree_with_the_masked_solve() {
                     }
                 }
             }
-            println!(
-                "{}: {specialised} solves, worst {worst:.1e}",
-                stringify!($m)
-            );
-            assert!(specialised > 200, "{specialised}");
+            println!("{}: {solved} solves, worst {worst:.1e}", stringify!($m));
+            assert!(solved > 200, "{solved}");
             assert!(worst < 1e-10, "{}: {worst:e}", stringify!($m));
         }};
     }
