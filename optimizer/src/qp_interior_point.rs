@@ -340,12 +340,30 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
         } else {
             opts.delta_w_init
         };
-        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, qp.delta_w_min, first) {
+        // Rows that have converged (D → 0) are tested at D_MIN: see there.
+        let test_rows: Option<Vec<f64>> = drow
+            .iter()
+            .any(|&d| d < D_MIN)
+            .then(|| drow.iter().map(|&d| d.max(D_MIN)).collect());
+        let tested = test_rows.as_deref().unwrap_or(&drow);
+        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, tested, qp.delta_w_min, first) {
             Some(d) => {
                 for j in 0..n {
                     rd[j] += (d - delta_w) * st.d[j].v;
                 }
                 delta_w = d;
+                if let Some(test_rows) = &test_rows {
+                    // The step itself is Newton's on the QP's own rows; where their tiny
+                    // pivots break the factorisation, on the tested ones (D' − D ≤ 1e-9
+                    // perturbs each row's equation by at most 1e-9 Δy).
+                    kkt.assemble(qp.hess, qp.jac, &sigma, d, &drow);
+                    if kkt.factorize().is_none() {
+                        kkt.assemble(qp.hess, qp.jac, &sigma, d, test_rows);
+                        if kkt.factorize().is_none() {
+                            return finish(st, qp, kkt, &kinds, iter, delta_w, false);
+                        }
+                    }
+                }
             }
             None => return finish(st, qp, kkt, &kinds, iter, delta_w, false),
         }
@@ -451,6 +469,13 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
     }
     finish(st, qp, kkt, &kinds, iterations, delta_w, converged)
 }
+
+/// Smallest row D at which the inertia is tested. A converged row's D → 0 (clamped at 1e-14)
+/// puts pivots of ‖a‖²/D into the static-pivoting LDLᵀ, where H's own curvature (particle
+/// steering: 3e-3) drowns in their round-off and the inertia comes out wrong at random: the QP
+/// then raised δ to 1e-2 > ‖H‖ at its solution and cycled for 199 iterations. The inertia at
+/// D' ≥ D being right implies it is right at D (H + Σ + AᵀD⁻¹A ⪰ H + Σ + AᵀD'⁻¹A).
+const D_MIN: f64 = 1e-9;
 
 fn active<'a>(w: &'a [Boxed], kinds: &'a [RowKind]) -> impl Iterator<Item = &'a Boxed> {
     w.iter()

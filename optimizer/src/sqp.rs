@@ -345,6 +345,23 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
             0.0,
             self.delta_w_last,
         );
+        // δ_last/3 may be far above what this iterate needs (a shift needed once decays only
+        // ×3 per iteration, and each step is limited to ‖g‖/δ): probe downwards.
+        let conv = conv.map(|mut delta| {
+            if delta > 0.0 && delta <= self.delta_w_last {
+                for _ in 0..4 {
+                    let lower = delta / 10.0;
+                    self.kkt
+                        .assemble(&self.hess, &self.jac, &fixed, lower, &working);
+                    let inertia = self.kkt.factorize();
+                    if !self.kkt.has_correct_inertia(inertia) {
+                        break;
+                    }
+                    delta = lower;
+                }
+            }
+            delta
+        });
         match conv {
             Some(delta_conv) => Ok((fixed, delta_conv)),
             None => Err(Stop::new(

@@ -30,21 +30,11 @@ fn run(name: &str, ocp: &Ocp, algorithm: Algorithm) -> SolveResult {
 
 /// Runs that fail, with their reason (docs/optimizer.md): the test requires them to fail
 /// still, so that the table stays true when a fix lands.
-const KNOWN_FAILURES: [(&str, Algorithm, &str); 2] = [
-    (
-        "steering",
-        Algorithm::Sqp,
-        "the exact-Hessian SQP creeps (issue 17, defect 7, open here): the working-set \
-         convexification needs a shift δ ≈ 1e-3–4e-3 against ‖H‖∞ = 3.5e-3 at every iterate \
-         (negative reduced curvature of the costate-weighted dynamics), the steps stay near \
-         1e-2 and after 411 iterations the acceptable tolerances stop it 6e-5 above t_f*",
-    ),
-    (
-        "hang glider",
-        Algorithm::Sqp,
-        "max_iter inside the restoration phase (issue 17, defect 5)",
-    ),
-];
+const KNOWN_FAILURES: [(&str, Algorithm, &str); 1] = [(
+    "hang glider",
+    Algorithm::Sqp,
+    "max_iter inside the restoration phase (issue 17, defect 5)",
+)];
 
 fn check(name: &str, algorithm: Algorithm, r: &SolveResult, value: f64, published: f64, tol: f64) {
     let ok = r.status.is_success() && (value - published).abs() <= tol * published.abs();
@@ -164,6 +154,18 @@ fn particle_steering_reaches_the_cops_time() {
         let ocp = Ocp::new(vec![spec]).boundary(&b).mayer(&mayer);
         let r = run("steering", &ocp, algorithm);
         check("steering", algorithm, &r, r.objective, 0.554570879, 1e-5);
+        if algorithm == Algorithm::Sqp {
+            // Issue 17, defect 7: the QP's inertia test at its converged rows (D → 1e-14)
+            // came out wrong from round-off, δ rose to 1e-2 > ‖H‖ and the SQP crept to
+            // "Acceptable" in 411 iterations; and the working-set shift decayed only ×3 per
+            // iteration from a large first one.
+            assert!(
+                r.status == optimizer::Status::Solved && r.iterations <= 40,
+                "steering, SQP: {:?} in {} iterations",
+                r.status,
+                r.iterations
+            );
+        }
     }
 }
 

@@ -52,13 +52,8 @@ const FLAT_START: (&str, &str) = (
 const BADLY_SCALED: &str = "variables from 1e-3 to 1e8 with no variable scaling: \
      gradients in x₃ and x₆ of 1e-8 meet the dual tolerance far from the optimum \
      (IPOPT, exact Hessian, 15 iterations)";
-const KNOWN_SQP_EXACT: [(&str, &str); 3] = [
+const KNOWN_SQP_EXACT: [(&str, &str); 2] = [
     FLAT_START,
-    (
-        "hs111",
-        "ends at a stationary point with x₁₀ = −50.5, where every term in e^{x₁₀} (1e-22) is \
-         flat to the tolerances, f = −47.659 (f* = −47.761; in y = eˣ the problem is convex)",
-    ),
     (
         "hs116",
         "ends \"Solved\" at a KKT point (f = 97.5910, f* = 97.5875) where its working set's \
