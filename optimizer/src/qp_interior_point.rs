@@ -340,30 +340,35 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
         } else {
             opts.delta_w_init
         };
-        // Rows that have converged (D → 0) are tested at D_MIN: see there.
-        let test_rows: Option<Vec<f64>> = drow
-            .iter()
-            .any(|&d| d < D_MIN)
-            .then(|| drow.iter().map(|&d| d.max(D_MIN)).collect());
-        let tested = test_rows.as_deref().unwrap_or(&drow);
-        match kkt.factorize_convexified(qp.hess, qp.jac, &sigma, tested, qp.delta_w_min, first) {
+        // The floor with the QP's own rows first; where that fails with rows that have
+        // converged (D → 0), their inertia is tested again at D_MIN (see there) before δ rises.
+        kkt.assemble(qp.hess, qp.jac, &sigma, qp.delta_w_min, &drow);
+        let inertia = kkt.factorize();
+        let shift = if kkt.has_correct_inertia(inertia) {
+            Some(qp.delta_w_min)
+        } else if drow.iter().any(|&d| d < D_MIN) {
+            let tested: Vec<f64> = drow.iter().map(|&d| d.max(D_MIN)).collect();
+            let shift =
+                kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &tested, qp.delta_w_min, first);
+            // The step itself is Newton's on the QP's own rows; where their tiny pivots break
+            // the factorisation, on the tested ones (D' − D ≤ D_MIN perturbs each row's
+            // equation by at most D_MIN Δy).
+            shift.filter(|&d| {
+                kkt.assemble(qp.hess, qp.jac, &sigma, d, &drow);
+                kkt.factorize().is_some() || {
+                    kkt.assemble(qp.hess, qp.jac, &sigma, d, &tested);
+                    kkt.factorize().is_some()
+                }
+            })
+        } else {
+            kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, qp.delta_w_min, first)
+        };
+        match shift {
             Some(d) => {
                 for j in 0..n {
                     rd[j] += (d - delta_w) * st.d[j].v;
                 }
                 delta_w = d;
-                if let Some(test_rows) = &test_rows {
-                    // The step itself is Newton's on the QP's own rows; where their tiny
-                    // pivots break the factorisation, on the tested ones (D' − D ≤ 1e-9
-                    // perturbs each row's equation by at most 1e-9 Δy).
-                    kkt.assemble(qp.hess, qp.jac, &sigma, d, &drow);
-                    if kkt.factorize().is_none() {
-                        kkt.assemble(qp.hess, qp.jac, &sigma, d, test_rows);
-                        if kkt.factorize().is_none() {
-                            return finish(st, qp, kkt, &kinds, iter, delta_w, false);
-                        }
-                    }
-                }
             }
             None => return finish(st, qp, kkt, &kinds, iter, delta_w, false),
         }
