@@ -361,7 +361,13 @@ pub fn solve(kkt: &mut KktSystem, qp: &Qp, opts: &QpOptions) -> QpSolution {
                 }
             })
         } else {
-            kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, qp.delta_w_min, first)
+            // The sequence factorize_convexified would have gone on with after the floor.
+            let next = if qp.delta_w_min < first {
+                first
+            } else {
+                8.0 * qp.delta_w_min
+            };
+            kkt.factorize_convexified(qp.hess, qp.jac, &sigma, &drow, next, next)
         };
         match shift {
             Some(d) => {
