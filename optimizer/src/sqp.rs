@@ -756,6 +756,16 @@ impl<'a, 'o, P: Nlp + ?Sized> Sqp<'a, 'o, P> {
         // would keep a stale Lagrangian Hessian and the next QP would repeat the same step.
         let sol = &sub.sol;
         self.y.clone_from(&sol.y);
+        let at_penalty = sol.y.iter().any(|v| v.abs() >= 0.99 * self.nu);
+        if self.bfgs.is_none() && at_penalty && sol.linear_violation > 0.1 * opts.tol_primal {
+            // An elastic step's multipliers are ±ν on the rows it leaves violated: not
+            // estimates of the problem's. In the next exact Hessian they raise its shift with
+            // ν, and ν with the shift (the hang glider ran ν and ‖y‖∞ up to 1e10 in 14
+            // iterations). The least-squares multipliers at the new point instead, as after
+            // restoration.
+            let (cl, cu) = (&self.cl, &self.cu);
+            self.y = initial_multipliers(&mut self.kkt, &g_new, &c_new, cl, cu, &jac_new, opts);
+        }
         self.z.clone_from(&sol.z);
         if let Some(b) = self.bfgs.as_mut() {
             let (x, g, jac) = (&self.x, &self.g, &self.jac);

@@ -52,15 +52,7 @@ const FLAT_START: (&str, &str) = (
 const BADLY_SCALED: &str = "variables from 1e-3 to 1e8 with no variable scaling: \
      gradients in x₃ and x₆ of 1e-8 meet the dual tolerance far from the optimum \
      (IPOPT, exact Hessian, 15 iterations)";
-const KNOWN_SQP_EXACT: [(&str, &str); 2] = [
-    FLAT_START,
-    (
-        "hs116",
-        "ends \"Solved\" at a KKT point (f = 97.5910, f* = 97.5875) where its working set's \
-         reduced Hessian needs a shift of 0.1 — not a minimum: IPOPT started there leaves it \
-         for f* in 21 iterations; the SQP has no negative-curvature step",
-    ),
-];
+const KNOWN_SQP_EXACT: [(&str, &str); 1] = [FLAT_START];
 const KNOWN_SQP_BFGS: [(&str, &str); 2] = [FLAT_START, ("hs054", BADLY_SCALED)];
 const KNOWN_IP_EXACT: [(&str, &str); 1] = [(
     "hs057",
