@@ -33,9 +33,9 @@ fn run(name: &str, ocp: &Ocp, algorithm: Algorithm) -> SolveResult {
 const KNOWN_FAILURES: [(&str, Algorithm, &str); 1] = [(
     "hang glider",
     Algorithm::Sqp,
-    "max_iter inside the restoration phase: ν and the elastic rows' multipliers (±ν, in the \
-     next Hessian) raise each other to 1e10 in 14 iterations, then restoration creeps \
-     (docs/optimizer.md)",
+    "max_iter: with the elastic multipliers replaced (docs/optimizer.md) the iterates wander \
+     past the optimum (x(t_f) ≈ 1300, real multipliers ≈ 1e4) and the filter does not bring \
+     them back",
 )];
 
 fn check(name: &str, algorithm: Algorithm, r: &SolveResult, value: f64, published: f64, tol: f64) {
