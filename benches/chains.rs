@@ -2,8 +2,9 @@
 //! the generator's own time. `cargo bench --features bench-models --bench chains`.
 
 use biped::models::{
-    chain_10, chain_10_forward_mode, chain_10_rnea_minv, chain_2, chain_20, chain_20_forward_mode,
-    chain_20_rnea_minv, chain_5, chain_50, chain_5_forward_mode, chain_5_rnea_minv,
+    chain_10, chain_10_forward_mode, chain_10_rnea_minv, chain_10_unrolled, chain_2, chain_20,
+    chain_20_forward_mode, chain_20_rnea_minv, chain_5, chain_50, chain_5_forward_mode,
+    chain_5_rnea_minv, chain_5_unrolled,
 };
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use dynamics_codegen::runtime as rt;
@@ -114,12 +115,26 @@ macro_rules! algorithms {
     }};
 }
 
+/// The unrolled −M⁻¹ ∂RNEA's `aba_derivatives` (n ≤ 10: its solves grow as n³).
+macro_rules! unrolled {
+    ($g:expr, $m:ident, $n:expr) => {{
+        let q = SVector::<f64, $n>::from_fn(|i, _| 0.1 * (i as f64 + 1.0).sin());
+        let qd = SVector::<f64, $n>::from_fn(|i, _| 0.3 * (i as f64).cos());
+        let tau = SVector::<f64, $n>::from_fn(|i, _| (0.5 * i as f64).sin());
+        $g.bench_with_input(BenchmarkId::new("aba/unrolled", $n), &$n, |b, _| {
+            b.iter(|| $m::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+        });
+    }};
+}
+
 /// Forward-mode tangents of ABA against −M⁻¹ ∂RNEA (`DerivativeAlgorithm`), n = 5, 10, 20.
 fn derivative_algorithms(c: &mut Criterion) {
     let mut g = c.benchmark_group("derivative_algorithm");
     algorithms!(g, chain_5_forward_mode, chain_5_rnea_minv, 5);
     algorithms!(g, chain_10_forward_mode, chain_10_rnea_minv, 10);
     algorithms!(g, chain_20_forward_mode, chain_20_rnea_minv, 20);
+    unrolled!(g, chain_5_unrolled, 5);
+    unrolled!(g, chain_10_unrolled, 10);
     g.finish();
 }
 

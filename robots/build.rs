@@ -48,7 +48,12 @@ fn main() {
                     dynamics_codegen::DerivativeAlgorithm::ForwardMode,
                 ),
                 ("rnea_minv", dynamics_codegen::DerivativeAlgorithm::RneaMinv),
-            ] {
+                ("unrolled", dynamics_codegen::DerivativeAlgorithm::Unrolled),
+            ]
+            .into_iter()
+            // the unrolled solves grow as n³: not built for the 20-link chain
+            .filter(|(suffix, _)| n <= 10 || *suffix != "unrolled")
+            {
                 let chain = dynamics_codegen::Builder::new()
                     .out_dir(&out_dir)
                     .derivative_algorithm(a)

@@ -483,11 +483,11 @@ fn random_models_compiled_by_rustc_agree_with_runtime() {
             } else {
                 usize::MAX
             },
-            // and every third one with −M⁻¹ ∂RNEA derivatives instead of forward-mode ones
-            derivative_algorithm: if models.len() % 3 == 2 {
-                dynamics_codegen::DerivativeAlgorithm::RneaMinv
-            } else {
-                dynamics_codegen::DerivativeAlgorithm::ForwardMode
+            // and the three derivative algorithms in turn
+            derivative_algorithm: match models.len() % 3 {
+                0 => dynamics_codegen::DerivativeAlgorithm::ForwardMode,
+                1 => dynamics_codegen::DerivativeAlgorithm::Unrolled,
+                _ => dynamics_codegen::DerivativeAlgorithm::RneaMinv,
             },
             ..Default::default()
         };

@@ -6,7 +6,7 @@
 //! for F(x, λ) = Ω(x) λ + r(x) and G(x, λ) = q̈_f(x) + M⁻¹Jᵀ(x) λ the generated code gives
 //! ∂F/∂x and ∂G/∂x; then dλ/dx = −Ω_A⁻¹ (∂F/∂x)_A and dq̈/dx = ∂G/∂x + M⁻¹Jᵀ dλ/dx.
 
-use crate::algorithms::{aba, contact, kinematics, rnea_derivatives};
+use crate::algorithms::{aba, aba_derivatives, contact, kinematics, rnea_derivatives};
 use crate::derivative::jacobian;
 use crate::emit::matrix_let;
 use crate::expr::Expr;
@@ -47,32 +47,49 @@ fn blocks(jac: &[Vec<Expr>], groups: usize, nq: usize) -> Vec<Expr> {
     out
 }
 
-/// How `aba_derivatives` is computed.
+/// How `aba_derivatives` (and the contact and impulse partials) are computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DerivativeAlgorithm {
-    /// Forward-mode tangents of the articulated-body algorithm for up to
-    /// [`FORWARD_MODE_UP_TO`] dofs, [`DerivativeAlgorithm::RneaMinv`] beyond.
+    /// [`DerivativeAlgorithm::Unrolled`] up to [`FORWARD_MODE_UP_TO`] dofs,
+    /// [`DerivativeAlgorithm::RneaMinv`] beyond.
     Auto,
-    /// Symbolic forward-mode tangents of ABA itself: straight-line code, fastest for small
-    /// models, but its size grows with nq × the ABA.
+    /// Symbolic forward-mode tangents of ABA itself (and of the contact and impulse
+    /// algorithms): straight-line code whose size grows with nq × the ABA.
     ForwardMode,
     /// Carpentier & Mansard (RSS 2018): ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, ∂q̈/∂τ = M⁻¹.
     /// The generated `rnea_derivatives` gives ∂RNEA by the world-frame recursion of
     /// [`crate::algorithms::rnea_derivatives`] (two dot products per joint pair), and M⁻¹
-    /// comes from the generated M by the tree-sparse LᵀL factorisation.
+    /// comes from the generated M by the tree-sparse LᵀL factorisation; `aba_derivatives`
+    /// calls the four.
     RneaMinv,
+    /// The same identities as one straight-line function
+    /// ([`crate::algorithms::aba_derivatives`]): ABA, ∂RNEA, CRBA, an unrolled LDLᵀ of M and
+    /// 3·nq solves sharing the kinematics and trigonometry (the five-link biped: 1.7× faster
+    /// than forward mode). Its dense solves grow as nq³; the contact and impulse partials are
+    /// forward-mode tangents, as in [`DerivativeAlgorithm::ForwardMode`].
+    Unrolled,
 }
 
-/// [`DerivativeAlgorithm::Auto`] differentiates ABA itself up to this many dofs.
+/// [`DerivativeAlgorithm::Auto`] generates whole (unrolled) derivatives up to this many dofs.
 pub const FORWARD_MODE_UP_TO: usize = 8;
 
 impl DerivativeAlgorithm {
-    /// Whether the model's `aba_derivatives` is the forward-mode one.
+    /// Whether the model's derivatives are generated whole, the contact and impulse partials
+    /// as forward-mode tangents (not composed from calls to M⁻¹ and ∂RNEA).
     pub fn forward_mode(self, nq: usize) -> bool {
         match self {
             DerivativeAlgorithm::Auto => nq <= FORWARD_MODE_UP_TO,
-            DerivativeAlgorithm::ForwardMode => true,
+            DerivativeAlgorithm::ForwardMode | DerivativeAlgorithm::Unrolled => true,
             DerivativeAlgorithm::RneaMinv => false,
+        }
+    }
+
+    /// Whether `aba_derivatives` is the unrolled −M⁻¹ ∂RNEA.
+    pub fn unrolled(self, nq: usize) -> bool {
+        match self {
+            DerivativeAlgorithm::Auto => nq <= FORWARD_MODE_UP_TO,
+            DerivativeAlgorithm::Unrolled => true,
+            DerivativeAlgorithm::ForwardMode | DerivativeAlgorithm::RneaMinv => false,
         }
     }
 }
@@ -105,15 +122,26 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
     });
 
     let m = model.clone();
+    let unrolled = algorithm.unrolled(nq);
     if algorithm.forward_mode(nq) {
         specs.push(FnSpec {
         name: "aba_derivatives".into(),
-        doc: " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹), sharing one evaluation.".into(),
+        doc: if unrolled {
+            " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities, one pass: q̈ by ABA, ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, M by CRBA and an unrolled LDLᵀ.".into()
+        } else {
+            " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹), sharing one evaluation (forward-mode tangents of ABA).".into()
+        },
         args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
         ret: quote! { AbaDerivatives },
         build: Box::new(move || {
             let (q, qd, tau) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "tau"));
             let fr = kinematics::frames(&m, &q);
+            if unrolled {
+                let d = aba_derivatives::aba_derivatives(&m, &fr, &qd, &tau);
+                let mut out = d.qdd;
+                out.extend([d.dq, d.dqd, d.dtau].into_iter().flatten().flatten());
+                return out;
+            }
             let art = aba::articulated(&m, &fr);
             let qdd = aba::aba(&m, &fr, &art, &qd, &tau);
             let vars: Vec<Expr> = q.iter().chain(&qd).chain(&tau).copied().collect();

@@ -4,10 +4,12 @@
 //! `for i in 0..n` is a forward pass, `for i in (0..n).rev()` a backward pass.
 
 pub mod aba;
+pub mod aba_derivatives;
 pub mod contact;
 pub mod crba;
 pub mod energy;
 pub mod impulse;
 pub mod kinematics;
+pub mod ldlt;
 pub mod rnea;
 pub mod rnea_derivatives;

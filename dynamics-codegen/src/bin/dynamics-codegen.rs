@@ -11,6 +11,7 @@ enum Algorithm {
     Auto,
     ForwardMode,
     RneaMinv,
+    Unrolled,
 }
 
 #[derive(Parser)]
@@ -39,8 +40,9 @@ struct Cli {
     /// Emit a function longer than this many statements as parts (rustc's time stays linear)
     #[arg(long, default_value_t = dynamics_codegen::generate::Options::default().max_function_lets)]
     max_function_lets: usize,
-    /// How aba_derivatives is computed: forward-mode tangents of ABA (small models), or
-    /// −M⁻¹ ∂RNEA (large ones); auto picks by the number of dofs
+    /// How aba_derivatives is computed: −M⁻¹ ∂RNEA unrolled into one function (small
+    /// models), composed from calls (large ones), or forward-mode tangents of ABA; auto picks
+    /// by the number of dofs
     #[arg(long, value_enum, default_value_t = Algorithm::Auto)]
     derivative_algorithm: Algorithm,
     /// URDF only: weld these joints at their zero (mimic joints, a gripper's fingers).
@@ -214,6 +216,7 @@ fn main() -> ExitCode {
             Algorithm::Auto => dynamics_codegen::DerivativeAlgorithm::Auto,
             Algorithm::ForwardMode => dynamics_codegen::DerivativeAlgorithm::ForwardMode,
             Algorithm::RneaMinv => dynamics_codegen::DerivativeAlgorithm::RneaMinv,
+            Algorithm::Unrolled => dynamics_codegen::DerivativeAlgorithm::Unrolled,
         },
     };
     let result = if cli.check {
