@@ -231,3 +231,49 @@ fn analytical_rnea_derivatives_match_dual_numbers() {
         }
     }
 }
+
+/// The one-pass −M⁻¹ ∂RNEA (algorithms/aba_derivatives.rs, what `DerivativeAlgorithm::Unrolled`
+/// generates) run over f64 against the runtime's dual numbers of ABA, on the biped and the
+/// random trees: the identity holds at every state, not only where the two algorithms agree
+/// by construction, and its LDLᵀ of a branched tree's M (with fill) is exact too.
+#[test]
+fn one_pass_minv_rnea_derivatives_match_dual_numbers() {
+    use dynamics_codegen::algorithms::{aba_derivatives::aba_derivatives, kinematics};
+    let mut r = Rng::new(78);
+    for m in models() {
+        for _ in 0..10 {
+            let (q, qd, tau) = (
+                r.vec(m.nq, -2.0, 2.0),
+                r.vec(m.nq, -2.0, 2.0),
+                r.vec(m.nq, -5.0, 5.0),
+            );
+            let d = aba_derivatives(&m, &kinematics::frames(&m, &q), &qd, &tau);
+            let (qdd, want) = rt::aba_derivatives(&m, &q, &qd, &tau);
+            for i in 0..m.nq {
+                assert!(
+                    (d.qdd[i] - qdd[i]).abs() < 1e-10 * qdd.amax().max(1.0),
+                    "{}: q̈",
+                    m.name
+                );
+            }
+            for (name, got, want) in [
+                ("q", &d.dq, &want[0]),
+                ("qd", &d.dqd, &want[1]),
+                ("tau", &d.dtau, &want[2]),
+            ] {
+                let scale = want.amax().max(1.0);
+                for i in 0..m.nq {
+                    for j in 0..m.nq {
+                        assert!(
+                            (got[i][j] - want[(i, j)]).abs() < 1e-9 * scale,
+                            "{}: dq̈{i}/d{name}{j}: one pass {} vs dual {}",
+                            m.name,
+                            got[i][j],
+                            want[(i, j)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
