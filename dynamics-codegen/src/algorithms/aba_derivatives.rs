@@ -36,7 +36,9 @@ pub fn aba_derivatives<S: Scalar>(
         let cols: Vec<Vec<S>> = (0..n)
             .map(|j| f.solve(&(0..n).map(|i| r(i, j)).collect::<Vec<S>>()))
             .collect();
-        (0..n).map(|i| (0..n).map(|j| cols[j][i]).collect()).collect()
+        (0..n)
+            .map(|i| (0..n).map(|j| cols[j][i]).collect())
+            .collect()
     };
     let dq = times(&|i, j| -rq[i][j]);
     let dqd = times(&|i, j| -rqd[i][j]);
