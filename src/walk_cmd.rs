@@ -216,7 +216,7 @@ pub fn run(args: WalkArgs) -> Result<u8, String> {
     );
     if !args.quiet {
         println!(
-            "solving from {} naive starts in parallel on the coarse grid, then refining the best",
+            "solving from {} naive starts in parallel on the coarse grid, then refining the best (the next one if it fails)",
             starts().len()
         );
     }

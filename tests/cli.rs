@@ -228,7 +228,9 @@ fn a_degenerate_walk_is_a_status_not_a_panic() {
 /// Issue 17: the SQP's gait refinement stalled (LineSearchFailed after 191 iterations at
 /// f = 731.6, violation 3e-8): a QP step held by the trust region was taken elastic although it
 /// left the linearisation more violated than d = 0 (ν = 330 below the multipliers, 328), and
-/// every line search backtracked to round-off. Such a step now raises ν.
+/// every line search backtracked to round-off. Such a step now raises ν. And (since the
+/// unrolled derivatives moved the coarse optima in the last digits) the cheapest start's
+/// refinement stalls at [21, 6] segments: the next converged start is refined and verifies.
 #[test]
 fn the_sqp_finds_a_verified_gait_from_the_direct_starts() {
     let dir = std::env::temp_dir().join(format!("sqp-walk-{}", std::process::id()));

@@ -3,7 +3,9 @@
 //! 1. the starts ([`starts`]: naive gaits of several shapes) solved in parallel on a coarse
 //!    grid, racing — a start still running long after another converged is stopped;
 //! 2. the cheapest converged start refined by doubling the grid up to the requested one;
-//! 3. verification and mesh refinement until it passes (`refinement.rs`).
+//! 3. verification and mesh refinement until it passes (`refinement.rs`) — and if a
+//!    refinement does not converge or the gait fails verification, 2–3 again from the next
+//!    cheapest converged start.
 //!
 //! The outcome says which: a verified gait, a gait optimal on its grid that fails verification
 //! (and which checks), or no converged solve.
@@ -256,20 +258,14 @@ pub fn solve_gait_observed(
             .collect()
     });
     let mut stages = Vec::new();
-    let mut best: Option<(StageOutcome, usize)> = None;
+    let mut converged: Vec<(StageOutcome, usize)> = Vec::new();
     for (reports, out) in runs {
         stages.extend(reports);
-        if let Some(out) = out {
-            if out.result.status.is_success()
-                && best
-                    .as_ref()
-                    .is_none_or(|(b, _)| out.result.objective < b.result.objective)
-            {
-                best = Some((out, stages.len() - 1));
-            }
+        if let Some(out) = out.filter(|out| out.result.status.is_success()) {
+            converged.push((out, stages.len() - 1));
         }
     }
-    let Some((mut current, winner)) = best else {
+    if converged.is_empty() {
         return Err(Error::Solve(format!(
             "no start converged on the {coarse:?} grid:\n{}",
             stages
@@ -278,19 +274,55 @@ pub fn solve_gait_observed(
                 .collect::<Vec<_>>()
                 .join("\n")
         )));
-    };
+    }
+    // The cheapest start first; should its refinement or verification fail (a solve that
+    // stalls on a finer grid, a basin whose gait cannot be verified), the next one, so that a
+    // start that reaches a verified gait is not lost to one that does not. The first failure
+    // is what a run reports if none verifies.
+    converged.sort_by(|a, b| a.0.result.objective.total_cmp(&b.0.result.objective));
+    let mut first: Option<(Result<Refined, Error>, usize)> = None;
+    for (current, winner) in converged {
+        let mut report = |out: &StageReport| {
+            observer(out);
+            stages.push(out.clone());
+        };
+        let refined = refine_and_verify(robot, o, &actuated, &coarse, &fine, current, &mut report);
+        if matches!(&refined, Ok((_, _, Verdict::Verified))) {
+            return Ok(GaitSolution::new(
+                o, actuated, refined?, stages, winner, started,
+            ));
+        }
+        first.get_or_insert((refined, winner));
+    }
+    let (refined, winner) = first.expect("at least one start converged");
+    Ok(GaitSolution::new(
+        o, actuated, refined?, stages, winner, started,
+    ))
+}
+
+type Refined = (StageOutcome, Verification, Verdict);
+
+/// A converged coarse gait doubled, warm-started, up to the requested grid, then verified and
+/// refined where a check fails; each solve's report goes to `report` as it ends.
+fn refine_and_verify(
+    robot: &dyn Robot,
+    o: &GaitOptions,
+    actuated: &[usize],
+    coarse: &[usize],
+    fine: &[usize],
+    mut current: StageOutcome,
+    report: &mut dyn FnMut(&StageReport),
+) -> Result<Refined, Error> {
     let mut run = |name: String, meshes: Vec<Vec<f64>>, from: &Trajectory| {
         let out = solve_stage(robot, o, Stage::warm(name, meshes, from), &|_| true)?;
-        observer(&out.report);
-        stages.push(out.report.clone());
+        report(&out.report);
         Ok::<_, Error>(out)
     };
-    // Doubling, warm-started, up to the requested grid.
-    let mut grid = coarse;
+    let mut grid = coarse.to_vec();
     while grid != fine {
         grid = grid
             .iter()
-            .zip(&fine)
+            .zip(fine)
             .map(|(&g, &f)| (2 * g).min(f).max(g))
             .collect();
         let out = run(
@@ -306,10 +338,7 @@ pub fn solve_gait_observed(
         }
         current = out;
     }
-    let refined = verify_and_refine(robot, o, Ends::Periodic, &actuated, current, &mut run)?;
-    Ok(GaitSolution::new(
-        o, actuated, refined, stages, winner, started,
-    ))
+    verify_and_refine(robot, o, Ends::Periodic, actuated, current, &mut run)
 }
 
 impl GaitSolution {
