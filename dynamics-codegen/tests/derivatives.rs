@@ -199,6 +199,20 @@ fn drift_derivatives_match_finite_differences() {
     }
 }
 
+/// `got` (rows) against the dual numbers' `want`, relative to max(1, its largest entry).
+fn rows_match(what: &str, got: &[Vec<f64>], want: &DMatrix<f64>, tol: f64) {
+    let scale = want.amax().max(1.0);
+    for (i, row) in got.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            assert!(
+                (v - want[(i, j)]).abs() < tol * scale,
+                "{what} [{i}][{j}]: {v} vs dual {}",
+                want[(i, j)]
+            );
+        }
+    }
+}
+
 /// The world-frame analytical ∂RNEA (algorithms/rnea_derivatives.rs) against the runtime's dual
 /// numbers, on the biped and the random trees (planar and spatial, prismatic and fixed joints).
 #[test]
@@ -215,18 +229,7 @@ fn analytical_rnea_derivatives_match_dual_numbers() {
             let (dq, dqd) = rnea_derivatives(&m, &kinematics::frames(&m, &q), &qd, &qdd, true);
             let want = rt::rnea_derivatives(&m, &q, &qd, &qdd);
             for (name, got, want) in [("q", &dq, &want[0]), ("qd", &dqd, &want[1])] {
-                let scale = want.amax().max(1.0);
-                for i in 0..m.nq {
-                    for j in 0..m.nq {
-                        assert!(
-                            (got[i][j] - want[(i, j)]).abs() < 1e-10 * scale,
-                            "{}: dτ{i}/d{name}{j}: analytical {} vs dual {}",
-                            m.name,
-                            got[i][j],
-                            want[(i, j)]
-                        );
-                    }
-                }
+                rows_match(&format!("{}: dτ/d{name}", m.name), got, want, 1e-10);
             }
         }
     }
@@ -261,18 +264,7 @@ fn one_pass_minv_rnea_derivatives_match_dual_numbers() {
                 ("qd", &d.dqd, &want[1]),
                 ("tau", &d.dtau, &want[2]),
             ] {
-                let scale = want.amax().max(1.0);
-                for i in 0..m.nq {
-                    for j in 0..m.nq {
-                        assert!(
-                            (got[i][j] - want[(i, j)]).abs() < 1e-9 * scale,
-                            "{}: dq̈{i}/d{name}{j}: one pass {} vs dual {}",
-                            m.name,
-                            got[i][j],
-                            want[(i, j)]
-                        );
-                    }
-                }
+                rows_match(&format!("{}: dq̈/d{name}", m.name), got, want, 1e-9);
             }
         }
     }
