@@ -42,6 +42,6 @@ pub fn aba_derivatives<S: Scalar>(
     };
     let dq = times(&|i, j| -rq[i][j]);
     let dqd = times(&|i, j| -rqd[i][j]);
-    let dtau = times(&|i, j| if i == j { S::one() } else { S::zero() });
+    let dtau = f.inverse();
     AbaDerivatives { qdd, dq, dqd, dtau }
 }

@@ -37,6 +37,34 @@ impl<S: Scalar> Ldlt<S> {
         Self { l, d_inv }
     }
 
+    /// M⁻¹, rows. Column j of the lower triangle needs only rows ≥ j of the back substitution
+    /// (row i reads rows below it), and the upper triangle is its mirror: about half the work
+    /// of n solves.
+    pub fn inverse(&self) -> Vec<Vec<S>> {
+        let n = self.d_inv.len();
+        let mut inv = vec![vec![S::zero(); n]; n];
+        for j in 0..n {
+            let mut y = vec![S::zero(); n];
+            y[j] = S::one();
+            for i in j + 1..n {
+                for k in j..i {
+                    y[i] = y[i] - self.l[i][k] * y[k];
+                }
+            }
+            for i in j..n {
+                y[i] = y[i] * self.d_inv[i];
+            }
+            for i in (j..n).rev() {
+                for k in i + 1..n {
+                    y[i] = y[i] - self.l[k][i] * y[k];
+                }
+                inv[i][j] = y[i];
+                inv[j][i] = y[i];
+            }
+        }
+        inv
+    }
+
     /// x = M⁻¹ b.
     pub fn solve(&self, b: &[S]) -> Vec<S> {
         let n = b.len();
