@@ -277,27 +277,37 @@ pub fn solve_gait_observed(
     }
     // The cheapest start first; should its refinement or verification fail (a solve that
     // stalls on a finer grid, a basin whose gait cannot be verified), the next one, so that a
-    // start that reaches a verified gait is not lost to one that does not. The first failure
-    // is what a run reports if none verifies.
+    // start that reaches a verified gait is not lost to one that does not. If none verifies,
+    // the first gait that was optimal on its grid is reported with its failing checks, and
+    // failing that the first error.
     converged.sort_by(|a, b| a.0.result.objective.total_cmp(&b.0.result.objective));
-    let mut first: Option<(Result<Refined, Error>, usize)> = None;
+    let mut unverified: Option<(Refined, usize)> = None;
+    let mut first_error: Option<Error> = None;
     for (current, winner) in converged {
         let mut report = |out: &StageReport| {
             observer(out);
             stages.push(out.clone());
         };
-        let refined = refine_and_verify(robot, o, &actuated, &coarse, &fine, current, &mut report);
-        if matches!(&refined, Ok((_, _, Verdict::Verified))) {
-            return Ok(GaitSolution::new(
-                o, actuated, refined?, stages, winner, started,
-            ));
+        match refine_and_verify(robot, o, &actuated, &coarse, &fine, current, &mut report) {
+            Ok(refined) if refined.2 == Verdict::Verified => {
+                return Ok(GaitSolution::new(
+                    o, actuated, refined, stages, winner, started,
+                ));
+            }
+            Ok(refined) => {
+                unverified.get_or_insert((refined, winner));
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
         }
-        first.get_or_insert((refined, winner));
     }
-    let (refined, winner) = first.expect("at least one start converged");
-    Ok(GaitSolution::new(
-        o, actuated, refined?, stages, winner, started,
-    ))
+    if let Some((refined, winner)) = unverified {
+        return Ok(GaitSolution::new(
+            o, actuated, refined, stages, winner, started,
+        ));
+    }
+    Err(first_error.unwrap_or_else(|| Error::Solve("no converged start was refined".into())))
 }
 
 type Refined = (StageOutcome, Verification, Verdict);
