@@ -696,7 +696,7 @@ fn a_debug_build_of_long_generated_functions_compiles() {
     assert!((got[0] - d[0][(3, 4)]).abs() < 1e-9 * d[0][(3, 4)].abs().max(1.0));
 }
 
-/// The per-active-set solves (`constrained_dynamics_swing_foot`, …: Ω_A's Cholesky unrolled)
+/// The per-active-set solves (`constrained_dynamics_swing_foot`, …: Ω_A's LDLᵀ unrolled)
 /// that `constrained_dynamics` and `impulse` dispatch to give what the run-time masked solve
 /// (`…_any`) gives, for every active set of the compiled bipeds, and refuse the same sets.
 #[test]

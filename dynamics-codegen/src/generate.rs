@@ -469,7 +469,7 @@ fn contact_specs(model: &Model, sets: &[Vec<usize>]) -> Vec<FnSpec> {
 }
 
 /// Contacts up to which the contact and collision algorithms are also generated for each
-/// active set, their Cholesky of Ω_A unrolled (2^NC − 1 sets: 7 at three contacts). Above
+/// active set, their LDLᵀ of Ω_A unrolled (2^NC − 1 sets: 7 at three contacts). Above
 /// it only the run-time masked solve is generated (Solo-12's four feet would need 15 sets).
 pub const MAX_CONTACTS_PER_SET: usize = 3;
 
@@ -539,7 +539,7 @@ fn active_set_name(model: &Model, set: &[usize], solve: Solve) -> String {
 }
 
 /// One active set's contact (paper eqs. 4–5) or collision (eq. 6) algorithm, straight-line:
-/// only the active rows' M⁻¹Jᵀ, the Cholesky of Ω_A unrolled, and its pivots checked as the
+/// only the active rows' M⁻¹Jᵀ, the LDLᵀ of Ω_A unrolled, and its pivots checked as the
 /// run-time solve checks them (`None` when Ω_A is degenerate at this q).
 fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
     let (nc, dim, nq) = (model.contacts.len(), model.contact_dim(), model.nq);
@@ -554,7 +554,7 @@ fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
     let (doc, args) = match solve {
         Solve::Contact => (
             format!(
-                " The contact algorithm (paper eqs. 4–5) with exactly {} held, its Ω_A Cholesky \
+                " The contact algorithm (paper eqs. 4–5) with exactly {} held, its Ω_A LDLᵀ \
                  unrolled: q̈ and the contact forces, `None` if Ω_A is degenerate at q. \
                  [`constrained_dynamics`] calls it for this active set.",
                 names.join(" and ")
@@ -563,7 +563,7 @@ fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
         ),
         Solve::Impulse => (
             format!(
-                " The collision algorithm (paper eq. 6) at exactly {}, its Ω_A Cholesky unrolled: \
+                " The collision algorithm (paper eq. 6) at exactly {}, its Ω_A LDLᵀ unrolled: \
                  q̇⁺ and the impulses, `None` if Ω_A is degenerate at q. [`impulse`] calls it \
                  for this active set.",
                 names.join(" and ")
@@ -594,9 +594,9 @@ fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
                 }
             };
             <Expr as crate::scalar::Scalar>::section(
-                "Cholesky of Ω_A on the active rows, λ_A = −Ω_A⁻¹ rhs_A",
+                "LDLᵀ of Ω_A on the active rows, λ_A = −Ω_A⁻¹ rhs_A",
             );
-            let (lambda, pivots) = contact::cholesky_solve(&op.omega, &rhs, &rows);
+            let (lambda, pivots) = contact::ldlt_solve(&op.omega, &rhs, &rows);
             let active: Vec<usize> = (0..rows.len()).filter(|&r| rows[r]).collect();
             let mut out: Vec<Expr> = (0..nq)
                 .map(|i| {
@@ -621,7 +621,7 @@ fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
             });
             quote! {
                 // None when Ω_A is degenerate, as the run-time solve judges it.
-                dynamics_model::contact::regular_pivots(&[#(#pivots),*], &[#(#diagonal),*])
+                dynamics_model::contact::regular_pivots([#(#pivots),*], [#(#diagonal),*])
                     .then_some((#result, [#(#per_contact),*]))
             }
         }),
@@ -1132,24 +1132,18 @@ fn index_modules(model: &Model) -> TokenStream {
 /// shared by every module).
 fn contact_support(model: &Model, sets: &[Vec<usize>]) -> TokenStream {
     let nc = model.contacts.len();
-    let pattern = |set: &Vec<usize>| {
-        let flags = (0..nc).map(|c| set.contains(&c));
-        quote! { [#(#flags),*] }
+    // `[true, false] => impulse_stance_foot(q, qd_minus),` for each set
+    let arms = |solve: Solve, args: TokenStream| -> Vec<TokenStream> {
+        sets.iter()
+            .map(|set| {
+                let flags = (0..nc).map(|c| set.contains(&c));
+                let f = format_ident!("{}", active_set_name(model, set, solve));
+                quote! { [#(#flags),*] => #f(#args), }
+            })
+            .collect()
     };
-    let contact_arms = sets.iter().map(|set| {
-        let (p, f) = (
-            pattern(set),
-            format_ident!("{}", active_set_name(model, set, Solve::Contact)),
-        );
-        quote! { #p => #f(q, qd, tau), }
-    });
-    let impulse_arms = sets.iter().map(|set| {
-        let (p, f) = (
-            pattern(set),
-            format_ident!("{}", active_set_name(model, set, Solve::Impulse)),
-        );
-        quote! { #p => #f(q, qd_minus), }
-    });
+    let contact_arms = arms(Solve::Contact, quote! { q, qd, tau });
+    let impulse_arms = arms(Solve::Impulse, quote! { q, qd_minus });
     quote! {
         /// Output of [`contact_terms`].
         #[derive(Clone, Debug)]

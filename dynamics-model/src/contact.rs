@@ -14,25 +14,17 @@ pub fn masked_cholesky<const NR: usize, const NC: usize>(
 ) -> Option<Cholesky<f64, Const<NR>>> {
     let dim = NR / NC;
     let mut a = *omega;
-    let mut scale: f64 = 0.0;
-    for r in 0..NR {
-        if active[r / dim] {
-            scale = scale.max(a[(r, r)].abs());
-        } else {
-            for k in 0..NR {
-                a[(r, k)] = 0.0;
-                a[(k, r)] = 0.0;
-            }
-            a[(r, r)] = 1.0;
+    for r in (0..NR).filter(|&r| !active[r / dim]) {
+        for k in 0..NR {
+            a[(r, k)] = 0.0;
+            a[(k, r)] = 0.0;
         }
+        a[(r, r)] = 1.0;
     }
     let chol = Cholesky::new(a)?;
-    for r in 0..NR {
-        if active[r / dim] && chol.l_dirty()[(r, r)].powi(2) <= 1e-12 * scale {
-            return None;
-        }
-    }
-    Some(chol)
+    let rows = || (0..NR).filter(|&r| active[r / dim]);
+    let pivots = rows().map(|r| chol.l_dirty()[(r, r)].powi(2));
+    regular_pivots(pivots, rows().map(|r| omega[(r, r)])).then_some(chol)
 }
 
 /// Zeroes the rows of inactive contacts.
@@ -60,13 +52,17 @@ pub fn solve_active<const NR: usize, const NC: usize>(
     Some(-chol.solve(&mask_rows(*rhs, active)))
 }
 
-/// Whether the Cholesky pivots Ω_jj − Σ_k L_jk² of an unrolled Ω_A solve are those of a
-/// regular active set, as [`masked_cholesky`] judges: every pivot above 1e-12 of Ω_A's largest
-/// diagonal entry (a NaN pivot is not). The generated per-active-set solves call it once, at
-/// their end (a branch inside their straight-line code would also cost clippy minutes).
-pub fn regular_pivots(pivots: &[f64], diagonal: &[f64]) -> bool {
-    let scale = diagonal.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-    pivots.iter().all(|&d| d > 1e-12 * scale)
+/// Whether the Cholesky pivots Ω_jj − Σ_k L_jk² of Ω_A (before their square roots) are those
+/// of a regular active set: every pivot above 1e-12 of Ω_A's largest diagonal entry (a NaN
+/// pivot is not). [`masked_cholesky`] judges by it, and the generated per-active-set solves
+/// call it once, at their end (a branch inside their straight-line code would also cost clippy
+/// minutes).
+pub fn regular_pivots(
+    pivots: impl IntoIterator<Item = f64>,
+    diagonal: impl IntoIterator<Item = f64>,
+) -> bool {
+    let scale = diagonal.into_iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    pivots.into_iter().all(|d| d > 1e-12 * scale)
 }
 
 /// The stacked rows as one DIM-vector per contact.
@@ -104,9 +100,9 @@ mod tests {
         assert!(solve_active(&stuck, &rhs, &[false, true]).is_none());
         assert!(solve_active(&stuck, &rhs, &[true, false]).is_some());
         // The unrolled solves' test agrees: a zero or NaN pivot, or one at round-off, is not.
-        assert!(regular_pivots(&[4.0, 2.75], &[4.0, 3.0]));
-        assert!(!regular_pivots(&[4.0, 0.0], &[4.0, 3.0]));
-        assert!(!regular_pivots(&[4.0, 1e-13], &[4.0, 3.0]));
-        assert!(!regular_pivots(&[f64::NAN, 1.0], &[4.0, 3.0]));
+        assert!(regular_pivots([4.0, 2.75], [4.0, 3.0]));
+        assert!(!regular_pivots([4.0, 0.0], [4.0, 3.0]));
+        assert!(!regular_pivots([4.0, 1e-13], [4.0, 3.0]));
+        assert!(!regular_pivots([f64::NAN, 1.0], [4.0, 3.0]));
     }
 }

@@ -7,6 +7,7 @@
 
 use super::aba::{aba, minv_times, Articulated};
 use super::kinematics::{contact_acceleration, contact_jacobian, velocities_accelerations, Frames};
+use super::ldlt::Ldlt;
 use crate::model::Model;
 use crate::scalar::Scalar;
 
@@ -152,62 +153,36 @@ pub fn active_rows(model: &Model, active: &[bool]) -> Vec<bool> {
         .collect()
 }
 
-/// λ = −Ω_A⁻¹ rhs_A by an unpivoted Cholesky over any scalar (Ω_A is symmetric positive
-/// definite); used with dual numbers for the runtime derivatives. No degeneracy check: callers
-/// check the f64 problem with [`solve_active`] first.
+/// λ = −Ω_A⁻¹ rhs_A by an unpivoted, square-root-free Cholesky (LDLᵀ) over any scalar (Ω_A is
+/// symmetric positive definite); used with dual numbers for the runtime derivatives. No
+/// degeneracy check: callers check the f64 problem with [`solve_active`] first.
 pub fn solve_active_generic<S: Scalar>(
     omega: &[Vec<S>],
     rhs: &[S],
     active_rows: &[bool],
 ) -> Vec<S> {
-    cholesky_solve(omega, rhs, active_rows).0
+    ldlt_solve(omega, rhs, active_rows).0
 }
 
-/// [`solve_active_generic`] and the Cholesky pivots Ω_jj − Σ_k L_jk² of the active rows (before
-/// their square roots): the generated per-active-set solves return them, so that the caller can
-/// refuse a degenerate set (a pivot ≤ 1e-12 of Ω_A's largest diagonal entry) as
+/// [`solve_active_generic`] and the pivots of Ω_A's factorisation (Ω_jj − Σ_k L_jk² of a
+/// Cholesky before its square roots): the generated per-active-set solves return them, so that
+/// the caller can refuse a degenerate set (a pivot ≤ 1e-12 of Ω_A's largest diagonal entry) as
 /// [`solve_active`] does, without a branch in the straight-line code.
-pub fn cholesky_solve<S: Scalar>(
+pub fn ldlt_solve<S: Scalar>(
     omega: &[Vec<S>],
     rhs: &[S],
     active_rows: &[bool],
 ) -> (Vec<S>, Vec<S>) {
     let idx: Vec<usize> = (0..rhs.len()).filter(|&r| active_rows[r]).collect();
-    let m = idx.len();
-    let mut l = vec![vec![S::zero(); m]; m];
-    let mut pivots = Vec::with_capacity(m);
-    for j in 0..m {
-        let mut d = omega[idx[j]][idx[j]];
-        for k in 0..j {
-            d = d - l[j][k] * l[j][k];
-        }
-        pivots.push(d);
-        let ljj = d.sqrt();
-        l[j][j] = ljj;
-        for i in j + 1..m {
-            let mut s = omega[idx[i]][idx[j]];
-            for k in 0..j {
-                s = s - l[i][k] * l[j][k];
-            }
-            l[i][j] = s / ljj;
-        }
-    }
-    let mut y: Vec<S> = idx.iter().map(|&r| -rhs[r]).collect();
-    for i in 0..m {
-        for k in 0..i {
-            y[i] = y[i] - l[i][k] * y[k];
-        }
-        y[i] = y[i] / l[i][i];
-    }
-    for i in (0..m).rev() {
-        for k in i + 1..m {
-            y[i] = y[i] - l[k][i] * y[k];
-        }
-        y[i] = y[i] / l[i][i];
-    }
+    let omega_a: Vec<Vec<S>> = idx
+        .iter()
+        .map(|&r| idx.iter().map(|&c| omega[r][c]).collect())
+        .collect();
+    let f = Ldlt::new(&omega_a);
+    let y = f.solve(&idx.iter().map(|&r| -rhs[r]).collect::<Vec<S>>());
     let mut out = vec![S::zero(); rhs.len()];
     for (i, &r) in idx.iter().enumerate() {
         out[r] = y[i];
     }
-    (out, pivots)
+    (out, f.pivots().to_vec())
 }

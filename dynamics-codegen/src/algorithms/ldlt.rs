@@ -5,9 +5,10 @@
 
 use crate::scalar::Scalar;
 
-/// M = L D Lᵀ with L unit lower triangular (`l[i][j]`, i > j) and D = diag(1 / `d_inv`).
+/// M = L D Lᵀ with L unit lower triangular (`l[i][j]`, i > j) and D = diag(`d`).
 pub struct Ldlt<S> {
     l: Vec<Vec<S>>,
+    d: Vec<S>,
     d_inv: Vec<S>,
 }
 
@@ -34,7 +35,13 @@ impl<S: Scalar> Ldlt<S> {
                 l[i][j] = s * d_inv[j];
             }
         }
-        Self { l, d_inv }
+        Self { l, d, d_inv }
+    }
+
+    /// The pivots D: those of a Cholesky factorisation before their square roots
+    /// (M_jj − Σ_k L_jk²), which say whether M is regular.
+    pub fn pivots(&self) -> &[S] {
+        &self.d
     }
 
     /// M⁻¹, rows. Column j of the lower triangle needs only rows ≥ j of the back substitution
