@@ -4,7 +4,7 @@
 use biped::models::{
     chain_10, chain_10_forward_mode, chain_10_rnea_minv, chain_10_unrolled, chain_2, chain_20,
     chain_20_forward_mode, chain_20_rnea_minv, chain_5, chain_50, chain_5_forward_mode,
-    chain_5_rnea_minv, chain_5_unrolled,
+    chain_5_rnea_minv, chain_5_unrolled, five_link_biped, five_link_biped_libm_trig,
 };
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use dynamics_codegen::runtime as rt;
@@ -138,6 +138,30 @@ fn derivative_algorithms(c: &mut Criterion) {
     g.finish();
 }
 
+/// The biped's functions with the batched sin/cos (`Trigonometry::Batched`, the default)
+/// and with one libm call per joint, in one run.
+fn trigonometry(c: &mut Criterion) {
+    let mut g = c.benchmark_group("trigonometry");
+    let q = SVector::<f64, 5>::new(0.1, -0.4, 0.3, 0.6, -0.2);
+    let qd = SVector::<f64, 5>::new(0.5, -1.0, 0.8, 1.2, -0.3);
+    let tau = SVector::<f64, 5>::new(0.0, 2.0, -1.0, 1.5, 0.5);
+    macro_rules! both {
+        ($f:ident, $($arg:expr),*) => {
+            g.bench_function(concat!(stringify!($f), "/batched"), |b| {
+                b.iter(|| five_link_biped::$f($(black_box($arg)),*))
+            });
+            g.bench_function(concat!(stringify!($f), "/libm"), |b| {
+                b.iter(|| five_link_biped_libm_trig::$f($(black_box($arg)),*))
+            });
+        };
+    }
+    both!(mass_matrix, &q);
+    both!(aba, &q, &qd, &tau);
+    both!(aba_derivatives, &q, &qd, &tau);
+    both!(impulse, &q, &qd, &[false, true]);
+    g.finish();
+}
+
 fn derivatives(c: &mut Criterion) {
     let mut g = c.benchmark_group("aba_derivatives_chain");
     chain_derivatives!(g, chain_5, 5);
@@ -164,6 +188,7 @@ criterion_group!(
     aba_chains,
     derivatives,
     derivative_algorithms,
+    trigonometry,
     generation
 );
 criterion_main!(benches);

@@ -63,6 +63,16 @@ fn main() {
                 compiled.extend(chain);
             }
         }
+        // The biped with one libm `sin_cos` per joint, beside the default batched one
+        // (Trigonometry), for the benchmark that compares them in one run.
+        compiled.extend(
+            dynamics_codegen::Builder::new()
+                .out_dir(&out_dir)
+                .trigonometry(dynamics_codegen::Trigonometry::Libm)
+                .model_as("models/five_link_biped.yaml", "five_link_biped_libm_trig")
+                .compile()
+                .unwrap_or_else(|e| fail(&e)),
+        );
         // Robots from URDF (models/urdf/, issue 18), all with derivatives: the Panda (its
         // fingers, one mimicking the other, welded), Solo-12 free-floating on four feet.
         let urdf = |file: &str, o: dynamics_codegen::urdf::UrdfOptions| {

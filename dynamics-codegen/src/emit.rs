@@ -73,9 +73,47 @@ fn children(n: Node) -> [Option<Expr>; 2] {
     }
 }
 
+/// How the generated code evaluates the joints' sines and cosines.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Trigonometry {
+    /// All joint angles' (sin, cos) in one call of `dynamics_model::trig::sin_cos` at the top
+    /// of each function: branch-free, vectorised, within one ulp of libm.
+    #[default]
+    Batched,
+    /// One `f64::sin_cos` per joint (libm's values bit for bit).
+    Libm,
+}
+
+/// Each reachable input whose sine or cosine is used, with those nodes, in node order.
+fn trig_of_inputs(g: &Graph, reach: &[bool]) -> Vec<(u32, Option<u32>, Option<u32>)> {
+    let mut of: HashMap<u32, (Option<u32>, Option<u32>)> = HashMap::new();
+    for (id, node) in g.nodes.iter().enumerate().take(reach.len()) {
+        if !reach[id] {
+            continue;
+        }
+        match *node {
+            Node::Sin(a) if matches!(g.nodes[a.0 as usize], Node::Input(_)) => {
+                of.entry(a.0).or_default().0 = Some(id as u32)
+            }
+            Node::Cos(a) if matches!(g.nodes[a.0 as usize], Node::Input(_)) => {
+                of.entry(a.0).or_default().1 = Some(id as u32)
+            }
+            _ => {}
+        }
+    }
+    let mut v: Vec<_> = of.into_iter().map(|(a, (s, c))| (a, s, c)).collect();
+    v.sort_unstable();
+    v
+}
+
 /// Lowers `outputs`; a pass's banner becomes the marker `__section!(k)`, k its title's index
 /// in `titles` (appended to as needed), for [`banners_to_comments`].
-pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Body, String> {
+pub fn lower(
+    g: &Graph,
+    outputs: &[Expr],
+    titles: &mut Vec<String>,
+    trig: Trigonometry,
+) -> Result<Body, String> {
     let n = outputs.iter().map(|e| e.0 as usize + 1).max().unwrap_or(0);
     let mut reach = vec![false; n];
     for o in outputs {
@@ -197,11 +235,54 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
     let low = Lowering { g, bound, names };
     let mut stmts = Vec::new();
     let mut used_args = HashSet::new();
-    let mut done_trig: HashSet<u32> = HashSet::new();
+    let mut done: HashSet<u32> = HashSet::new();
+    if trig == Trigonometry::Batched {
+        // The joint angles first, then their sines and cosines two at a time (one vectorised,
+        // inlined kernel per pair), before any other statement.
+        let batch = trig_of_inputs(g, &reach);
+        if batch.len() > 1 {
+            for (arg, _, _) in &batch {
+                stmts.push(low.input_stmt(*arg, &mut used_args)?);
+                done.insert(*arg);
+            }
+            for pair in batch.chunks(2) {
+                let (mut sins, mut coss, mut args, mut defs, mut refs) =
+                    (vec![], vec![], vec![], vec![], vec![]);
+                for &(arg, sin, cos) in pair {
+                    refs.push(arg);
+                    let a = &low.names[&arg];
+                    args.push(quote! { #a });
+                    let mut name = |node: Option<u32>| match node {
+                        Some(id) => {
+                            done.insert(id);
+                            defs.push(id);
+                            let nm = &low.names[&id];
+                            quote! { #nm }
+                        }
+                        None => quote! { _ },
+                    };
+                    sins.push(name(sin));
+                    coss.push(name(cos));
+                }
+                if pair.len() == 1 {
+                    args.push(quote! { 0.0 });
+                    sins.push(quote! { _ });
+                    coss.push(quote! { _ });
+                }
+                stmts.push(Stmt::new(
+                    quote! {
+                        let ([#(#sins),*], [#(#coss),*]) = dynamics_model::trig::sin_cos2(#(#args),*);
+                    },
+                    defs,
+                    refs,
+                ));
+            }
+        }
+    }
     let mut section = 0u32;
     let mut banners = 0;
     for id in 0..n {
-        if !reach[id] || !low.bound[id] || done_trig.contains(&(id as u32)) {
+        if !reach[id] || !low.bound[id] || done.contains(&(id as u32)) {
             continue;
         }
         let name = &low.names[&(id as u32)];
@@ -216,24 +297,7 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
             }
         }
         match g.nodes[id] {
-            Node::Input(k) => {
-                let src = &g.inputs[k as usize].0;
-                let (arg, idx) = src.split_once('[').ok_or("bad input")?;
-                let idx: usize = idx
-                    .trim_end_matches(']')
-                    .parse()
-                    .map_err(|_| "bad input index")?;
-                used_args.insert(arg.to_string());
-                let arg_id = format_ident!("{}", arg);
-                let idx = Literal::usize_unsuffixed(idx);
-                let mut st = Stmt::new(
-                    quote! { let #name = #arg_id[#idx]; },
-                    vec![id as u32],
-                    vec![],
-                );
-                st.arg = Some(arg.to_string());
-                stmts.push(st);
-            }
+            Node::Input(_) => stmts.push(low.input_stmt(id as u32, &mut used_args)?),
             Node::Sin(a) | Node::Cos(a) => {
                 let is_sin = matches!(g.nodes[id], Node::Sin(_));
                 let partner = g
@@ -256,7 +320,7 @@ pub fn lower(g: &Graph, outputs: &[Expr], titles: &mut Vec<String>) -> Result<Bo
                 let me = id as u32;
                 stmts.push(match partner {
                     Some(p) => {
-                        done_trig.insert(p);
+                        done.insert(p);
                         let other = &low.names[&p];
                         let (s, c) = if is_sin { (name, other) } else { (other, name) };
                         Stmt::new(quote! { let (#s, #c) = #arg.sin_cos(); }, vec![me, p], refs)
@@ -347,6 +411,26 @@ impl Lowering<'_> {
                 self.collect_refs(c, out);
             }
         }
+    }
+
+    /// `let q_hip = q[2];` for an input node.
+    fn input_stmt(&self, id: u32, used_args: &mut HashSet<String>) -> Result<Stmt, String> {
+        let Node::Input(k) = self.g.nodes[id as usize] else {
+            return Err("not an input".into());
+        };
+        let src = &self.g.inputs[k as usize].0;
+        let (arg, idx) = src.split_once('[').ok_or("bad input")?;
+        let idx: usize = idx
+            .trim_end_matches(']')
+            .parse()
+            .map_err(|_| "bad input index")?;
+        used_args.insert(arg.to_string());
+        let arg_id = format_ident!("{}", arg);
+        let idx = Literal::usize_unsuffixed(idx);
+        let name = &self.names[&id];
+        let mut st = Stmt::new(quote! { let #name = #arg_id[#idx]; }, vec![id], vec![]);
+        st.arg = Some(arg.to_string());
+        Ok(st)
     }
 
     fn refs_of(&self, e: Expr) -> Vec<u32> {

@@ -3,6 +3,7 @@
 //! impulse.rs, ...). The generated code depends on nalgebra alone.
 
 use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
+pub use crate::emit::Trigonometry;
 use crate::emit::{lower, matrix_let};
 use crate::expr::{self, Expr};
 pub use crate::generate_derivatives::DerivativeAlgorithm;
@@ -30,13 +31,14 @@ fn emit_fn(
     model_name: &str,
     titles: &mut Vec<String>,
     max_lets: usize,
+    trig: Trigonometry,
 ) -> Result<(TokenStream, usize), Error> {
     let (outs, graph) = expr::record(|| (spec.build)());
     let zero: Vec<bool> = outs
         .iter()
         .map(|e| graph.constant_value(*e) == Some(0.0))
         .collect();
-    let body = lower(&graph, &outs, titles).map_err(|m| Error::Generate {
+    let body = lower(&graph, &outs, titles, trig).map_err(|m| Error::Generate {
         model: model_name.to_string(),
         message: format!("{}: {m}", spec.name),
     })?;
@@ -123,6 +125,8 @@ pub struct Options {
     /// How `aba_derivatives` is computed (forward-mode tangents of ABA for small models,
     /// ∂RNEA and M⁻¹ for large ones, by default).
     pub derivative_algorithm: DerivativeAlgorithm,
+    /// How the joints' sines and cosines are evaluated (batched, vectorised, by default).
+    pub trigonometry: Trigonometry,
 }
 
 impl Default for Options {
@@ -132,6 +136,7 @@ impl Default for Options {
             floating_base: false,
             max_function_lets: MAX_LETS,
             derivative_algorithm: DerivativeAlgorithm::Auto,
+            trigonometry: Trigonometry::Batched,
         }
     }
 }
@@ -880,7 +885,13 @@ fn functions(
     let mut fns = Vec::new();
     let mut stats = Vec::new();
     for s in &specs {
-        let (f, lets) = emit_fn(s, &model.name, titles, options.max_function_lets)?;
+        let (f, lets) = emit_fn(
+            s,
+            &model.name,
+            titles,
+            options.max_function_lets,
+            options.trigonometry,
+        )?;
         fns.push(f);
         stats.push(format!("{}: {lets}", s.name));
     }

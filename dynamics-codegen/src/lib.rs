@@ -46,7 +46,7 @@ pub mod urdf_export;
 
 pub use error::{Error, ModelError};
 pub use generate::{
-    generate_module, generate_module_with, DerivativeAlgorithm, Options, GENERATOR,
+    generate_module, generate_module_with, DerivativeAlgorithm, Options, Trigonometry, GENERATOR,
 };
 pub use model::Model;
 
@@ -206,6 +206,12 @@ impl Builder {
     /// How `aba_derivatives` is computed ([`DerivativeAlgorithm`], default `Auto`).
     pub fn derivative_algorithm(mut self, a: DerivativeAlgorithm) -> Self {
         self.options.derivative_algorithm = a;
+        self
+    }
+
+    /// How the joints' sines and cosines are evaluated ([`Trigonometry`], default batched).
+    pub fn trigonometry(mut self, t: Trigonometry) -> Self {
+        self.options.trigonometry = t;
         self
     }
 

@@ -8,6 +8,7 @@ use nalgebra::{DMatrix, DVector};
 
 pub mod contact;
 pub mod ltl;
+pub mod trig;
 
 /// A compiled model seen through dynamic-size vectors (for the CLI, tests and tools that pick
 /// a model at run time). Embedding code should call the generated module's functions directly.

@@ -14,6 +14,12 @@ enum Algorithm {
     Unrolled,
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Trig {
+    Batched,
+    Libm,
+}
+
 #[derive(Parser)]
 #[command(
     version,
@@ -45,6 +51,10 @@ struct Cli {
     /// by the number of dofs
     #[arg(long, value_enum, default_value_t = Algorithm::Auto)]
     derivative_algorithm: Algorithm,
+    /// The joints' sines and cosines: all at once, vectorised (within one ulp of libm), or one
+    /// libm `sin_cos` per joint (libm's values bit for bit)
+    #[arg(long, value_enum, default_value_t = Trig::Batched)]
+    trigonometry: Trig,
     /// URDF only: weld these joints at their zero (mimic joints, a gripper's fingers).
     #[arg(long, value_delimiter = ',')]
     weld: Vec<String>,
@@ -217,6 +227,10 @@ fn main() -> ExitCode {
             Algorithm::ForwardMode => dynamics_codegen::DerivativeAlgorithm::ForwardMode,
             Algorithm::RneaMinv => dynamics_codegen::DerivativeAlgorithm::RneaMinv,
             Algorithm::Unrolled => dynamics_codegen::DerivativeAlgorithm::Unrolled,
+        },
+        trigonometry: match cli.trigonometry {
+            Trig::Batched => dynamics_codegen::Trigonometry::Batched,
+            Trig::Libm => dynamics_codegen::Trigonometry::Libm,
         },
     };
     let result = if cli.check {

@@ -1,0 +1,417 @@
+//! Batched sine and cosine of all joint angles at once, for the generated code (issue 14, item
+//! 1): one straight-line, branch-free evaluation over an array, which the compiler vectorises
+//! and keeps in registers, instead of one libm call per joint (each a call that spills the
+//! caller's registers and blocks overlap of the surrounding arithmetic).
+//!
+//! The method is fdlibm's (Sun, 1993; FreeBSD's `e_rem_pio2.c`, `k_sin.c`, `k_cos.c`): a
+//! Cody–Waite reduction x = n·π/2 + (y₀ + y₁) with π/2 in three 33-bit pieces, then the minimax
+//! kernels on [−π/4, π/4] with the tail y₁. Errors stay below one ulp; the tests compare with
+//! `f64::sin_cos` over the whole range. Arguments beyond [`FAST_RANGE`] (and NaN, ±∞) take
+//! libm's path, whose reduction is exact for every double.
+
+/// Largest |x| of the fast path: n = round(2x/π) < 2¹⁹ keeps n·(π/2)₁ and n·(π/2)₂ exact.
+pub const FAST_RANGE: f64 = 823_549.6;
+
+const INV_PIO2: f64 = f64::from_bits(0x3FE45F30_6DC9C883);
+/// π/2 = PIO2_1 + PIO2_2 + PIO2_2T: 33 + 33 + 53 bits.
+const PIO2_1: f64 = f64::from_bits(0x3FF921FB_54400000);
+const PIO2_2: f64 = f64::from_bits(0x3DD0B461_1A600000);
+const PIO2_2T: f64 = f64::from_bits(0x3BA3198A_2E037073);
+/// 1.5·2⁵²: adding and subtracting it rounds to the nearest integer, which lands in the low
+/// mantissa bits (the quadrant).
+const ROUND: f64 = 6_755_399_441_055_744.0;
+
+const S1: f64 = f64::from_bits(0xBFC55555_55555549);
+const S2: f64 = f64::from_bits(0x3F811111_1110F8A6);
+const S3: f64 = f64::from_bits(0xBF2A01A0_19C161D5);
+const S4: f64 = f64::from_bits(0x3EC71DE3_57B1FE7D);
+const S5: f64 = f64::from_bits(0xBE5AE5E6_8A2B9CEB);
+const S6: f64 = f64::from_bits(0x3DE5D93A_5ACFD57C);
+
+const C1: f64 = f64::from_bits(0x3FA55555_5555554C);
+const C2: f64 = f64::from_bits(0xBF56C16C_16C15177);
+const C3: f64 = f64::from_bits(0x3EFA01A0_19CB1590);
+const C4: f64 = f64::from_bits(0xBE927E4F_809C52AD);
+const C5: f64 = f64::from_bits(0x3E21EE9E_BDB4B1C4);
+const C6: f64 = f64::from_bits(0xBDA8FAE9_BE8838D4);
+
+/// (sin xᵢ, cos xᵢ) for every i.
+#[inline(always)]
+pub fn sin_cos<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    for k in (0..N).step_by(2) {
+        let hi = if k + 1 < N { x[k + 1] } else { 0.0 };
+        let ([s0, s1], [c0, c1]) = sin_cos2(x[k], hi);
+        (s[k], c[k]) = (s0, c0);
+        if k + 1 < N {
+            (s[k + 1], c[k + 1]) = (s1, c1);
+        }
+    }
+    (s, c)
+}
+
+/// ([sin a, sin b], [cos a, cos b]): the generated code's trigonometric statement, one per pair
+/// of joints, inlined into the straight-line code (no loop, no array in memory).
+#[inline(always)]
+pub fn sin_cos2(a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
+    // One predictable branch: joint angles are never near 10⁶ rad.
+    if a.abs() <= FAST_RANGE && b.abs() <= FAST_RANGE {
+        let (s, c) = kernel(F2::new(a, b));
+        (s.lanes(), c.lanes())
+    } else {
+        let ((sa, ca), (sb, cb)) = (a.sin_cos(), b.sin_cos());
+        ([sa, sb], [ca, cb])
+    }
+}
+
+/// The kernel on two lanes: every operation one SSE2 instruction. Written for latency (the
+/// dynamics wait on it): the three products of f are independent, and the polynomials go by
+/// Estrin's scheme (depth 3 instead of Horner's 6), fdlibm's final additions unchanged.
+#[inline(always)]
+fn kernel(x: F2) -> (F2, F2) {
+    let k = F2::splat;
+    let shifted = x * k(INV_PIO2) + k(ROUND);
+    let f = shifted - k(ROUND);
+    // x − f·π/2 in two Cody–Waite steps (the first exact), as the double-double y₀ + y₁.
+    let (f1, f2, f2t) = (f * k(PIO2_1), f * k(PIO2_2), f * k(PIO2_2T));
+    let r = x - f1;
+    let t = r - f2;
+    let w = f2t - ((r - t) - f2);
+    let y0 = t - w;
+    let y1 = (t - y0) - w;
+    let z = y0 * y0;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    // k_sin.c with the tail: sin(y₀ + y₁) on |y| ≤ π/4, p = S2 + S3 z + … + S6 z⁴.
+    let v = z * y0;
+    let p = (k(S2) + z * k(S3)) + z2 * (k(S4) + z * k(S5)) + z4 * k(S6);
+    let half = k(0.5);
+    let ks = y0 - ((z * (half * y1 - v * p) - y1) - v * k(S1));
+    // k_cos.c: 1 − z/2 rounded once, its error added back; q = z²(C1 + C2 z + … + C6 z⁵).
+    let q = z2 * ((k(C1) + z * k(C2)) + z2 * (k(C3) + z * k(C4)) + z4 * (k(C5) + z * k(C6)));
+    let hz = half * z;
+    let one = k(1.0);
+    let one_hz = one - hz;
+    let kc = one_hz + (((one - one_hz) - hz) + (q - y0 * y1));
+    // Quadrant n mod 4 (the low bits of `shifted`): odd swaps the kernels; sin flips sign in
+    // quadrants 2 and 3, cos in 1 and 2.
+    let odd = shifted.low_bit_mask();
+    let sin = F2::select(odd, kc, ks).flip_sign_if_bit1(shifted);
+    let cos = F2::select(odd, ks, kc).flip_sign_if_bit1(shifted.plus_one_ulp_bits());
+    (sin, cos)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod lanes {
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Mul, Sub};
+
+    /// Two f64 lanes in one SSE2 register (part of every x86-64 CPU).
+    #[derive(Clone, Copy)]
+    pub struct F2(__m128d);
+
+    impl F2 {
+        #[inline(always)]
+        pub fn new(lo: f64, hi: f64) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe { F2(_mm_set_pd(hi, lo)) }
+        }
+        #[inline(always)]
+        pub fn splat(v: f64) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe { F2(_mm_set1_pd(v)) }
+        }
+        #[inline(always)]
+        pub fn lanes(self) -> [f64; 2] {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe {
+                [
+                    _mm_cvtsd_f64(self.0),
+                    _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)),
+                ]
+            }
+        }
+        /// All ones in the lanes whose bit pattern is odd.
+        #[inline(always)]
+        pub fn low_bit_mask(self) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe {
+                let one = _mm_and_si128(_mm_castpd_si128(self.0), _mm_set1_epi64x(1));
+                F2(_mm_castsi128_pd(_mm_sub_epi64(_mm_setzero_si128(), one)))
+            }
+        }
+        /// `mask ? a : b`, lane by lane.
+        #[inline(always)]
+        pub fn select(mask: F2, a: F2, b: F2) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe {
+                F2(_mm_or_pd(
+                    _mm_and_pd(mask.0, a.0),
+                    _mm_andnot_pd(mask.0, b.0),
+                ))
+            }
+        }
+        /// The bit pattern plus one (the quadrant n + 1).
+        #[inline(always)]
+        pub fn plus_one_ulp_bits(self) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe {
+                F2(_mm_castsi128_pd(_mm_add_epi64(
+                    _mm_castpd_si128(self.0),
+                    _mm_set1_epi64x(1),
+                )))
+            }
+        }
+        /// −self in the lanes where bit 1 of `n`'s pattern is set.
+        #[inline(always)]
+        pub fn flip_sign_if_bit1(self, n: F2) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe {
+                let bit = _mm_and_si128(_mm_castpd_si128(n.0), _mm_set1_epi64x(2));
+                F2(_mm_xor_pd(
+                    self.0,
+                    _mm_castsi128_pd(_mm_slli_epi64::<62>(bit)),
+                ))
+            }
+        }
+    }
+
+    impl Add for F2 {
+        type Output = F2;
+        #[inline(always)]
+        fn add(self, o: F2) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe { F2(_mm_add_pd(self.0, o.0)) }
+        }
+    }
+    impl Sub for F2 {
+        type Output = F2;
+        #[inline(always)]
+        fn sub(self, o: F2) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe { F2(_mm_sub_pd(self.0, o.0)) }
+        }
+    }
+    impl Mul for F2 {
+        type Output = F2;
+        #[inline(always)]
+        fn mul(self, o: F2) -> F2 {
+            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
+            unsafe { F2(_mm_mul_pd(self.0, o.0)) }
+        }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+mod lanes {
+    use std::ops::{Add, Mul, Sub};
+
+    /// Two f64 lanes (the compiler vectorises where the target allows).
+    #[derive(Clone, Copy)]
+    pub struct F2([f64; 2]);
+
+    impl F2 {
+        #[inline(always)]
+        pub fn new(lo: f64, hi: f64) -> F2 {
+            F2([lo, hi])
+        }
+        #[inline(always)]
+        pub fn splat(v: f64) -> F2 {
+            F2([v, v])
+        }
+        #[inline(always)]
+        pub fn lanes(self) -> [f64; 2] {
+            self.0
+        }
+        #[inline(always)]
+        fn bits(self, f: impl Fn(u64) -> u64) -> F2 {
+            F2(self.0.map(|v| f64::from_bits(f(v.to_bits()))))
+        }
+        /// All ones in the lanes whose bit pattern is odd.
+        #[inline(always)]
+        pub fn low_bit_mask(self) -> F2 {
+            self.bits(|b| 0u64.wrapping_sub(b & 1))
+        }
+        /// `mask ? a : b`, lane by lane.
+        #[inline(always)]
+        pub fn select(mask: F2, a: F2, b: F2) -> F2 {
+            let m = mask.0.map(f64::to_bits);
+            let pick = |i: usize| (a.0[i].to_bits() & m[i]) | (b.0[i].to_bits() & !m[i]);
+            F2([f64::from_bits(pick(0)), f64::from_bits(pick(1))])
+        }
+        /// The bit pattern plus one (the quadrant n + 1).
+        #[inline(always)]
+        pub fn plus_one_ulp_bits(self) -> F2 {
+            self.bits(|b| b.wrapping_add(1))
+        }
+        /// −self in the lanes where bit 1 of `n`'s pattern is set.
+        #[inline(always)]
+        pub fn flip_sign_if_bit1(self, n: F2) -> F2 {
+            let flip = |i: usize| self.0[i].to_bits() ^ ((n.0[i].to_bits() & 2) << 62);
+            F2([f64::from_bits(flip(0)), f64::from_bits(flip(1))])
+        }
+    }
+
+    impl Add for F2 {
+        type Output = F2;
+        #[inline(always)]
+        fn add(self, o: F2) -> F2 {
+            F2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
+        }
+    }
+    impl Sub for F2 {
+        type Output = F2;
+        #[inline(always)]
+        fn sub(self, o: F2) -> F2 {
+            F2([self.0[0] - o.0[0], self.0[1] - o.0[1]])
+        }
+    }
+    impl Mul for F2 {
+        type Output = F2;
+        #[inline(always)]
+        fn mul(self, o: F2) -> F2 {
+            F2([self.0[0] * o.0[0], self.0[1] * o.0[1]])
+        }
+    }
+}
+
+use lanes::F2;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place of `want` (the libm value).
+    fn ulps(got: f64, want: f64) -> f64 {
+        if got == want {
+            return 0.0;
+        }
+        let ulp = if want == 0.0 {
+            f64::from_bits(1)
+        } else {
+            let b = want.abs().to_bits();
+            f64::from_bits(b + 1) - f64::from_bits(b)
+        };
+        (got - want).abs() / ulp
+    }
+
+    fn worst(xs: impl Iterator<Item = f64>) -> (f64, f64) {
+        let mut w = (0.0, 0.0);
+        let xs: Vec<f64> = xs.collect();
+        for chunk in xs.chunks_exact(5) {
+            let a: [f64; 5] = chunk.try_into().unwrap();
+            let (s, c) = sin_cos(a);
+            for i in 0..5 {
+                let (ws, wc) = a[i].sin_cos();
+                assert!(
+                    s[i].is_nan() == ws.is_nan() && c[i].is_nan() == wc.is_nan(),
+                    "x = {:e}: ({}, {}) against libm ({ws}, {wc})",
+                    a[i],
+                    s[i],
+                    c[i]
+                );
+                if ws.is_nan() {
+                    continue;
+                }
+                assert_eq!(
+                    s[i].is_sign_negative(),
+                    ws.is_sign_negative(),
+                    "sign of sin({:e})",
+                    a[i]
+                );
+                let e = (ulps(s[i], ws), ulps(c[i], wc));
+                if e.0 > w.0 || e.1 > w.1 {
+                    w = (e.0.max(w.0), e.1.max(w.1));
+                }
+            }
+        }
+        w
+    }
+
+    /// A deterministic stream (splitmix64) of doubles.
+    fn stream(seed: u64) -> impl Iterator<Item = u64> {
+        let mut s = seed;
+        std::iter::repeat_with(move || {
+            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        })
+    }
+
+    fn uniform(seed: u64, half_width: f64) -> impl Iterator<Item = f64> {
+        stream(seed).map(move |u| ((u >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * half_width)
+    }
+
+    #[test]
+    fn within_one_ulp_of_libm_on_joint_angles() {
+        let (s, c) = worst(uniform(1, 4.0 * std::f64::consts::PI).take(2_000_000));
+        assert!(
+            s <= 1.0 && c <= 1.0,
+            "worst errors: sin {s} ulp, cos {c} ulp"
+        );
+    }
+
+    #[test]
+    fn within_one_ulp_of_libm_over_the_fast_range() {
+        let (s, c) = worst(uniform(2, FAST_RANGE).take(1_000_000));
+        assert!(
+            s <= 1.0 && c <= 1.0,
+            "worst errors: sin {s} ulp, cos {c} ulp"
+        );
+    }
+
+    #[test]
+    fn within_one_ulp_of_libm_near_multiples_of_a_quarter_turn() {
+        // The reduction's hardest arguments: x within a few ulps of n·π/2, where y cancels.
+        let xs = (1..400_000u64).flat_map(|k| {
+            let n = (k * 2_654_435_761) % 524_000;
+            let x = n as f64 * std::f64::consts::FRAC_PI_2;
+            let b = x.to_bits();
+            [
+                x,
+                f64::from_bits(b + 1),
+                f64::from_bits(b.saturating_sub(1)),
+                -x,
+                x * 0.5,
+            ]
+        });
+        let (s, c) = worst(xs);
+        assert!(
+            s <= 1.0 && c <= 1.0,
+            "worst errors: sin {s} ulp, cos {c} ulp"
+        );
+    }
+
+    #[test]
+    fn every_magnitude_and_the_special_values() {
+        // log-uniform magnitudes from subnormal to 1e300, both signs: the fast path below
+        // FAST_RANGE, libm above; and ±0, ±∞, NaN.
+        let xs = stream(3).take(1_000_000).map(|u| {
+            let e = (u % 2100) as f64 / 2100.0 * 1330.0 - 1030.0;
+            let m = 1.0 + (u >> 12) as f64 / (1u64 << 52) as f64;
+            let x = m * e.exp2();
+            if u & (1 << 11) == 0 {
+                x
+            } else {
+                -x
+            }
+        });
+        let (s, c) = worst(xs);
+        assert!(
+            s <= 1.0 && c <= 1.0,
+            "worst errors: sin {s} ulp, cos {c} ulp"
+        );
+        let special = [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        worst(special.into_iter());
+        let (s, c) = sin_cos([-0.0, 0.0]);
+        assert!(s[0] == 0.0 && s[0].is_sign_negative() && c[0] == 1.0 && s[1].is_sign_positive());
+        // One large element sends the whole batch to libm: the others stay exact there too.
+        let (s, c) = sin_cos([0.5, 1e7, f64::NAN]);
+        assert_eq!((s[0], c[0]), 0.5f64.sin_cos());
+        assert_eq!((s[1], c[1]), 1e7f64.sin_cos());
+        assert!(s[2].is_nan() && c[2].is_nan());
+    }
+}
