@@ -445,8 +445,8 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
                 let g = t.qdd_free + t.minv_jt * lambda;
                 let p = contact_acceleration_partials(q, qd, &g, lambda);
                 let minv = mass_matrix_inverse(q);
-                let dg_dq = -(minv * p.dtau_dq);
-                let dg_dqd = -(minv * p.dtau_dqd);
+                let dg_dq = dynamics_model::dense::scaled_product(-1.0, &minv, &p.dtau_dq);
+                let dg_dqd = dynamics_model::dense::scaled_product(-1.0, &minv, &p.dtau_dqd);
                 ContactPartials {
                     df_dq: p.j * dg_dq + p.dacc_dq,
                     dg_dq,
@@ -624,11 +624,9 @@ pub(crate) fn support(forward_mode: bool) -> TokenStream {
             let qdd = aba(q, qd, tau);
             let (dtau_dq, dtau_dqd) = rnea_derivatives(q, qd, &qdd);
             let dtau = mass_matrix_inverse(q);
-            // (gemm writes each product once, into its place)
-            let mut dq = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-            dq.gemm(-1.0, &dtau, &dtau_dq, 0.0);
-            let mut dqd = nalgebra::SMatrix::<f64, NQ, NQ>::zeros();
-            dqd.gemm(-1.0, &dtau, &dtau_dqd, 0.0);
+            // (the products by the CPU's own vector kernels, detected at run time)
+            let dq = dynamics_model::dense::scaled_product(-1.0, &dtau, &dtau_dq);
+            let dqd = dynamics_model::dense::scaled_product(-1.0, &dtau, &dtau_dqd);
             AbaDerivatives { qdd, dq, dqd, dtau }
         }
 

@@ -7,6 +7,7 @@
 use nalgebra::{DMatrix, DVector};
 
 pub mod contact;
+pub mod dense;
 pub mod ltl;
 pub mod trig;
 

@@ -16,43 +16,90 @@ pub fn tree_inverse<const N: usize>(
     if (0..N).any(|i| parents[i].is_some_and(|p| p >= i)) {
         return None;
     }
-    let ancestors = |i: usize| std::iter::successors(parents[i], |&j| parents[j]);
-    // H ← L in place, from the leaves up: M = LᵀL, L lower triangular (RBDA Table 6.3)
-    let mut h = *m;
+    // Each dof's ancestors, nearest first (plain arrays: the loops below index without
+    // iterator chains, and rows are contiguous).
+    let mut anc = [[0usize; N]; N];
+    let mut depth = [0usize; N];
+    for i in 0..N {
+        let mut j = parents[i];
+        while let Some(p) = j {
+            anc[i][depth[i]] = p;
+            depth[i] += 1;
+            j = parents[p];
+        }
+    }
+    // H ← L in place (lower triangle, row-major), from the leaves up: M = LᵀL (RBDA Table 6.3)
+    let mut h = [[0.0f64; N]; N];
+    for (i, row) in h.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate().take(i + 1) {
+            *v = m[(i, j)];
+        }
+    }
+    // Every inner loop below runs over a contiguous row prefix: the entries off the tree's
+    // pattern are zeros (L has M's pattern, X = L⁻¹ too) and stay zero, so the loops vectorise
+    // and no sum is a serial chain.
     for k in (0..N).rev() {
         // (NaN fails this too)
-        if h[(k, k)].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        if h[k][k].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
-        let d = h[(k, k)].sqrt();
-        h[(k, k)] = d;
-        for i in ancestors(k) {
-            h[(k, i)] /= d;
+        let d = h[k][k].sqrt();
+        let r = 1.0 / d;
+        for v in &mut h[k][..k] {
+            *v *= r;
         }
-        for i in ancestors(k) {
-            let hki = h[(k, i)];
-            for j in std::iter::once(i).chain(ancestors(i)) {
-                h[(i, j)] -= hki * h[(k, j)];
+        h[k][k] = d;
+        let (upper, rest) = h.split_at_mut(k);
+        let row_k = &rest[0];
+        for &i in &anc[k][..depth[k]] {
+            // row i's pattern is i and its ancestors, all ≤ i
+            let hki = row_k[i];
+            for (hij, hkj) in upper[i][..=i].iter_mut().zip(&row_k[..=i]) {
+                *hij -= hki * hkj;
             }
         }
     }
-    // X = L⁻¹, row by row from the root (X_ij ≠ 0 only for j on i's path to the root):
-    // X_ij = (δ_ij − Σ_{k ancestor of i} L_ik X_kj) / L_ii
-    let mut x = SMatrix::<f64, N, N>::zeros();
+    // X = L⁻¹, row by row from the root: L_ii X_i· = e_i − Σ_{k ancestor of i} L_ik X_k·
+    // (row k of X has k's pattern, inside i's). Y = Xᵀ alongside, for the product.
+    let mut x = [[0.0f64; N]; N];
+    let mut y = [[0.0f64; N]; N];
     for i in 0..N {
-        for j in std::iter::once(i).chain(ancestors(i)) {
-            let mut s = if i == j { 1.0 } else { 0.0 };
-            for k in ancestors(i) {
-                if k < j {
-                    break; // the path below j is all that reaches column j
-                }
-                s -= h[(i, k)] * x[(k, j)];
+        let (done, rest) = x.split_at_mut(i);
+        let row = &mut rest[0];
+        for &k in &anc[i][..depth[i]] {
+            let lik = h[i][k];
+            for (xij, xkj) in row[..=k].iter_mut().zip(&done[k][..=k]) {
+                *xij -= lik * xkj;
             }
-            x[(i, j)] = s / h[(i, i)];
+        }
+        let inv = 1.0 / h[i][i];
+        for v in &mut row[..i] {
+            *v *= inv;
+        }
+        row[i] = inv;
+        for (j, &v) in row[..=i].iter().enumerate() {
+            y[j][i] = v;
         }
     }
-    // M⁻¹ = L⁻¹ L⁻ᵀ
-    Some(x * x.transpose())
+    // M⁻¹ = X Xᵀ: row i = Σ_{k on i's root path} X_ik (column k of X) = Σ X_ik Y_k·, the
+    // lower triangle only, then mirrored.
+    let mut lower = [[0.0f64; N]; N];
+    for i in 0..N {
+        for k in std::iter::once(i).chain(anc[i][..depth[i]].iter().copied()) {
+            let xik = x[i][k];
+            for (o, yk) in lower[i][k..=i].iter_mut().zip(&y[k][k..=i]) {
+                *o += xik * yk;
+            }
+        }
+    }
+    let mut out = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        for j in 0..=i {
+            out[(i, j)] = lower[i][j];
+            out[(j, i)] = lower[i][j];
+        }
+    }
+    Some(out)
 }
 
 #[cfg(test)]
