@@ -4,7 +4,8 @@
 # five-link biped and the 5/10/20-link chains (exported to URDF from the same YAML by
 # `dynamics-codegen export-urdf`) in C++, -O3 (no -march=native: Eigen's alignment must match the
 # wheel's prebuilt library, or it crashes), on one core; then the generated
-# code's criterion benchmarks on the same core, and the ratios of the two runs.
+# code's criterion benchmarks on the same core, in ROUNDS (default 2) alternations, and each
+# round's ratios with the lowest of them.
 # The Panda's finger joints are made fixed in a copy of its URDF (as the converter's --weld).
 # Compare the URDF robots with `cargo bench --features bench-models --bench urdf_robots`.
 set -euo pipefail
@@ -36,32 +37,45 @@ for n in 5 10 20; do
   ./target/release/dynamics-codegen export-urdf "$tmp/chain_$n.yaml" -o "$tmp/chain_$n.urdf"
   chains+=("chain_$n=$tmp/chain_$n.urdf")
 done
-taskset -c 1 "$tmp/bench" models/urdf "$tmp/panda_fixed_fingers.urdf" "$tmp/biped.urdf" "${chains[@]}" \
-  | tee "$tmp/pinocchio.txt"
-# The generated code, same core, same session.
-taskset -c 1 cargo bench -q --bench dynamics -- --noplot 'five_link_biped/.*/generated' > "$tmp/ours.txt" 2>&1
-taskset -c 1 cargo bench -q --features bench-models --bench chains -- --noplot 'aba_derivatives_chain/aba' >> "$tmp/ours.txt" 2>&1
-python3 - "$tmp/pinocchio.txt" "$tmp/ours.txt" <<'PY'
+# Rounds of A then B on the same core (the machine is shared: its speed drifts by 20 % and
+# more between minutes), each round's ratio from that round's pair, and the lowest of them.
+rounds="${ROUNDS:-2}"
+cargo bench -q --no-run --bench dynamics >/dev/null 2>&1
+cargo bench -q --no-run --features bench-models --bench chains >/dev/null 2>&1
+for r in $(seq "$rounds"); do
+  taskset -c 1 "$tmp/bench" models/urdf "$tmp/panda_fixed_fingers.urdf" "$tmp/biped.urdf" "${chains[@]}" \
+    | tee "$tmp/pinocchio_$r.txt"
+  # The generated code, same core, right after.
+  taskset -c 1 cargo bench -q --bench dynamics -- --noplot 'five_link_biped/.*/generated' > "$tmp/ours_$r.txt" 2>&1
+  taskset -c 1 cargo bench -q --features bench-models --bench chains -- --noplot 'aba_derivatives_chain/aba' >> "$tmp/ours_$r.txt" 2>&1
+done
+python3 - "$tmp" "$rounds" <<'PY'
 import re, sys
-pin = {}
-for line in open(sys.argv[1]):
-    robot, what, ns = line.split()
-    pin[(robot, what)] = float(ns)
+tmp, rounds = sys.argv[1], int(sys.argv[2])
 unit = {"ps": 1e-3, "ns": 1.0, "µs": 1e3, "us": 1e3, "ms": 1e6}
-ours = {}
-for name, v, u in re.findall(r"^(\S+)\s*\n?\s*time:\s+\[\S+ \S+ (\S+) (\S+)", open(sys.argv[2]).read(), re.M):
-    ours[name] = float(v) * unit[u]
+pins, ourss = [], []
+for r in range(1, rounds + 1):
+    pin = {}
+    for line in open(f"{tmp}/pinocchio_{r}.txt"):
+        robot, what, ns = line.split()
+        pin[(robot, what)] = float(ns)
+    ours = {}
+    for name, v, u in re.findall(r"^(\S+)\s*\n?\s*time:\s+\[\S+ \S+ (\S+) (\S+)", open(f"{tmp}/ours_{r}.txt").read(), re.M):
+        ours[name] = float(v) * unit[u]
+    pins.append(pin)
+    ourss.append(ours)
 rows = [("biped", w, f"five_link_biped/{g}/generated") for w, g in [
     ("aba", "aba"), ("crba", "mass_matrix"), ("nle", "bias"), ("aba_derivatives", "aba_derivatives"),
     ("contact_dynamics", "constrained_dynamics"), ("impulse", "impulse")]]
 for n in (5, 10, 20):
     rows += [(f"chain_{n}", "aba", f"aba_derivatives_chain/aba/{n}"),
              (f"chain_{n}", "aba_derivatives", f"aba_derivatives_chain/aba_derivatives/{n}")]
-print(f"{'model':10} {'quantity':18} {'Pinocchio':>11} {'generated':>11} {'ratio':>7}")
+print(f"{'model':10} {'quantity':18} {'Pinocchio / generated (ns), each round':>44} {'lowest ratio':>13}")
 for robot, what, key in rows:
-    p, o = pin.get((robot, what)), ours.get(key)
-    if p is None or o is None:
-        print(f"{robot:10} {what:18} missing ({'Pinocchio' if p is None else 'generated'})")
+    pairs = [(p.get((robot, what)), o.get(key)) for p, o in zip(pins, ourss)]
+    if any(p is None or o is None for p, o in pairs):
+        print(f"{robot:10} {what:18} missing")
         continue
-    print(f"{robot:10} {what:18} {p:9.1f}ns {o:9.1f}ns {p / o:6.1f}x")
+    cells = "  ".join(f"{p:.0f}/{o:.1f} = {p / o:.1f}x" for p, o in pairs)
+    print(f"{robot:10} {what:18} {cells:>44} {min(p / o for p, o in pairs):12.1f}x")
 PY
