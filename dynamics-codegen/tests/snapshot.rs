@@ -60,3 +60,36 @@ fn generated_code_matches_the_snapshot() {
         );
     }
 }
+
+/// `Trigonometry`: by default the joint angles' sines and cosines come two joints per call of
+/// `dynamics_model::trig::sin_cos2` (an odd one out padded), with `Libm` one `sin_cos` each.
+#[test]
+fn trigonometry_option_selects_pairs_or_one_libm_call_per_joint() {
+    let yaml = dynamics_codegen::testing::chain_model_yaml(3);
+    let model = dynamics_codegen::Model::from_yaml(&yaml, "chain_3.yaml").unwrap();
+    let gen = |t| {
+        let options = dynamics_codegen::Options {
+            trigonometry: t,
+            ..Default::default()
+        };
+        dynamics_codegen::generate_module_with(&model, "chain_3", &yaml, options).unwrap()
+    };
+    let batched = gen(dynamics_codegen::Trigonometry::Batched);
+    let libm = gen(dynamics_codegen::Trigonometry::Libm);
+    let aba = |code: &str| {
+        let f = &code[code.find("pub fn aba(").unwrap()..];
+        f[..f[1..].find("pub fn ").unwrap()].to_string()
+    };
+    let (b, l) = (aba(&batched), aba(&libm));
+    assert_eq!(
+        b.matches("dynamics_model::trig::sin_cos2(").count(),
+        2,
+        "{b}"
+    );
+    assert!(
+        b.contains("[s_joint2, _]") && !b.contains(".sin_cos()"),
+        "{b}"
+    );
+    assert_eq!(l.matches(".sin_cos()").count(), 3, "{l}");
+    assert!(!libm.contains("sin_cos2"));
+}
