@@ -1,6 +1,6 @@
 //! The emitter: expression DAG → straight-line Rust (quote/proc-macro2), formatted by
-//! prettyplease. One `let` per shared or deep node, single-use nodes inlined, `sin_cos` once per
-//! joint, inputs named after the joints; structural zeros never reach the output.
+//! prettyplease. One `let` per shared or deep node, single-use nodes inlined, sin and cos of the
+//! joints two at a time, inputs named after the joints; structural zeros never reach the output.
 
 use crate::expr::{Expr, Graph, Node};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
@@ -76,8 +76,8 @@ fn children(n: Node) -> [Option<Expr>; 2] {
 /// How the generated code evaluates the joints' sines and cosines.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Trigonometry {
-    /// All joint angles' (sin, cos) in one call of `dynamics_model::trig::sin_cos` at the top
-    /// of each function: branch-free, vectorised, within one ulp of libm.
+    /// The joint angles' (sin, cos) two at a time, `dynamics_model::trig::sin_cos2`, at the top
+    /// of each function: inlined and vectorised, within one ulp of libm.
     #[default]
     Batched,
     /// One `f64::sin_cos` per joint (libm's values bit for bit).

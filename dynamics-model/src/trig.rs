@@ -1,13 +1,13 @@
-//! Batched sine and cosine of all joint angles at once, for the generated code (issue 14, item
-//! 1): one straight-line, branch-free evaluation over an array, which the compiler vectorises
-//! and keeps in registers, instead of one libm call per joint (each a call that spills the
-//! caller's registers and blocks overlap of the surrounding arithmetic).
+//! Sines and cosines of the joint angles for the generated code (issue 14, item 1): two joints
+//! per call of [`sin_cos2`], one straight-line evaluation on two SSE2 lanes inlined into the
+//! caller, instead of one libm call per joint (each a call that spills the caller's registers
+//! and blocks overlap of the surrounding arithmetic).
 //!
 //! The method is fdlibm's (Sun, 1993; FreeBSD's `e_rem_pio2.c`, `k_sin.c`, `k_cos.c`): a
-//! Cody–Waite reduction x = n·π/2 + (y₀ + y₁) with π/2 in three 33-bit pieces, then the minimax
-//! kernels on [−π/4, π/4] with the tail y₁. Errors stay below one ulp; the tests compare with
-//! `f64::sin_cos` over the whole range. Arguments beyond [`FAST_RANGE`] (and NaN, ±∞) take
-//! libm's path, whose reduction is exact for every double.
+//! Cody–Waite reduction x = n·π/2 + (y₀ + y₁) with π/2 in pieces of 33, 33 and 53 bits, then the
+//! minimax kernels on [−π/4, π/4] with the tail y₁. The results are within one ulp of
+//! `f64::sin_cos` (the tests compare over the whole range). Arguments beyond [`FAST_RANGE`]
+//! (and NaN, ±∞) take libm's path, whose reduction is exact for every double.
 
 /// Largest |x| of the fast path: n = round(2x/π) < 2¹⁹ keeps n·(π/2)₁ and n·(π/2)₂ exact.
 pub const FAST_RANGE: f64 = 823_549.6;
