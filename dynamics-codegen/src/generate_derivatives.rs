@@ -63,9 +63,9 @@ pub enum DerivativeAlgorithm {
     /// calls the four.
     RneaMinv,
     /// The same identities as one straight-line function
-    /// ([`crate::algorithms::aba_derivatives`]): ABA, ∂RNEA, CRBA, an unrolled LDLᵀ of M and
-    /// 3·nq solves sharing the kinematics and trigonometry (the five-link biped: 1.7× faster
-    /// than forward mode). Its dense solves grow as nq³; the contact and impulse partials are
+    /// ([`crate::algorithms::aba_derivatives`]): CRBA, an unrolled LDLᵀ of M, q̈ from it, ∂RNEA,
+    /// M⁻¹ and two products with it, sharing the kinematics and trigonometry (the five-link
+    /// biped: about 2× faster than forward mode). Its dense products grow as nq³; the contact and impulse partials are
     /// forward-mode tangents, as in [`DerivativeAlgorithm::ForwardMode`].
     Unrolled,
 }
@@ -127,7 +127,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
         specs.push(FnSpec {
         name: "aba_derivatives".into(),
         doc: if unrolled {
-            " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities, one pass: q̈ by ABA, ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, M by CRBA and an unrolled LDLᵀ.".into()
+            " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities, one pass: M by CRBA and an unrolled LDLᵀ, q̈ = M⁻¹(τ − h), ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈.".into()
         } else {
             " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹), sharing one evaluation (forward-mode tangents of ABA).".into()
         },

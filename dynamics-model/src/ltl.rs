@@ -1,7 +1,8 @@
 //! M⁻¹ by Featherstone's LᵀL factorisation (RBDA §6.5, Table 6.3), which keeps the
 //! branch-induced sparsity of a tree's mass matrix: M_ij ≠ 0 only when dof i and dof j lie on one
-//! path to the root, L has that pattern too, and so has L⁻¹. Factorising costs Σ depth² instead
-//! of N³/6 (a humanoid's legs and arms do not couple), and the generated derivative code
+//! path to the root, L has that pattern too, and so has L⁻¹. The outer loops visit only those
+//! pairs (a humanoid's legs and arms do not couple); the inner ones run over contiguous row
+//! prefixes, zeros included, so that they vectorise. The generated derivative code
 //! (`aba_derivatives` = −M⁻¹ ∂RNEA for large models) calls it once per evaluation.
 
 use nalgebra::SMatrix;

@@ -3,9 +3,10 @@
 //! the solution q̈, and ∂q̈/∂τ = M⁻¹. M by CRBA and its LDLᵀ, q̈ = M⁻¹(τ − h) by one more solve
 //! (the factorisation is needed anyway: 3–7 % faster on the biped than a separate ABA, whose
 //! articulated inertias would be a second chain of divisions), ∂RNEA by the world-frame
-//! recursion, M⁻¹ from the factors and the two products by it — written once over [`Scalar`], so that generated code shares
-//! the kinematics and the joints' sin/cos among all four and has no call, loop or dense product
-//! left (the composed `aba_derivatives` of a large model calls four functions instead).
+//! recursion, M⁻¹ from the factors and the two products by it — written once over [`Scalar`],
+//! so that generated code shares the kinematics and the joints' sin/cos among all four and has
+//! no call or loop left (the composed `aba_derivatives` of a large model calls four functions
+//! instead).
 
 use super::kinematics::Frames;
 use super::{crba, ldlt::Ldlt, rnea, rnea_derivatives};

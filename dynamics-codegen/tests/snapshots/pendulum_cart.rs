@@ -536,7 +536,7 @@ pub mod pendulum_cart {
         dqd[(1, 1)] = t11 - t10 - (t10 - t11) - t12 - t12 - 2.0 * (qd_slide * t13);
         (dq, dqd)
     }
-    /// Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities, one pass: q̈ by ABA, ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, M by CRBA and an unrolled LDLᵀ.
+    /// Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities, one pass: M by CRBA and an unrolled LDLᵀ, q̈ = M⁻¹(τ − h), ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈.
     pub fn aba_derivatives(
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
