@@ -183,11 +183,51 @@ fn generation(c: &mut Criterion) {
     g.finish();
 }
 
+/// Where the 20-link chain's `aba_derivatives` spends its time: its pieces on their own (the
+/// generated function shares the kinematics among them).
+fn derivative_parts(c: &mut Criterion) {
+    let mut g = c.benchmark_group("aba_derivatives_parts_20");
+    let q = SVector::<f64, 20>::from_fn(|i, _| 0.1 * (i as f64 + 1.0).sin());
+    let qd = SVector::<f64, 20>::from_fn(|i, _| 0.3 * (i as f64).cos());
+    let tau = SVector::<f64, 20>::from_fn(|i, _| (0.5 * i as f64).sin());
+    let qdd = chain_20::aba(&q, &qd, &tau);
+    let m = chain_20::mass_matrix(&q);
+    let minv = chain_20::mass_matrix_inverse(&q);
+    let (dq, dqd) = chain_20::rnea_derivatives(&q, &qd, &qdd);
+    let r = nalgebra::SMatrix::<f64, 20, 40>::from_fn(|i, j| {
+        if j < 20 {
+            dq[(i, j)]
+        } else {
+            dqd[(i, j - 20)]
+        }
+    });
+    g.bench_function("aba", |b| {
+        b.iter(|| chain_20::aba(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.bench_function("mass_matrix", |b| {
+        b.iter(|| chain_20::mass_matrix(black_box(&q)))
+    });
+    g.bench_function("spd_inverse", |b| {
+        b.iter(|| dynamics_model::cholesky::spd_inverse(black_box(&m)))
+    });
+    g.bench_function("rnea_derivatives", |b| {
+        b.iter(|| chain_20::rnea_derivatives(black_box(&q), black_box(&qd), black_box(&qdd)))
+    });
+    g.bench_function("minv_times_rnea_derivatives", |b| {
+        b.iter(|| dynamics_model::dense::scaled_product(-1.0, black_box(&minv), black_box(&r)))
+    });
+    g.bench_function("aba_derivatives", |b| {
+        b.iter(|| chain_20::aba_derivatives(black_box(&q), black_box(&qd), black_box(&tau)))
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     aba_chains,
     derivatives,
     derivative_algorithms,
+    derivative_parts,
     trigonometry,
     generation
 );

@@ -502,12 +502,14 @@ impl Lowering<'_> {
     }
 }
 
-/// Matrices with more nonzero entries than this are built from one row-major array literal:
-/// thousands of `m[(r, c)] =` index calls in one function are slow to compile.
+/// Matrices with more nonzero entries than this are built from one array literal: thousands
+/// of `m[(r, c)] =` index calls in one function are slow to compile.
 const INDEXED_ENTRIES: usize = 256;
 
-/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero (or, for
-/// a large matrix, `from_row_slice` of all entries).
+/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero `outs`
+/// (row-major) has; for a large matrix, its column-major storage as one literal, which is
+/// nalgebra's own layout: no transposing copy (`from_row_slice` was 13 % of a 20-link chain's
+/// derivative terms).
 pub fn matrix_let(
     name: &Ident,
     ty: TokenStream,
@@ -520,14 +522,20 @@ pub fn matrix_let(
         return quote! { let #name = #ty::zeros(); };
     }
     if zero.iter().filter(|z| !**z).count() > INDEXED_ENTRIES {
-        let entries = outs.iter().zip(zero).map(|(e, z)| {
-            if *z {
-                quote! { 0.0 }
-            } else {
-                e.clone()
-            }
+        let columns = (0..cols).map(|c| {
+            let entries = (0..rows).map(|r| {
+                let k = r * cols + c;
+                if zero[k] {
+                    quote! { 0.0 }
+                } else {
+                    outs[k].clone()
+                }
+            });
+            quote! { [#(#entries),*] }
         });
-        return quote! { let #name = #ty::from_row_slice(&[#(#entries),*]); };
+        return quote! {
+            let #name = #ty::from_array_storage(nalgebra::ArrayStorage([#(#columns),*]));
+        };
     }
     let body = assign_matrix(name, rows, cols, outs, zero);
     quote! { let mut #name = #ty::zeros(); #body }

@@ -1054,20 +1054,7 @@ fn tree_constants(model: &Model) -> TokenStream {
         let (l, a, b) = (Literal::usize_unsuffixed(l), point(a), point(b));
         quote! { (#l, #a, #b) }
     });
-    // each dof's parent dof: the joint of the nearest ancestor link that has one
-    let mut dof_parents = vec![None; model.nq];
-    for l in &model.links {
-        if let Some(i) = l.joint.index {
-            let mut p = l.parent;
-            while let Some(k) = p {
-                if model.links[k].joint.index.is_some() {
-                    break;
-                }
-                p = model.links[k].parent;
-            }
-            dof_parents[i] = p.and_then(|k| model.links[k].joint.index);
-        }
-    }
+    let dof_parents = model.dof_parents();
     let dof_parents = dof_parents.into_iter().map(option);
     quote! {
         /// Each dof's parent dof (the tree of M's sparsity; `None`: a root).

@@ -12,7 +12,7 @@ use crate::emit::matrix_let;
 use crate::expr::Expr;
 use crate::model::Model;
 use crate::spec::{inputs, vector_ctor, FnSpec};
-use proc_macro2::TokenStream;
+use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 /// `let name = <rows×cols matrix>` from row-major outputs.
@@ -57,10 +57,10 @@ pub enum DerivativeAlgorithm {
     /// algorithms): straight-line code whose size grows with nq × the ABA.
     ForwardMode,
     /// Carpentier & Mansard (RSS 2018): ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈, ∂q̈/∂τ = M⁻¹.
-    /// The generated `rnea_derivatives` gives ∂RNEA by the world-frame recursion of
-    /// [`crate::algorithms::rnea_derivatives`] (two dot products per joint pair), and M⁻¹
-    /// comes from the generated M by the tree-sparse LᵀL factorisation; `aba_derivatives`
-    /// calls the four.
+    /// The generated `aba_derivatives` computes M (CRBA), its leaves-first LᵀDL (a tree's
+    /// zeros stay zero), q̈, M⁻¹ and the joint terms of ∂RNEA (the world-frame recursion of
+    /// [`crate::algorithms::rnea_derivatives`]) straight-line; then, vectorised at run time,
+    /// ∂RNEA's pairwise dot products as two thin matrix products, and −M⁻¹ ∂RNEA.
     RneaMinv,
     /// The same identities as one straight-line function
     /// ([`crate::algorithms::aba_derivatives`]): CRBA, an unrolled LDLᵀ of M, q̈ from it, ∂RNEA,
@@ -160,6 +160,115 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
             quote! { let qdd = #qdd; #dq #dqd #dtau AbaDerivatives { qdd, dq, dqd, dtau } }
         }),
     });
+    } else {
+        let m = model.clone();
+        specs.push(FnSpec {
+            name: "aba_derivatives".into(),
+            doc: " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities: differentiating RNEA(q, q̇, q̈(q, q̇, τ)) = τ gives ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at the solution q̈. Straight-line: M by CRBA, its leaves-first LᵀDL, q̈, M⁻¹ and the joint terms of ∂RNEA; then, vectorised for the CPU, ∂RNEA's pairwise dot products as two thin matrix products and −M⁻¹ ∂RNEA as one (kernels detected at run time).".into(),
+            args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
+            ret: quote! { AbaDerivatives },
+            build: Box::new(move || {
+                let (q, qd, tau) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "tau"));
+                let fr = kinematics::frames(&m, &q);
+                let t = aba_derivatives::terms(&m, &fr, &qd, &tau);
+                let n = m.nq;
+                let mut out = t.qdd;
+                out.extend(t.minv.into_iter().flatten());
+                // own (n × 12): row i = [y_i, b_i]; by (12 × 2n): column j = [p_j, −u_j] (∂/∂q_j),
+                // column n + j = [−2 u_j, s_j] (∂/∂q̇_j): (own · by)_ij is ∂τ_i/∂q_j for j = i or
+                // an ancestor of i (RNEA derivatives, rnea_derivatives.rs)
+                let two = Expr::constant(2.0);
+                let own: Vec<Vec<Expr>> =
+                    t.joints.iter().map(|j| j.y.iter().chain(&j.b).copied().collect()).collect();
+                let by: Vec<Vec<Expr>> = (0..12)
+                    .map(|c| {
+                        let q = t.joints.iter().map(|j| if c < 6 { j.p[c] } else { -j.u[c - 6] });
+                        let qd = t.joints.iter().map(|j| if c < 6 { -(two * j.u[c]) } else { j.s[c - 6] });
+                        q.chain(qd).collect()
+                    })
+                    .collect();
+                // axes (n × 6): row j = s_j; responses (6 × 2n): column i = e_i, n + i = g_i:
+                // (axes · responses)_ji is ∂τ_j/∂q_i for j a strict ancestor of i
+                let axes: Vec<Vec<Expr>> = t.joints.iter().map(|j| j.s.to_vec()).collect();
+                let responses: Vec<Vec<Expr>> = (0..6)
+                    .map(|c| t.joints.iter().map(|j| j.e[c]).chain(t.joints.iter().map(|j| j.g[c])).collect())
+                    .collect();
+                for (rows, cols) in [(own, by), (axes, responses)] {
+                    // a component zero on one side for every joint is zero on both: `finish`
+                    // drops it, and nothing computes it
+                    let k = cols.len();
+                    let used: Vec<bool> = (0..k)
+                        .map(|c| rows.iter().any(|r| !r[c].is_zero()) && cols[c].iter().any(|e| !e.is_zero()))
+                        .collect();
+                    let keep = |c: usize, e: Expr| if used[c] { e } else { Expr::constant(0.0) };
+                    out.extend(rows.iter().flat_map(|r| r.iter().enumerate().map(|(c, e)| keep(c, *e))));
+                    out.extend(cols.iter().enumerate().flat_map(|(c, col)| col.iter().map(move |e| keep(c, *e))));
+                }
+                debug_assert_eq!(out.len(), n + n * n + 12 * n + 24 * n + 6 * n + 12 * n);
+                out
+            }),
+            finish: Box::new(move |outs, zero| {
+                let (n, s) = (nq, nq * nq);
+                let qdd = vector_ctor(quote! { NQ }, &outs[..n]);
+                let minv = mat("minv", n, n, quote! { NQ }, quote! { NQ }, &outs[n..n + s], &zero[n..n + s]);
+                let own = n + s;
+                let by = own + 12 * n;
+                let axes = by + 24 * n;
+                let responses = axes + 6 * n;
+                // keep the components that are nonzero on both sides of some product (a planar
+                // model's motions have three of six)
+                let thin = |rows_at: usize, cols_at: usize, k: usize, name: (&str, &str)| {
+                    let mut kept: Vec<usize> = (0..k)
+                        .filter(|&c| {
+                            (0..n).any(|i| !zero[rows_at + i * k + c])
+                                && (0..2 * n).any(|j| !zero[cols_at + c * 2 * n + j])
+                        })
+                        .collect();
+                    if kept.is_empty() {
+                        kept.push(0);
+                    }
+                    let kl = Literal::usize_unsuffixed(kept.len());
+                    let pick = |at: usize, rows: usize, cols: usize, f: &dyn Fn(usize, usize) -> usize| {
+                        let mut o = Vec::new();
+                        let mut z = Vec::new();
+                        for r in 0..rows {
+                            for c in 0..cols {
+                                o.push(outs[at + f(r, c)].clone());
+                                z.push(zero[at + f(r, c)]);
+                            }
+                        }
+                        (o, z)
+                    };
+                    let (lo, lz) = pick(rows_at, n, kept.len(), &|r, c| r * k + kept[c]);
+                    let (ro, rz) = pick(cols_at, kept.len(), 2 * n, &|r, c| kept[r] * 2 * n + c);
+                    let mut t = mat(name.0, n, kept.len(), quote! { NQ }, quote! { #kl }, &lo, &lz);
+                    t.extend(mat(name.1, kept.len(), 2 * n, quote! { #kl }, quote! { { 2 * NQ } }, &ro, &rz));
+                    t
+                };
+                let pairs = thin(own, by, 12, ("pair_rows", "pair_columns"));
+                let ancestors = thin(axes, responses, 6, ("axis_rows", "response_columns"));
+                quote! {
+                    let qdd = #qdd;
+                    #minv
+                    #pairs
+                    #ancestors
+                    let r = dynamics_model::dense::tree_pairs(
+                        &dynamics_model::dense::thin_product(&pair_rows, &pair_columns),
+                        &dynamics_model::dense::thin_product(&axis_rows, &response_columns),
+                        &DOF_PARENTS,
+                    );
+                    let d = dynamics_model::dense::scaled_product(-1.0, &minv, &r);
+                    // column-major: the two blocks are the halves of d's storage
+                    let (dq, dqd) = d.as_slice().split_at(NQ * NQ);
+                    AbaDerivatives {
+                        qdd,
+                        dq: nalgebra::SMatrix::from_column_slice(dq),
+                        dqd: nalgebra::SMatrix::from_column_slice(dqd),
+                        dtau: minv,
+                    }
+                }
+            }),
+        });
     }
     if nc == 0 {
         return specs;
@@ -609,37 +718,24 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
     }
 }
 
-/// Types of the derivative functions that exist for every model, and `aba_derivatives` itself
-/// when it is [`DerivativeAlgorithm::RneaMinv`]'s.
+/// Types of the derivative functions that exist for every model, and the large models'
+/// (not forward-mode) M⁻¹.
 pub(crate) fn support(forward_mode: bool) -> TokenStream {
-    let aba_derivatives = (!forward_mode).then(|| quote! {
-        /// Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier
-        /// & Mansard's identities: differentiating RNEA(q, q̇, q̈(q, q̇, τ)) = τ gives
-        /// ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at the solution q̈.
-        pub fn aba_derivatives(
-            q: &nalgebra::SVector<f64, NQ>,
-            qd: &nalgebra::SVector<f64, NQ>,
-            tau: &nalgebra::SVector<f64, NQ>,
-        ) -> AbaDerivatives {
-            let qdd = aba(q, qd, tau);
-            let (dtau_dq, dtau_dqd) = rnea_derivatives(q, qd, &qdd);
-            let dtau = mass_matrix_inverse(q);
-            // (the products by the CPU's own vector kernels, detected at run time)
-            let dq = dynamics_model::dense::scaled_product(-1.0, &dtau, &dtau_dq);
-            let dqd = dynamics_model::dense::scaled_product(-1.0, &dtau, &dtau_dqd);
-            AbaDerivatives { qdd, dq, dqd, dtau }
-        }
+    let inverse = (!forward_mode).then(|| {
+        quote! {
+            /// M(q)⁻¹ by a vectorised Cholesky of the generated M
+            /// ([`dynamics_model::cholesky`]). M is positive definite for every model the
+            /// generator accepts; the entries would be NaN if rounding ever made it not so.
+            pub fn mass_matrix_inverse(q: &nalgebra::SVector<f64, NQ>) -> nalgebra::SMatrix<f64, NQ, NQ> {
+                dynamics_model::cholesky::spd_inverse(&mass_matrix(q))
+                    .unwrap_or_else(|| nalgebra::SMatrix::repeat(f64::NAN))
+            }
 
-        /// M(q)⁻¹ by the tree-sparse LᵀL factorisation of the generated mass matrix
-        /// ([`dynamics_model::ltl`]). M is positive definite for every model the generator
-        /// accepts; entries would be NaN if rounding ever made it not so.
-        pub fn mass_matrix_inverse(q: &nalgebra::SVector<f64, NQ>) -> nalgebra::SMatrix<f64, NQ, NQ> {
-            dynamics_model::ltl::tree_inverse(&mass_matrix(q), &DOF_PARENTS)
-                .unwrap_or_else(|| nalgebra::SMatrix::repeat(f64::NAN))
+
         }
     });
     quote! {
-        #aba_derivatives
+        #inverse
         /// Output of [`aba_derivatives`].
         #[derive(Clone, Debug)]
         pub struct AbaDerivatives {

@@ -281,6 +281,25 @@ impl Model {
             .expect("every dof has a link")
     }
 
+    /// Each dof's parent dof: the joint of the nearest ancestor link that has one (`None`: a
+    /// root). The tree of M's sparsity.
+    pub fn dof_parents(&self) -> Vec<Option<usize>> {
+        let mut parents = vec![None; self.nq];
+        for l in &self.links {
+            if let Some(i) = l.joint.index {
+                let mut p = l.parent;
+                while let Some(k) = p {
+                    if self.links[k].joint.index.is_some() {
+                        break;
+                    }
+                    p = self.links[k].parent;
+                }
+                parents[i] = p.and_then(|k| self.links[k].joint.index);
+            }
+        }
+        parents
+    }
+
     pub fn total_mass(&self) -> f64 {
         self.links.iter().map(|l| l.inertia.mass).sum()
     }

@@ -1,14 +1,15 @@
 //! The run-time view of a generated dynamics module: [`DynamicsModel`] (dynamic-size vectors,
 //! for tools that pick a model at run time) and [`dyn_model!`], which implements it for a
 //! module, [`contact`], the active-set solve every generated contact algorithm shares, and
-//! [`ltl`], the tree-sparse M⁻¹ of the large models' derivatives. No
+//! [`cholesky`] and [`dense`], the vectorised M⁻¹ and products of the large models'
+//! derivatives. No
 //! syn, no serde: what the generated code and its users need at run time, apart from nalgebra.
 
 use nalgebra::{DMatrix, DVector};
 
+pub mod cholesky;
 pub mod contact;
 pub mod dense;
-pub mod ltl;
 pub mod trig;
 
 /// A compiled model seen through dynamic-size vectors (for the CLI, tests and tools that pick

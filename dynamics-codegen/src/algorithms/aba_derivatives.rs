@@ -5,11 +5,13 @@
 //! articulated inertias would be a second chain of divisions), ∂RNEA by the world-frame
 //! recursion, M⁻¹ from the factors and the two products by it — written once over [`Scalar`],
 //! so that generated code shares the kinematics and the joints' sin/cos among all four and has
-//! no call or loop left (the composed `aba_derivatives` of a large model calls four functions
-//! instead).
+//! no call or loop left. Large models generate only [`terms`] straight-line: ∂RNEA's pairwise
+//! dot products (nq² of them) and the two products with M⁻¹ (nq³ multiply-adds) are matrix
+//! products at run time, vectorised for the CPU.
 
 use super::kinematics::Frames;
-use super::{crba, ldlt::Ldlt, rnea, rnea_derivatives};
+use super::rnea_derivatives::{self, JointTerms};
+use super::{crba, ldlt::Ldlt, rnea};
 use crate::model::Model;
 use crate::scalar::Scalar;
 
@@ -21,6 +23,41 @@ pub struct AbaDerivatives<S> {
     pub dtau: Vec<Vec<S>>,
 }
 
+/// What a large model's Jacobians are computed from at run time: q̈, M⁻¹ (= ∂q̈/∂τ) and the
+/// joint terms whose pairwise dot products are ∂RNEA/∂(q, q̇) at q̈.
+pub struct Terms<S> {
+    pub qdd: Vec<S>,
+    pub minv: Vec<Vec<S>>,
+    pub joints: Vec<JointTerms<S>>,
+}
+
+/// The [`Terms`] in one pass, sharing the kinematics and the joints' sin/cos: one LᵀDL of M
+/// serves both q̈ and M⁻¹.
+pub fn terms<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], tau: &[S]) -> Terms<S> {
+    let (qdd, f) = acceleration(model, fr, qd, tau);
+    let joints = rnea_derivatives::joint_terms(model, fr, qd, &qdd, true);
+    let minv = f.inverse();
+    Terms { qdd, minv, joints }
+}
+
+/// q̈ = M⁻¹ (τ − h) with M by CRBA, h by RNEA and the leaves-first LᵀDL of M, which it returns.
+fn acceleration<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    qd: &[S],
+    tau: &[S],
+) -> (Vec<S>, Ldlt<S>) {
+    let n = model.nq;
+    let m = crba::crba(model, fr);
+    let h = rnea::rnea(model, fr, qd, &vec![S::zero(); n], true);
+    S::section("LᵀDL of M (leaves first), q̈ = M⁻¹ (τ − h), ∂q̈/∂τ = M⁻¹");
+    let f = Ldlt::tree(&m);
+    let qdd = f.solve(&(0..n).map(|i| tau[i] - h[i]).collect::<Vec<S>>());
+    (qdd, f)
+}
+
+/// The whole of it straight-line, for models of up to `FORWARD_MODE_UP_TO` dofs (the products
+/// grow as nq³).
 pub fn aba_derivatives<S: Scalar>(
     model: &Model,
     fr: &Frames<S>,
@@ -28,26 +65,28 @@ pub fn aba_derivatives<S: Scalar>(
     tau: &[S],
 ) -> AbaDerivatives<S> {
     let n = model.nq;
-    let m = crba::crba(model, fr);
-    let h = rnea::rnea(model, fr, qd, &vec![S::zero(); n], true);
-    S::section("LDLᵀ of M, q̈ = M⁻¹ (τ − h), ∂q̈/∂τ = M⁻¹, then ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇)");
-    let f = Ldlt::new(&m);
-    let qdd = f.solve(&(0..n).map(|i| tau[i] - h[i]).collect::<Vec<S>>());
+    let (qdd, f) = acceleration(model, fr, qd, tau);
     let (rq, rqd) = rnea_derivatives::rnea_derivatives(model, fr, qd, &qdd, true);
+    let minv = f.inverse();
+    S::section("∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇)");
     // −M⁻¹ R as products with the symmetric inverse: the same multiply-adds as nq solves
     // (nq² per column), but independent ones instead of substitution chains: 6–9 % faster on
     // the biped in three same-run A/B pairs (245/262, 249/265, 252/277 ns).
-    let dtau = f.inverse();
     let times = |r: &[Vec<S>]| -> Vec<Vec<S>> {
         (0..n)
             .map(|i| {
                 (0..n)
-                    .map(|j| (0..n).fold(S::zero(), |s, k| s - dtau[i][k] * r[k][j]))
+                    .map(|j| (0..n).fold(S::zero(), |s, k| s - minv[i][k] * r[k][j]))
                     .collect()
             })
             .collect()
     };
     let dq = times(&rq);
     let dqd = times(&rqd);
-    AbaDerivatives { qdd, dq, dqd, dtau }
+    AbaDerivatives {
+        qdd,
+        dq,
+        dqd,
+        dtau: minv,
+    }
 }

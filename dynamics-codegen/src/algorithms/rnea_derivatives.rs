@@ -50,15 +50,28 @@ impl<S: Scalar> Composite<S> {
     }
 }
 
-/// (∂τ/∂q, ∂τ/∂q̇), each `nq × nq` row-major as `[row][column]`; with `gravity = false` of
-/// RNEA without gravity (∂(M(q) q̈)/∂q at q̇ = 0).
-pub fn rnea_derivatives<S: Scalar>(
+/// Per joint j (by dof): its world axis s_j, u_j = s_j × v_λ(j), p_j = u_j × v_λ(j) −
+/// s_j × a_λ(j), the subtree's responses e_j (to q_j) and g_j (to q̇_j), and the joint's rows
+/// y_j = Y_j^C s_j and b_j = B_j^Cᵀ s_j: every entry of ∂RNEA is a dot product of two of them.
+pub struct JointTerms<S> {
+    pub s: Vec6<S>,
+    pub u: Vec6<S>,
+    pub p: Vec6<S>,
+    pub e: Vec6<S>,
+    pub g: Vec6<S>,
+    pub y: Vec6<S>,
+    pub b: Vec6<S>,
+}
+
+/// The [`JointTerms`] of every dof, in dof order; with `gravity = false` of RNEA without
+/// gravity.
+pub fn joint_terms<S: Scalar>(
     model: &Model,
     fr: &Frames<S>,
     qd: &[S],
     qdd: &[S],
     gravity: bool,
-) -> (Vec<Vec<S>>, Vec<Vec<S>>) {
+) -> Vec<JointTerms<S>> {
     let n = model.links.len();
     let base = if gravity {
         gravity_acceleration::<S>(model)
@@ -108,63 +121,73 @@ pub fn rnea_derivatives<S: Scalar>(
             }
         }
     }
-    S::section("RNEA derivatives: two dot products per joint pair on a path to the root");
-    let zero = S::zero();
     let two = c::<S>(2.0);
-    let mut dq = vec![vec![zero; model.nq]; model.nq];
-    let mut dqd = vec![vec![zero; model.nq]; model.nq];
-    // per joint j: u_j, p_j, and the subtree's response e_j (to q_j), g_j (to q̇_j)
-    struct Joint<S> {
-        u: Vec6<S>,
-        p: Vec6<S>,
-        e: Vec6<S>,
-        g: Vec6<S>,
-        y: Vec6<S>,
-        b: Vec6<S>,
-    }
-    let joints: Vec<Option<Joint<S>>> = (0..n)
-        .map(|j| {
-            model.links[j].joint.index?;
-            let (vp, ap) = match model.links[j].parent {
-                Some(par) => (v[par], a[par]),
-                None => (zero6(), base),
-            };
-            let cj = &comp[j];
-            let u = cross_motion(&s[j], &vp);
-            let p = sub6(&cross_motion(&u, &vp), &cross_motion(&s[j], &ap));
-            let e = add6(
-                &sub6(&cross_force(&s[j], &cj.f), &cj.b_times(&u)),
-                &cj.y.apply(&p),
-            );
-            let g = sub6(&cj.b_times(&s[j]), &scale6(two, &cj.y.apply(&u)));
-            Some(Joint {
-                u,
-                p,
-                e,
-                g,
-                y: cj.y.apply(&s[j]),
-                b: cj.bt_times(&s[j]),
-            })
-        })
-        .collect();
-    for i in 0..n {
-        let (Some(ii), Some(ji)) = (model.links[i].joint.index, &joints[i]) else {
+    let mut out: Vec<Option<JointTerms<S>>> = (0..model.nq).map(|_| None).collect();
+    for j in 0..n {
+        let Some(dof) = model.links[j].joint.index else {
             continue;
         };
-        // j over i itself and its ancestors with a joint
+        let (vp, ap) = match model.links[j].parent {
+            Some(par) => (v[par], a[par]),
+            None => (zero6(), base),
+        };
+        let cj = &comp[j];
+        let u = cross_motion(&s[j], &vp);
+        let p = sub6(&cross_motion(&u, &vp), &cross_motion(&s[j], &ap));
+        let e = add6(
+            &sub6(&cross_force(&s[j], &cj.f), &cj.b_times(&u)),
+            &cj.y.apply(&p),
+        );
+        let g = sub6(&cj.b_times(&s[j]), &scale6(two, &cj.y.apply(&u)));
+        out[dof] = Some(JointTerms {
+            s: s[j],
+            u,
+            p,
+            e,
+            g,
+            y: cj.y.apply(&s[j]),
+            b: cj.bt_times(&s[j]),
+        });
+    }
+    out.into_iter()
+        .map(|t| t.expect("every dof has its joint"))
+        .collect()
+}
+
+/// (∂τ/∂q, ∂τ/∂q̇), each `nq × nq` row-major as `[row][column]`; with `gravity = false` of
+/// RNEA without gravity (∂(M(q) q̈)/∂q at q̇ = 0).
+pub fn rnea_derivatives<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    qd: &[S],
+    qdd: &[S],
+    gravity: bool,
+) -> (Vec<Vec<S>>, Vec<Vec<S>>) {
+    pair_products(model, &joint_terms(model, fr, qd, qdd, gravity))
+}
+
+/// ∂RNEA from the [`JointTerms`]: two dot products per joint pair on a path to the root.
+pub fn pair_products<S: Scalar>(model: &Model, t: &[JointTerms<S>]) -> (Vec<Vec<S>>, Vec<Vec<S>>) {
+    S::section("RNEA derivatives: two dot products per joint pair on a path to the root");
+    let two = c::<S>(2.0);
+    let mut dq = vec![vec![S::zero(); model.nq]; model.nq];
+    let mut dqd = vec![vec![S::zero(); model.nq]; model.nq];
+    let parents = model.dof_parents();
+    for i in 0..model.nq {
+        let ti = &t[i];
+        // j over i itself and its ancestors
         let mut cur = Some(i);
         while let Some(j) = cur {
-            if let (Some(jj), Some(jn)) = (model.links[j].joint.index, &joints[j]) {
-                // i in the subtree of j
-                dq[ii][jj] = dot6(&jn.p, &ji.y) - dot6(&jn.u, &ji.b);
-                dqd[ii][jj] = dot6(&s[j], &ji.b) - two * dot6(&jn.u, &ji.y);
-                if j != i {
-                    // j a strict ancestor of i
-                    dq[jj][ii] = dot6(&s[j], &ji.e);
-                    dqd[jj][ii] = dot6(&s[j], &ji.g);
-                }
+            let tj = &t[j];
+            // i in the subtree of j
+            dq[i][j] = dot6(&tj.p, &ti.y) - dot6(&tj.u, &ti.b);
+            dqd[i][j] = dot6(&tj.s, &ti.b) - two * dot6(&tj.u, &ti.y);
+            if j != i {
+                // j a strict ancestor of i
+                dq[j][i] = dot6(&tj.s, &ti.e);
+                dqd[j][i] = dot6(&tj.s, &ti.g);
             }
-            cur = model.links[j].parent;
+            cur = parents[j];
         }
     }
     (dq, dqd)
