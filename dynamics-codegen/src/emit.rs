@@ -506,10 +506,10 @@ impl Lowering<'_> {
 /// of `m[(r, c)] =` index calls in one function are slow to compile.
 const INDEXED_ENTRIES: usize = 256;
 
-/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero `outs`
-/// (row-major) has; for a large matrix, its column-major storage as one literal, which is
-/// nalgebra's own layout: no transposing copy (`from_row_slice` was 13 % of a 20-link chain's
-/// derivative terms).
+/// `let mut m = zeros(); m[(r, c)] = e;` for every entry that is not a structural zero (or, for
+/// a large matrix, `from_row_slice` of all entries: the entries' expressions then run in row
+/// order, as the algorithms build them. In column order, without nalgebra's transposing copy,
+/// chain-50 took rustc 148–197 s instead of 49 s).
 pub fn matrix_let(
     name: &Ident,
     ty: TokenStream,
@@ -522,20 +522,14 @@ pub fn matrix_let(
         return quote! { let #name = #ty::zeros(); };
     }
     if zero.iter().filter(|z| !**z).count() > INDEXED_ENTRIES {
-        let columns = (0..cols).map(|c| {
-            let entries = (0..rows).map(|r| {
-                let k = r * cols + c;
-                if zero[k] {
-                    quote! { 0.0 }
-                } else {
-                    outs[k].clone()
-                }
-            });
-            quote! { [#(#entries),*] }
+        let entries = outs.iter().zip(zero).map(|(e, z)| {
+            if *z {
+                quote! { 0.0 }
+            } else {
+                e.clone()
+            }
         });
-        return quote! {
-            let #name = #ty::from_array_storage(nalgebra::ArrayStorage([#(#columns),*]));
-        };
+        return quote! { let #name = #ty::from_row_slice(&[#(#entries),*]); };
     }
     let body = assign_matrix(name, rows, cols, outs, zero);
     quote! { let mut #name = #ty::zeros(); #body }

@@ -903,7 +903,10 @@ fn support_code(model: &Model, sets: &[Vec<usize>], options: Options) -> TokenSt
     let mut code = TokenStream::new();
     let forward = options.derivative_algorithm.forward_mode(model.nq);
     if options.derivatives {
-        code.extend(crate::generate_derivatives::support(forward));
+        code.extend(crate::generate_derivatives::support(
+            forward,
+            crate::generate_derivatives::one_pass(model),
+        ));
     }
     if !model.contacts.is_empty() {
         code.extend(contact_support(model, sets));

@@ -60,7 +60,9 @@ pub enum DerivativeAlgorithm {
     /// The generated `aba_derivatives` computes M (CRBA), its leaves-first LᵀDL (a tree's
     /// zeros stay zero), q̈, M⁻¹ and the joint terms of ∂RNEA (the world-frame recursion of
     /// [`crate::algorithms::rnea_derivatives`]) straight-line; then, vectorised at run time,
-    /// ∂RNEA's pairwise dot products as two thin matrix products, and −M⁻¹ ∂RNEA.
+    /// ∂RNEA's pairwise dot products as two thin matrix products, and −M⁻¹ ∂RNEA. Beyond
+    /// [`crate::algorithms::aba_derivatives::UNROLLED_INVERSE_UP_TO`] it calls the generated
+    /// `aba`, `mass_matrix` and `rnea_derivatives` and inverts M by a vectorised Cholesky.
     RneaMinv,
     /// The same identities as one straight-line function
     /// ([`crate::algorithms::aba_derivatives`]): CRBA, an unrolled LDLᵀ of M, q̈ from it, ∂RNEA,
@@ -162,7 +164,9 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
     });
     } else {
         let m = model.clone();
-        specs.push(FnSpec {
+        // (beyond, `support` composes the generated functions instead)
+        if one_pass(model) {
+            specs.push(FnSpec {
             name: "aba_derivatives".into(),
             doc: " Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities: differentiating RNEA(q, q̇, q̈(q, q̇, τ)) = τ gives ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at the solution q̈. Straight-line: M by CRBA, its leaves-first LᵀDL, q̈, M⁻¹ and the joint terms of ∂RNEA; then, vectorised for the CPU, ∂RNEA's pairwise dot products as two thin matrix products and −M⁻¹ ∂RNEA as one (kernels detected at run time).".into(),
             args: vec![("q", vq.clone()), ("qd", vq.clone()), ("tau", vq.clone())],
@@ -257,18 +261,12 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
                         &dynamics_model::dense::thin_product(&axis_rows, &response_columns),
                         &DOF_PARENTS,
                     );
-                    let d = dynamics_model::dense::scaled_product(-1.0, &minv, &r);
-                    // column-major: the two blocks are the halves of d's storage
-                    let (dq, dqd) = d.as_slice().split_at(NQ * NQ);
-                    AbaDerivatives {
-                        qdd,
-                        dq: nalgebra::SMatrix::from_column_slice(dq),
-                        dqd: nalgebra::SMatrix::from_column_slice(dqd),
-                        dtau: minv,
-                    }
+                    let (dq, dqd) = dynamics_model::dense::minus_product_blocks(&minv, &r);
+                    AbaDerivatives { qdd, dq, dqd, dtau: minv }
                 }
             }),
         });
+        }
     }
     if nc == 0 {
         return specs;
@@ -718,9 +716,36 @@ pub(crate) fn contact_support(forward_mode: bool) -> TokenStream {
     }
 }
 
+/// Whether a large (not forward-mode) model's `aba_derivatives` is generated as one pass.
+pub(crate) fn one_pass(model: &Model) -> bool {
+    aba_derivatives::unrolled_inverse_cost(model) <= aba_derivatives::UNROLLED_INVERSE_UP_TO
+}
+
 /// Types of the derivative functions that exist for every model, and the large models'
-/// (not forward-mode) M⁻¹.
-pub(crate) fn support(forward_mode: bool) -> TokenStream {
+/// (not forward-mode) M⁻¹, and their `aba_derivatives` where it is composed (`one_pass`).
+pub(crate) fn support(forward_mode: bool, one_pass: bool) -> TokenStream {
+    let composed = (!forward_mode && !one_pass).then(|| {
+        quote! {
+            /// Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by
+            /// Carpentier & Mansard's identities, ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at the
+            /// solution q̈: the generated ABA, M and ∂RNEA, M⁻¹ by a vectorised Cholesky, and one
+            /// product by the CPU's own vector kernels (detected at run time) for both blocks.
+            pub fn aba_derivatives(
+                q: &nalgebra::SVector<f64, NQ>,
+                qd: &nalgebra::SVector<f64, NQ>,
+                tau: &nalgebra::SVector<f64, NQ>,
+            ) -> AbaDerivatives {
+                let qdd = aba(q, qd, tau);
+                let (dtau_dq, dtau_dqd) = rnea_derivatives(q, qd, &qdd);
+                let dtau = mass_matrix_inverse(q);
+                let mut r = nalgebra::SMatrix::<f64, NQ, { 2 * NQ }>::zeros();
+                r.fixed_columns_mut::<NQ>(0).copy_from(&dtau_dq);
+                r.fixed_columns_mut::<NQ>(NQ).copy_from(&dtau_dqd);
+                let (dq, dqd) = dynamics_model::dense::minus_product_blocks(&dtau, &r);
+                AbaDerivatives { qdd, dq, dqd, dtau }
+            }
+        }
+    });
     let inverse = (!forward_mode).then(|| {
         quote! {
             /// M(q)⁻¹ by a vectorised Cholesky of the generated M
@@ -735,6 +760,7 @@ pub(crate) fn support(forward_mode: bool) -> TokenStream {
         }
     });
     quote! {
+        #composed
         #inverse
         /// Output of [`aba_derivatives`].
         #[derive(Clone, Debug)]

@@ -46,6 +46,19 @@ pub fn axpy<const R: usize>(y: &mut [f64; R], a: f64, x: &[f64; R]) {
     }
 }
 
+/// (−M⁻¹ R₁, −M⁻¹ R₂) for R = [R₁ | R₂] (N × 2N), by one [`scaled_product`]: both blocks of
+/// −M⁻¹ ∂RNEA/∂(q, q̇) in one call of the packed kernels.
+pub fn minus_product_blocks<const N: usize, const N2: usize>(
+    minv: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, N, N2>,
+) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
+    assert_eq!(N2, 2 * N, "two N × N blocks");
+    let d = scaled_product(-1.0, minv, r);
+    // column-major: the two blocks are the halves of d's storage
+    let (a, b) = d.as_slice().split_at(N * N);
+    (SMatrix::from_column_slice(a), SMatrix::from_column_slice(b))
+}
+
 /// α A B.
 pub fn scaled_product<const R: usize, const K: usize, const C: usize>(
     alpha: f64,

@@ -31,6 +31,23 @@ pub struct Terms<S> {
     pub joints: Vec<JointTerms<S>>,
 }
 
+/// Up to this [`unrolled_inverse_cost`] the large models' `aba_derivatives` is one
+/// straight-line pass through [`terms`] (a 20-link chain: 2 870); beyond, it composes the
+/// generated ABA, M and ∂RNEA with a Cholesky at run time, so that the generated code does not
+/// grow as nq³: one pass made chain-50 compile in 158 s of rustc CPU against 50 s composed.
+pub const UNROLLED_INVERSE_UP_TO: usize = 3000;
+
+/// Σ over dofs of (depth + 1)²: the order of the straight-line LᵀDL's and M⁻¹'s terms.
+pub fn unrolled_inverse_cost(model: &Model) -> usize {
+    let parents = model.dof_parents();
+    (0..model.nq)
+        .map(|i| {
+            let depth = std::iter::successors(parents[i], |&j| parents[j]).count();
+            (depth + 1) * (depth + 1)
+        })
+        .sum()
+}
+
 /// The [`Terms`] in one pass, sharing the kinematics and the joints' sin/cos: one LᵀDL of M
 /// serves both q̈ and M⁻¹.
 pub fn terms<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], tau: &[S]) -> Terms<S> {
