@@ -1057,8 +1057,7 @@ fn tree_constants(model: &Model) -> TokenStream {
         let (l, a, b) = (Literal::usize_unsuffixed(l), point(a), point(b));
         quote! { (#l, #a, #b) }
     });
-    let dof_parents = model.dof_parents();
-    let dof_parents = dof_parents.into_iter().map(option);
+    let dof_parents = model.dof_parents().into_iter().map(option);
     quote! {
         /// Each dof's parent dof (the tree of M's sparsity; `None`: a root).
         pub const DOF_PARENTS: [Option<usize>; NQ] = [#(#dof_parents),*];

@@ -1,12 +1,12 @@
-//! M⁻¹ of the large models' derivatives by a dense, square-root-free Cholesky factorisation,
-//! M = L D Lᵀ, then X = L⁻¹ and M⁻¹ = Xᵀ D⁻¹ X. Every inner loop is an axpy over a contiguous column segment, so it
+//! M⁻¹ of the large models (`mass_matrix_inverse`, and `aba_derivatives` beyond the one-pass
+//! size) by a dense, square-root-free Cholesky factorisation, M = L D Lᵀ, then X = L⁻¹ and
+//! M⁻¹ = Xᵀ D⁻¹ X. Every inner loop is an axpy over a whole column ([`crate::dense`]'s), so it
 //! vectorises; on x86-64 a second copy compiled for AVX2 and FMA is chosen at run time (a build
 //! for the generic target would otherwise use two-lane SSE2 and separate multiplies and adds).
-//!
-//! Straight-line code does the same arithmetic one scalar at a time and, for a 20-link chain,
-//! is bound by the front end (tens of kilobytes of instructions per call): this loop version
-//! is what lets `aba_derivatives` of large models scale.
+//! Unlike straight-line code, its size does not grow with the model: on a 20-link chain it
+//! takes 1.7 µs against 3.1 µs for the tree-sparse loops it replaced.
 
+use crate::dense::axpy;
 use nalgebra::SMatrix;
 
 /// M⁻¹ of a symmetric positive-definite matrix (only the lower triangle is read); `None` if a
@@ -29,29 +29,9 @@ unsafe fn spd_inverse_avx2<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMa
     spd_inverse_portable::<N, true>(m)
 }
 
-/// x − a b, fused where the target has FMA (without it `mul_add` would be a libm call).
-#[inline(always)]
-fn sub_product<const FMA: bool>(x: f64, a: f64, b: f64) -> f64 {
-    if FMA {
-        (-a).mul_add(b, x)
-    } else {
-        x - a * b
-    }
-}
-
-/// `y −= a x` over whole columns: a fixed trip count, which the compiler unrolls into vector
-/// operations. Entries the algorithm does not read may receive products of ones it does (see
-/// the callers); they never feed back.
-#[inline(always)]
-fn axpy<const N: usize, const FMA: bool>(y: &mut [f64; N], a: f64, x: &[f64; N]) {
-    for (y, x) in y.iter_mut().zip(x) {
-        *y = sub_product::<FMA>(*y, a, *x);
-    }
-}
-
 /// The algorithm itself; inlined into each target's copy. Its loops run over whole columns
-/// of N, not the triangles' varying lengths: for N = 20 that is 1.9 → 0.6 µs, the loop overhead
-/// of short, remainder-handled segments being most of the cost.
+/// of N, not the triangles' varying lengths (whose short, remainder-handled segments cost more
+/// than their arithmetic), and accumulate in local arrays: for N = 20, 1.9 → 1.7 µs.
 #[inline(always)]
 fn spd_inverse_portable<const N: usize, const FMA: bool>(
     m: &SMatrix<f64, N, N>,
@@ -80,7 +60,7 @@ fn spd_inverse_portable<const N: usize, const FMA: bool>(
         let (done, rest) = a.split_at_mut(j + 1);
         let lj = &done[j];
         for (k, col) in (j + 1..N).zip(rest.iter_mut()) {
-            axpy::<N, FMA>(col, lj[k], &below);
+            axpy::<N, FMA>(col, -lj[k], &below);
         }
     }
     // X = L⁻¹ (unit lower) by rows: row i = e_i − Σ_{k < i} L_ik (row k); row k is zero
@@ -91,7 +71,7 @@ fn spd_inverse_portable<const N: usize, const FMA: bool>(
         let mut row = [0.0f64; N];
         row[i] = 1.0;
         for (k, xk) in x[..i].iter().enumerate() {
-            axpy::<N, FMA>(&mut row, a[k][i], xk);
+            axpy::<N, FMA>(&mut row, -a[k][i], xk);
         }
         x[i] = row;
     }
@@ -100,7 +80,7 @@ fn spd_inverse_portable<const N: usize, const FMA: bool>(
     for j in 0..N {
         let mut col = [0.0f64; N];
         for (k, xk) in x.iter().enumerate().skip(j) {
-            axpy::<N, FMA>(&mut col, -(xk[j] * d_inv[k]), xk);
+            axpy::<N, FMA>(&mut col, xk[j] * d_inv[k], xk);
         }
         out.data.0[j] = col;
     }

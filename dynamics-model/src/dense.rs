@@ -21,7 +21,7 @@ pub fn thin_product<const R: usize, const K: usize, const C: usize>(
     for (o, bj) in out.data.0.iter_mut().zip(b) {
         let mut col = [0.0f64; R];
         for (ak, s) in a.iter().zip(bj) {
-            axpy(&mut col, *s, ak);
+            axpy::<R, false>(&mut col, *s, ak);
         }
         *o = col;
     }
@@ -30,19 +30,21 @@ pub fn thin_product<const R: usize, const K: usize, const C: usize>(
 
 /// y += a x, four lanes at a time in isomorphic statements, which the compiler's SLP
 /// vectoriser turns into vector operations (a plain loop of constant trip count is unrolled
-/// into scalars first).
+/// into scalars first); fused multiply-adds with `FMA`, for code compiled with that target
+/// feature (without it `mul_add` would be a libm call).
 #[inline(always)]
-pub fn axpy<const R: usize>(y: &mut [f64; R], a: f64, x: &[f64; R]) {
+pub(crate) fn axpy<const R: usize, const FMA: bool>(y: &mut [f64; R], a: f64, x: &[f64; R]) {
+    let term = |y: f64, x: f64| if FMA { a.mul_add(x, y) } else { y + a * x };
     let mut yc = y.chunks_exact_mut(4);
     let mut xc = x.chunks_exact(4);
     for (y, x) in (&mut yc).zip(&mut xc) {
-        y[0] += a * x[0];
-        y[1] += a * x[1];
-        y[2] += a * x[2];
-        y[3] += a * x[3];
+        y[0] = term(y[0], x[0]);
+        y[1] = term(y[1], x[1]);
+        y[2] = term(y[2], x[2]);
+        y[3] = term(y[3], x[3]);
     }
     for (y, x) in yc.into_remainder().iter_mut().zip(xc.remainder()) {
-        *y += a * x;
+        *y = term(*y, *x);
     }
 }
 
