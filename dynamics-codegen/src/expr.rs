@@ -384,11 +384,22 @@ impl Mul for Expr {
             (_, Some(y)) if y < 0.0 => return -(a * (-b)),
             _ => {}
         }
-        // x · (c / x) = c: the articulated-inertia projection I − U D⁻¹ Uᵀ along the joint axis
+        // x · (c / x) = c and (x · z) · (c / x) = c · z: the articulated-inertia projection
+        // I − U D⁻¹ Uᵀ along the joint axis (U's component along it is D)
         for (x, y) in [(a, b), (b, a)] {
             if let Node::Div(num, den) = y.node() {
-                if den == x && num.value().is_some() {
-                    return num;
+                if num.value().is_some() {
+                    if den == x {
+                        return num;
+                    }
+                    if let Node::Mul(p, q) = x.node() {
+                        if p == den {
+                            return num * q;
+                        }
+                        if q == den {
+                            return num * p;
+                        }
+                    }
                 }
             }
         }
@@ -458,6 +469,9 @@ impl Scalar for Expr {
     }
     fn named(self, name: &dyn Fn() -> String) -> Self {
         Expr::named(self, name)
+    }
+    fn is_constant(self) -> bool {
+        self.value().is_some()
     }
     fn section(title: &str) {
         section(title)

@@ -269,7 +269,7 @@ fn aba_spec(model: &Model) -> FnSpec {
         build: Box::new(move || {
             let (q, qd, tau) = (inputs(&m4, "q"), inputs(&m4, "qd"), inputs(&m4, "tau"));
             let fr = kinematics::frames(&m4, &q);
-            let art = aba::articulated(&m4, &fr);
+            let art = aba::articulated(&m4, &fr).coupled(&m4, &fr);
             aba::aba(&m4, &fr, &art, &qd, &tau)
         }),
         finish: Box::new(|outs, _| vector_ctor(quote! { NQ }, outs)),
@@ -585,7 +585,7 @@ fn active_set_spec(model: &Model, set: &[usize], solve: Solve) -> FnSpec {
         build: Box::new(move || {
             let q = inputs(&m, "q");
             let fr = kinematics::frames(&m, &q);
-            let art = aba::articulated(&m, &fr);
+            let art = aba::articulated(&m, &fr).coupled(&m, &fr);
             let (base, op, rhs) = match solve {
                 Solve::Contact => {
                     let (qd, tau) = (inputs(&m, "qd"), inputs(&m, "tau"));
@@ -767,7 +767,7 @@ fn contact_terms_spec(model: &Model) -> FnSpec {
         build: Box::new(move || {
             let (q, qd, tau) = (inputs(&m12, "q"), inputs(&m12, "qd"), inputs(&m12, "tau"));
             let fr = kinematics::frames(&m12, &q);
-            let art = aba::articulated(&m12, &fr);
+            let art = aba::articulated(&m12, &fr).coupled(&m12, &fr);
             let t = contact::contact_terms(&m12, &fr, &art, &qd, &tau);
             let mut out = t.qdd_free.clone();
             out.extend(t.op.minv_jt.iter().flatten());
@@ -801,7 +801,7 @@ fn impulse_terms_spec(model: &Model) -> FnSpec {
         build: Box::new(move || {
             let (q, qd) = (inputs(&m13, "q"), inputs(&m13, "qd"));
             let fr = kinematics::frames(&m13, &q);
-            let art = aba::articulated(&m13, &fr);
+            let art = aba::articulated(&m13, &fr).coupled(&m13, &fr);
             let t = impulse::impulse_terms(&m13, &fr, &art, &qd);
             let mut out: Vec<Expr> = t.op.minv_jt.iter().flatten().copied().collect();
             out.extend(t.op.omega.iter().flatten());

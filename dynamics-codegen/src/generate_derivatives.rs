@@ -144,7 +144,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
                 out.extend([d.dq, d.dqd, d.dtau].into_iter().flatten().flatten());
                 return out;
             }
-            let art = aba::articulated(&m, &fr);
+            let art = aba::articulated(&m, &fr).coupled(&m, &fr);
             let qdd = aba::aba(&m, &fr, &art, &qd, &tau);
             let vars: Vec<Expr> = q.iter().chain(&qd).chain(&tau).copied().collect();
             let jac = jacobian(&qdd, &vars);
@@ -462,7 +462,7 @@ fn forward_partials(
             let (q, qd, tau) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "tau"));
             let l = lambda(&m);
             let fr = kinematics::frames(&m, &q);
-            let art = aba::articulated(&m, &fr);
+            let art = aba::articulated(&m, &fr).coupled(&m, &fr);
             // G = q̈_f + M⁻¹Jᵀλ is forward dynamics under τ + Jᵀλ, and F = Ωλ + J q̈_f + J̇q̇ is
             // the contact rows' acceleration J G + J̇q̇: one articulated-body solve, not one per row
             let (jac, _) = contact::jacobian_rows(&m, &fr);
@@ -488,7 +488,7 @@ fn forward_partials(
             let (q, qd) = (inputs(&m, "q"), inputs(&m, "qd"));
             let l = lambda(&m);
             let fr = kinematics::frames(&m, &q);
-            let art = aba::articulated(&m, &fr);
+            let art = aba::articulated(&m, &fr).coupled(&m, &fr);
             // G = q̇⁻ + M⁻¹JᵀΛ (one M⁻¹ application), and F = ΩΛ + J q̇⁻ = J G
             let (jac, _) = contact::jacobian_rows(&m, &fr);
             let jt_l = contact::jacobian_transpose_times(&jac, &l, m.nq);

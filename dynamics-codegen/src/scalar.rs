@@ -26,6 +26,11 @@ pub trait Scalar:
     fn named(self, _name: &dyn Fn() -> String) -> Self {
         self
     }
+    /// Whether this value is a known constant (folded in generated code; numbers: never), for
+    /// algorithms whose cheapest form depends on it.
+    fn is_constant(self) -> bool {
+        false
+    }
     /// Starts a pass of an algorithm: generated code gets a banner comment before the first
     /// statement computed in it. Numbers ignore it.
     fn section(_title: &str) {}

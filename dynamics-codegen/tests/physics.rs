@@ -108,6 +108,65 @@ fn aba_equals_minv_tau_minus_h_and_rnea_inverts_it() {
     }
 }
 
+/// ABA's articulated inertias are the leaves-first factorisation of M: with D_k = S_kᵀ U_k and
+/// L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j, M = (1 + L)ᵀ D (1 + L); and the substitutions the generated code
+/// runs on that factor give the recursion's q̈ and M⁻¹ τ (branching trees included).
+#[test]
+fn aba_factorises_the_mass_matrix_and_its_substitutions_solve_like_the_recursion() {
+    use dynamics_codegen::algorithms::{aba, kinematics};
+    let mut r = Rng::new(31);
+    let mut branched = 0;
+    for m in models() {
+        branched += usize::from((1..m.links.len()).any(|i| m.links[i].parent != Some(i - 1)));
+        let dof = |link: usize| m.links[link].joint.index.unwrap();
+        for _ in 0..5 {
+            let (q, qd, tau) = state(&mut r, m.nq);
+            let fr = kinematics::frames(&m, &q);
+            let art = aba::articulated(&m, &fr);
+            let cp = aba::coupling(&m, &fr, &art);
+            let n = m.nq;
+            let mut unit_l = DMatrix::<f64>::identity(n, n);
+            let mut d = DMatrix::<f64>::zeros(n, n);
+            for (k, row) in cp.l.iter().enumerate() {
+                d[(dof(k), dof(k))] = 1.0 / art.d_inv[k];
+                for &(j, lkj) in row {
+                    unit_l[(dof(k), dof(j))] = lkj;
+                }
+            }
+            let mm = rt::mass_matrix(&m, &q);
+            let rebuilt = unit_l.transpose() * d * &unit_l;
+            assert!(
+                (&rebuilt - &mm).amax() < 1e-10 * (1.0 + mm.amax()),
+                "{}: (1 + L)ᵀ D (1 + L) = {rebuilt} ≠ M = {mm}",
+                m.name
+            );
+            let recursive = aba::aba(&m, &fr, &art, &qd, &tau);
+            let minv = aba::minv_times(&m, &fr, &art, &tau, "");
+            let coupled = aba::articulated(&m, &fr);
+            let coupled = aba::Articulated {
+                coupling: Some(aba::coupling(&m, &fr, &coupled)),
+                ..coupled
+            };
+            let scale = mm.clone().try_inverse().unwrap().amax().max(1.0);
+            for (want, got) in [
+                (recursive, aba::aba(&m, &fr, &coupled, &qd, &tau)),
+                (minv, aba::minv_times(&m, &fr, &coupled, &tau, "")),
+            ] {
+                let (want, got) = (DVector::from_vec(want), DVector::from_vec(got));
+                assert!(
+                    rel(&got, &want) < 1e-10 * scale,
+                    "{}: substitutions {got} ≠ recursion {want}",
+                    m.name
+                );
+            }
+        }
+    }
+    assert!(
+        branched >= 5,
+        "only {branched} branching trees among the models"
+    );
+}
+
 fn energy(m: &Model, q: &[f64], qd: &[f64]) -> f64 {
     rt::kinetic_energy(m, q, qd) + rt::potential_energy(m, q)
 }

@@ -3,6 +3,13 @@
 //! Pass 2 is split: the articulated inertias `I^A_i`, `U_i = I^A_i S_i`, `D_i⁻¹` depend on q only
 //! ([`articulated`]), so the contact and impulse algorithms reuse them to apply M⁻¹ to several
 //! generalized forces ([`solve`]) at O(N) each.
+//!
+//! Generated code of small trees ([`Articulated::coupled`]) runs passes 2–3 as the two
+//! substitutions of the leaves-first factorisation M = (1 + L)ᵀ D (1 + L) that ABA's articulated
+//! inertias are (Featherstone, RBDA §6.5): L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j for j an ancestor of k.
+//! The recursion chains a spatial transform and a dot product per link through u_i and q̈_i;
+//! the substitutions chain one multiply and one subtraction, and that chain is what bounds a
+//! five-link ABA (its flops run in parallel; docs/benchmarks.md).
 
 use super::kinematics::{dof, Frames};
 use super::rnea::{gravity_acceleration, link_inertias};
@@ -12,10 +19,64 @@ use crate::spatial::*;
 
 /// The velocity-independent part of pass 2.
 pub struct Articulated<S> {
-    /// `I^a_i = I^A_i − U_i D_i⁻¹ U_iᵀ`, the inertia link i passes to its parent.
-    pub ia_pass: Vec<Mat6<S>>,
+    /// `I^A_i`, link i's articulated inertia (its subtree's, each child's joint projected out).
+    pub ia: Vec<Mat6<S>>,
     pub u: Vec<Vec6<S>>,
     pub d_inv: Vec<S>,
+    /// The factor's couplings, when passes 2–3 run as substitutions ([`Articulated::coupled`]).
+    pub coupling: Option<Coupling<S>>,
+}
+
+/// Up to this many dofs generated code solves by [`Coupling`] (O(N·depth) multiply-adds,
+/// a short serial chain); beyond it by the O(N) recursion.
+pub const COUPLED_UP_TO: usize = 8;
+
+/// The strictly lower part of the unit factor 1 + L in M = (1 + L)ᵀ D (1 + L), D_k = S_kᵀ U_k.
+pub struct Coupling<S> {
+    /// `l[k]`: (j, L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j) for each strict ancestor j of k, root first.
+    pub l: Vec<Vec<(usize, S)>>,
+}
+
+impl<S: Scalar> Articulated<S> {
+    /// With the couplings of [`Coupling`] when the model has at most [`COUPLED_UP_TO`] dofs
+    /// (generated code; the run-time oracle keeps the recursion).
+    pub fn coupled(mut self, model: &Model, fr: &Frames<S>) -> Self {
+        if model.nq <= COUPLED_UP_TO {
+            self.coupling = Some(coupling(model, fr, &self));
+        }
+        self
+    }
+}
+
+/// `L_kj`: joint j's axis carried down to link k (`^kX_j S_j`, q only), then projected on U_k.
+pub fn coupling<S: Scalar>(model: &Model, fr: &Frames<S>, art: &Articulated<S>) -> Coupling<S> {
+    S::section("ABA's factor: L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j, j an ancestor of k");
+    let n = model.links.len();
+    let mut axes: Vec<Vec<(usize, Vec6<S>)>> = Vec::with_capacity(n);
+    let mut l = Vec::with_capacity(n);
+    for (k, link) in model.links.iter().enumerate() {
+        let inherited: Vec<(usize, Vec6<S>)> = match link.parent {
+            Some(p) => axes[p]
+                .iter()
+                .map(|(j, s)| (*j, fr.x_up[k].apply_motion(s)))
+                .collect(),
+            None => Vec::new(),
+        };
+        l.push(
+            inherited
+                .iter()
+                .map(|(j, s)| {
+                    let lkj = (art.d_inv[k] * dot6(&art.u[k], s))
+                        .named(&|| format!("l_{}_{}", link.name, model.links[*j].name));
+                    (*j, lkj)
+                })
+                .collect(),
+        );
+        let mut own = inherited;
+        own.push((k, fr.s[k]));
+        axes.push(own);
+    }
+    Coupling { l }
 }
 
 pub fn articulated<S: Scalar>(model: &Model, fr: &Frames<S>) -> Articulated<S> {
@@ -24,35 +85,67 @@ pub fn articulated<S: Scalar>(model: &Model, fr: &Frames<S>) -> Articulated<S> {
         .iter()
         .map(|i| i.matrix())
         .collect();
-    let mut ia_pass = vec![[[S::zero(); 6]; 6]; n];
     let mut u = vec![zero6::<S>(); n];
     let mut d_inv = vec![S::zero(); n];
     S::section("ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i");
     for i in (0..n).rev() {
         let name = &model.links[i].name;
+        for r in 0..6 {
+            for col in 0..6 {
+                ia[i][r][col] = ia[i][r][col].named(&|| format!("ia_{name}_{r}{col}"));
+            }
+        }
         let ui = name_force(mat6_vec(&ia[i], &fr.s[i]), &format!("ias_{name}"));
         let di = dot6(&fr.s[i], &ui);
         let dinv = (S::one() / di).named(&|| format!("d_inv_{name}"));
-        let mut pass = ia[i];
-        for r in 0..6 {
-            for col in 0..6 {
-                pass[r][col] = (ia[i][r][col] - ui[r] * dinv * ui[col])
-                    .named(&|| format!("ia_{name}_{r}{col}"));
-            }
-        }
         if let Some(p) = model.links[i].parent {
-            let moved = congruence(&pass, &fr.x_up[i]);
+            // X_iᵀ (I^A_i − U_i D_i⁻¹ U_iᵀ) X_i = X_iᵀ I^A_i X_i − D_i⁻¹ w wᵀ with w = X_iᵀ U_i:
+            // the congruence and w wᵀ run while D_i⁻¹ is divided, which then costs one
+            // multiply and one subtraction on the way to the parent's D (the serial chain).
+            // A constant D_i (a joint whose subtree turns about its own axis) is no division:
+            // projecting first folds more (docs/benchmarks.md, 2026-12-22).
+            let moved = if dinv.is_constant() {
+                let mut pass = ia[i];
+                for r in 0..6 {
+                    for col in 0..6 {
+                        pass[r][col] = ia[i][r][col] - ui[r] * dinv * ui[col];
+                    }
+                }
+                congruence(&pass, &fr.x_up[i])
+            } else {
+                let c = congruence(&ia[i], &fr.x_up[i]);
+                let w = fr.x_up[i].apply_force_transpose(&ui);
+                let mut moved = c;
+                for r in 0..6 {
+                    for col in 0..6 {
+                        moved[r][col] = c[r][col] - w[r] * w[col] * dinv;
+                    }
+                }
+                moved
+            };
             for r in 0..6 {
                 for col in 0..6 {
                     ia[p][r][col] = ia[p][r][col] + moved[r][col];
                 }
             }
         }
-        ia_pass[i] = pass;
         u[i] = ui;
         d_inv[i] = dinv;
     }
-    Articulated { ia_pass, u, d_inv }
+    Articulated {
+        ia,
+        u,
+        d_inv,
+        coupling: None,
+    }
+}
+
+impl<S: Scalar> Articulated<S> {
+    /// `I^a_i v = I^A_i v − U_i D_i⁻¹ (U_iᵀ v)`: the inertia link i passes to its parent, applied.
+    pub fn passed(&self, i: usize, v: &Vec6<S>) -> Vec6<S> {
+        let k = self.d_inv[i] * dot6(&self.u[i], v);
+        sub6(&mat6_vec(&self.ia[i], v), &scale6(k, &self.u[i]))
+    }
 }
 
 /// The bias part of pass 2 and pass 3: q̈ for generalized forces `tau`, velocity-product
@@ -69,6 +162,9 @@ pub fn solve<S: Scalar>(
     a0: Vec6<S>,
     passes: Option<&str>,
 ) -> Vec<S> {
+    if let Some(cp) = &art.coupling {
+        return solve_coupled(model, fr, art, cp, c_acc, pa, tau, a0, passes);
+    }
     let n = model.links.len();
     let mut u_small = vec![S::zero(); n];
     let named = passes.is_none();
@@ -85,7 +181,7 @@ pub fn solve<S: Scalar>(
         u_small[i] = ui;
         if let Some(p) = model.links[i].parent {
             let pass = add6(
-                &add6(&pa[i], &mat6_vec(&art.ia_pass[i], &c_acc[i])),
+                &add6(&pa[i], &art.passed(i, &c_acc[i])),
                 &scale6(ui * art.d_inv[i], &art.u[i]),
             );
             let moved = fr.x_up[i].apply_force_transpose(&pass);
@@ -113,6 +209,82 @@ pub fn solve<S: Scalar>(
             qdd[k] = qddi;
         }
         a.push(ai);
+    }
+    qdd
+}
+
+/// [`solve`] by the factor's substitutions: with F_i the bias forces of i's subtree
+/// (p_i + Σ_children X_cᵀ (F_c + I^a_c c_c), no U u D⁻¹ terms) and ā_i the accelerations at
+/// q̈ = 0 (ā_i = X_i ā_λ(i) + c_i),
+///   u_j = τ_j − S_jᵀ F_j − Σ_{k below j} L_kj u_k          (leaves first),
+///   q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ_{l above j} L_jl q̈_l  (root first),
+/// each sum ordered so that the value computed last (a child's u, the parent's q̈) comes last.
+#[allow(clippy::too_many_arguments)]
+fn solve_coupled<S: Scalar>(
+    model: &Model,
+    fr: &Frames<S>,
+    art: &Articulated<S>,
+    cp: &Coupling<S>,
+    c_acc: &[Vec6<S>],
+    mut pa: Vec<Vec6<S>>,
+    tau: &[S],
+    a0: Vec6<S>,
+    passes: Option<&str>,
+) -> Vec<S> {
+    let n = model.links.len();
+    let named = passes.is_none();
+    S::section(
+        passes.unwrap_or("ABA pass 2 as LᵀD substitution: u_j = τ_j − S_jᵀ F_j − Σ L_kj u_k"),
+    );
+    let mut below: Vec<Vec<(usize, S)>> = vec![Vec::new(); n];
+    for k in (0..n).rev() {
+        for &(j, lkj) in &cp.l[k] {
+            below[j].push((k, lkj));
+        }
+    }
+    let mut u_small = vec![S::zero(); n];
+    for j in (0..n).rev() {
+        let name = &model.links[j].name;
+        if named {
+            pa[j] = name_force(pa[j], &format!("pa_{name}"));
+        }
+        let mut uj = dof(tau, model, j) - dot6(&fr.s[j], &pa[j]);
+        for &(k, lkj) in &below[j] {
+            uj = uj - lkj * u_small[k];
+        }
+        if named {
+            uj = uj.named(&|| format!("u_{name}"));
+        }
+        u_small[j] = uj;
+        if let Some(p) = model.links[j].parent {
+            let pass = add6(&pa[j], &art.passed(j, &c_acc[j]));
+            pa[p] = add6(&pa[p], &fr.x_up[j].apply_force_transpose(&pass));
+        }
+    }
+    if named {
+        S::section("ABA pass 3 as (1 + L) substitution: q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ L_jl q̈_l");
+    }
+    let mut qdd_link = vec![S::zero(); n];
+    let mut abar: Vec<Vec6<S>> = Vec::with_capacity(n);
+    let mut qdd = vec![S::zero(); model.nq];
+    for (j, l) in model.links.iter().enumerate() {
+        let ap = match l.parent {
+            Some(p) => fr.x_up[j].apply_motion(&abar[p]),
+            None => fr.x_up[j].apply_motion(&a0),
+        };
+        let aj = add6(&ap, &c_acc[j]);
+        let mut qddj = art.d_inv[j] * (u_small[j] - dot6(&art.u[j], &aj));
+        for &(i, lji) in &cp.l[j] {
+            qddj = qddj - lji * qdd_link[i];
+        }
+        if named {
+            qddj = qddj.named(&|| format!("qdd_{}", l.joint.name));
+        }
+        qdd_link[j] = qddj;
+        if let Some(k) = l.joint.index {
+            qdd[k] = qddj;
+        }
+        abar.push(aj);
     }
     qdd
 }
