@@ -97,6 +97,46 @@ fn emit_fn(
             )
         }
     };
+    if helpers.is_empty() && dispatches(&spec.name) {
+        let portable = format_ident!("{}_portable", spec.name);
+        let avx2 = format_ident!("{}_avx2", spec.name);
+        let passed: Vec<_> = spec
+            .args
+            .iter()
+            .map(|(a, _)| {
+                if body.used_args.contains(*a) || *a == "active" {
+                    format_ident!("{}", a)
+                } else {
+                    format_ident!("_{}", a)
+                }
+            })
+            .collect();
+        let args: Vec<_> = args.collect();
+        return Ok((
+            quote! {
+                #[doc = #doc]
+                pub fn #name(#(#args),*) -> #ret {
+                    #[cfg(target_arch = "x86_64")]
+                    if dynamics_model::avx2_fma() {
+                        // SAFETY: the CPU has the features the copy is compiled for (checked above).
+                        return unsafe { #avx2(#(#passed),*) };
+                    }
+                    #portable(#(#passed),*)
+                }
+                #[cfg(target_arch = "x86_64")]
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn #avx2(#(#args),*) -> #ret {
+                    #portable(#(#passed),*)
+                }
+                #[inline(always)]
+                fn #portable(#(#args),*) -> #ret {
+                    #code
+                    #tail
+                }
+            },
+            body.lets,
+        ));
+    }
     Ok((
         quote! {
             #[doc = #doc]
@@ -108,6 +148,16 @@ fn emit_fn(
         },
         body.lets,
     ))
+}
+
+/// The functions compiled twice, for the generic target and for AVX2 + FMA, and chosen per call
+/// ([`dynamics_model::avx2_fma`]): the derivatives, whose straight-line SSE2 code is about half
+/// register copies and spills (two-operand instructions), which three-operand VEX code drops
+/// (biped `aba_derivatives` −28 %; `aba` and the impulse gain nothing: docs/benchmarks.md,
+/// 2026-12-22). A body split into parts keeps one copy. The results are the same bit for bit:
+/// no multiply-add is fused (Rust does not contract), the same operations in the same order.
+fn dispatches(name: &str) -> bool {
+    name.ends_with("_derivatives") || name.ends_with("_partials")
 }
 
 /// What to generate beyond the dynamics themselves.

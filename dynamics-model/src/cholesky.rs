@@ -14,8 +14,7 @@ use nalgebra::SMatrix;
 pub fn spd_inverse<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if crate::avx2_fma() {
             // SAFETY: the CPU has the features the function is compiled for (checked above).
             return unsafe { spd_inverse_avx2(m) };
         }

@@ -12,6 +12,15 @@ pub mod contact;
 pub mod dense;
 pub mod trig;
 
+/// Whether this x86-64 CPU has AVX2 and FMA: generated derivative functions and
+/// [`cholesky::spd_inverse`] then run a copy compiled for them (three-operand VEX code, no
+/// register copies), chosen per call. The detection is cached by the standard library.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
 /// A compiled model seen through dynamic-size vectors (for the CLI, tests and tools that pick
 /// a model at run time). Embedding code should call the generated module's functions directly.
 pub trait DynamicsModel: Sync {

@@ -517,6 +517,27 @@ pub mod pendulum_cart {
         qd: &nalgebra::SVector<f64, NQ>,
         qdd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) {
+        #[cfg(target_arch = "x86_64")]
+        if dynamics_model::avx2_fma() {
+            return unsafe { rnea_derivatives_avx2(q, qd, qdd) };
+        }
+        rnea_derivatives_portable(q, qd, qdd)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rnea_derivatives_avx2(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        qdd: &nalgebra::SVector<f64, NQ>,
+    ) -> (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) {
+        rnea_derivatives_portable(q, qd, qdd)
+    }
+    #[inline(always)]
+    fn rnea_derivatives_portable(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        qdd: &nalgebra::SVector<f64, NQ>,
+    ) -> (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) {
         let q_slide = q[0];
         let q_hinge = q[1];
         let qd_slide = qd[0];
@@ -553,6 +574,27 @@ pub mod pendulum_cart {
     }
     /// Forward dynamics and its exact Jacobians ∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ (= M⁻¹) by Carpentier & Mansard's identities, one pass: M by CRBA and an unrolled LDLᵀ, q̈ = M⁻¹(τ − h), ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇) at q̈.
     pub fn aba_derivatives(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        tau: &nalgebra::SVector<f64, NQ>,
+    ) -> AbaDerivatives {
+        #[cfg(target_arch = "x86_64")]
+        if dynamics_model::avx2_fma() {
+            return unsafe { aba_derivatives_avx2(q, qd, tau) };
+        }
+        aba_derivatives_portable(q, qd, tau)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn aba_derivatives_avx2(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        tau: &nalgebra::SVector<f64, NQ>,
+    ) -> AbaDerivatives {
+        aba_derivatives_portable(q, qd, tau)
+    }
+    #[inline(always)]
+    fn aba_derivatives_portable(
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         tau: &nalgebra::SVector<f64, NQ>,
@@ -633,6 +675,25 @@ pub mod pendulum_cart {
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) {
+        #[cfg(target_arch = "x86_64")]
+        if dynamics_model::avx2_fma() {
+            return unsafe { contact_drift_derivatives_avx2(q, qd) };
+        }
+        contact_drift_derivatives_portable(q, qd)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn contact_drift_derivatives_avx2(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+    ) -> (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) {
+        contact_drift_derivatives_portable(q, qd)
+    }
+    #[inline(always)]
+    fn contact_drift_derivatives_portable(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+    ) -> (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) {
         let q_hinge = q[1];
         let qd_slide = qd[0];
         let qd_hinge = qd[1];
@@ -654,6 +715,29 @@ pub mod pendulum_cart {
     }
     /// ∂F/∂(q, q̇, τ) and ∂G/∂(q, q̇, τ) at fixed λ for F = Ω λ + J q̈_f + J̇ q̇ and G = q̈_f + M⁻¹Jᵀ λ (the contact algorithm's implicit derivatives).
     pub fn contact_partials(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        tau: &nalgebra::SVector<f64, NQ>,
+        lambda: &nalgebra::SVector<f64, NR>,
+    ) -> ContactPartials {
+        #[cfg(target_arch = "x86_64")]
+        if dynamics_model::avx2_fma() {
+            return unsafe { contact_partials_avx2(q, qd, tau, lambda) };
+        }
+        contact_partials_portable(q, qd, tau, lambda)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn contact_partials_avx2(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        tau: &nalgebra::SVector<f64, NQ>,
+        lambda: &nalgebra::SVector<f64, NR>,
+    ) -> ContactPartials {
+        contact_partials_portable(q, qd, tau, lambda)
+    }
+    #[inline(always)]
+    fn contact_partials_portable(
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         tau: &nalgebra::SVector<f64, NQ>,
@@ -789,6 +873,27 @@ pub mod pendulum_cart {
     }
     /// ∂F/∂(q, q̇⁻) and ∂G/∂(q, q̇⁻) at fixed Λ for F = Ω Λ + J q̇⁻ and G = q̇⁻ + M⁻¹Jᵀ Λ (the impulse map's implicit derivatives).
     pub fn impulse_partials(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        lambda: &nalgebra::SVector<f64, NR>,
+    ) -> ImpulsePartials {
+        #[cfg(target_arch = "x86_64")]
+        if dynamics_model::avx2_fma() {
+            return unsafe { impulse_partials_avx2(q, qd, lambda) };
+        }
+        impulse_partials_portable(q, qd, lambda)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn impulse_partials_avx2(
+        q: &nalgebra::SVector<f64, NQ>,
+        qd: &nalgebra::SVector<f64, NQ>,
+        lambda: &nalgebra::SVector<f64, NR>,
+    ) -> ImpulsePartials {
+        impulse_partials_portable(q, qd, lambda)
+    }
+    #[inline(always)]
+    fn impulse_partials_portable(
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         lambda: &nalgebra::SVector<f64, NR>,
