@@ -5,8 +5,9 @@
 //! generalized forces ([`solve`]) at O(N) each.
 //!
 //! Generated code of small trees ([`Articulated::coupled`]) runs passes 2–3 as the two
-//! substitutions of the leaves-first factorisation M = (1 + L)ᵀ D (1 + L) that ABA's articulated
-//! inertias are (Featherstone, RBDA §6.5): L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j for j an ancestor of k.
+//! substitutions of the leaves-first factorisation M = (1 + L)ᵀ D (1 + L) that ABA's
+//! articulated inertias compute (the LᵀDL of Featherstone's RBDA, ch. 6):
+//! L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j for j an ancestor of k.
 //! The recursion chains a spatial transform and a dot product per link through u_i and q̈_i;
 //! the substitutions chain one multiply and one subtraction, and that chain is what bounds a
 //! five-link ABA (its flops run in parallel; docs/benchmarks.md).
