@@ -152,6 +152,13 @@ impl<S: Scalar> Articulated<S> {
 /// The bias part of pass 2 and pass 3: q̈ for generalized forces `tau`, velocity-product
 /// accelerations `c_i`, bias forces `p_i` and base acceleration `a0`. `passes`: the banner of
 /// a use other than forward dynamics (M⁻¹ times a column), whose locals are left unnamed.
+///
+/// With the factor ([`Coupling`]) the recursion leaves out its U_k D_k⁻¹ u_k forces and S_i q̈_i
+/// accelerations, which become the substitutions' terms:
+///   u_j = τ_j − S_jᵀ F_j − Σ_{k below j} L_kj u_k          (leaves first),
+///   q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ_{l above j} L_jl q̈_l  (root first),
+/// with F_j the subtree's bias forces alone and ā_j the accelerations at q̈ = 0; each sum is
+/// ordered so that the value computed last (a child's u, the parent's q̈) comes last.
 #[allow(clippy::too_many_arguments)]
 pub fn solve<S: Scalar>(
     model: &Model,
@@ -163,129 +170,77 @@ pub fn solve<S: Scalar>(
     a0: Vec6<S>,
     passes: Option<&str>,
 ) -> Vec<S> {
-    if let Some(cp) = &art.coupling {
-        return solve_coupled(model, fr, art, cp, c_acc, pa, tau, a0, passes);
-    }
     let n = model.links.len();
+    let cp = art.coupling.as_ref();
+    let mut below: Vec<Vec<(usize, S)>> = vec![Vec::new(); n];
+    for (k, row) in cp.map_or(&[][..], |cp| &cp.l[..]).iter().enumerate().rev() {
+        for &(j, lkj) in row {
+            below[j].push((k, lkj));
+        }
+    }
     let mut u_small = vec![S::zero(); n];
     let named = passes.is_none();
-    S::section(passes.unwrap_or("ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i"));
+    S::section(passes.unwrap_or(match cp {
+        None => "ABA pass 2: bias forces p^A_i, u_i = τ_i − S_iᵀ p^A_i",
+        Some(_) => "ABA pass 2 as LᵀD substitution: u_j = τ_j − S_jᵀ F_j − Σ L_kj u_k",
+    }));
     for i in (0..n).rev() {
         let name = &model.links[i].name;
         if named {
             pa[i] = name_force(pa[i], &format!("pa_{name}"));
         }
         let mut ui = dof(tau, model, i) - dot6(&fr.s[i], &pa[i]);
+        for &(k, lki) in &below[i] {
+            ui = ui - lki * u_small[k];
+        }
         if named {
             ui = ui.named(&|| format!("u_{name}"));
         }
         u_small[i] = ui;
         if let Some(p) = model.links[i].parent {
-            let pass = add6(
-                &add6(&pa[i], &art.passed(i, &c_acc[i])),
-                &scale6(ui * art.d_inv[i], &art.u[i]),
-            );
+            let mut pass = add6(&pa[i], &art.passed(i, &c_acc[i]));
+            if cp.is_none() {
+                pass = add6(&pass, &scale6(ui * art.d_inv[i], &art.u[i]));
+            }
             let moved = fr.x_up[i].apply_force_transpose(&pass);
             pa[p] = add6(&pa[p], &moved);
         }
     }
     let mut qdd = vec![S::zero(); model.nq];
+    let mut qdd_link = vec![S::zero(); n];
     let mut a: Vec<Vec6<S>> = Vec::with_capacity(n);
     if named {
-        S::section("ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)");
+        S::section(match cp {
+            None => "ABA pass 3: accelerations a_i and q̈_i = D_i⁻¹ (u_i − U_iᵀ a_i)",
+            Some(_) => {
+                "ABA pass 3 as (1 + L) substitution: q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ L_jl q̈_l"
+            }
+        });
     }
     for (i, l) in model.links.iter().enumerate() {
         let ap = match l.parent {
             Some(p) => fr.x_up[i].apply_motion(&a[p]),
             None => fr.x_up[i].apply_motion(&a0),
         };
-        let ai = add6(&ap, &c_acc[i]);
+        let mut ai = add6(&ap, &c_acc[i]);
         let mut qddi = art.d_inv[i] * (u_small[i] - dot6(&art.u[i], &ai));
-        let mut ai = add6(&ai, &scale6(qddi, &fr.s[i]));
+        for &(j, lij) in cp.map_or(&[][..], |cp| &cp.l[i][..]) {
+            qddi = qddi - lij * qdd_link[j];
+        }
         if named {
             qddi = qddi.named(&|| format!("qdd_{}", l.joint.name));
-            ai = name_motion(ai, &format!("a_{}", l.name));
+        }
+        if cp.is_none() {
+            ai = add6(&ai, &scale6(qddi, &fr.s[i]));
+            if named {
+                ai = name_motion(ai, &format!("a_{}", l.name));
+            }
         }
         if let Some(k) = l.joint.index {
             qdd[k] = qddi;
         }
+        qdd_link[i] = qddi;
         a.push(ai);
-    }
-    qdd
-}
-
-/// [`solve`] by the factor's substitutions: with F_i the bias forces of i's subtree
-/// (p_i + Σ_children X_cᵀ (F_c + I^a_c c_c), no U u D⁻¹ terms) and ā_i the accelerations at
-/// q̈ = 0 (ā_i = X_i ā_λ(i) + c_i),
-///   u_j = τ_j − S_jᵀ F_j − Σ_{k below j} L_kj u_k          (leaves first),
-///   q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ_{l above j} L_jl q̈_l  (root first),
-/// each sum ordered so that the value computed last (a child's u, the parent's q̈) comes last.
-#[allow(clippy::too_many_arguments)]
-fn solve_coupled<S: Scalar>(
-    model: &Model,
-    fr: &Frames<S>,
-    art: &Articulated<S>,
-    cp: &Coupling<S>,
-    c_acc: &[Vec6<S>],
-    mut pa: Vec<Vec6<S>>,
-    tau: &[S],
-    a0: Vec6<S>,
-    passes: Option<&str>,
-) -> Vec<S> {
-    let n = model.links.len();
-    let named = passes.is_none();
-    S::section(
-        passes.unwrap_or("ABA pass 2 as LᵀD substitution: u_j = τ_j − S_jᵀ F_j − Σ L_kj u_k"),
-    );
-    let mut below: Vec<Vec<(usize, S)>> = vec![Vec::new(); n];
-    for k in (0..n).rev() {
-        for &(j, lkj) in &cp.l[k] {
-            below[j].push((k, lkj));
-        }
-    }
-    let mut u_small = vec![S::zero(); n];
-    for j in (0..n).rev() {
-        let name = &model.links[j].name;
-        if named {
-            pa[j] = name_force(pa[j], &format!("pa_{name}"));
-        }
-        let mut uj = dof(tau, model, j) - dot6(&fr.s[j], &pa[j]);
-        for &(k, lkj) in &below[j] {
-            uj = uj - lkj * u_small[k];
-        }
-        if named {
-            uj = uj.named(&|| format!("u_{name}"));
-        }
-        u_small[j] = uj;
-        if let Some(p) = model.links[j].parent {
-            let pass = add6(&pa[j], &art.passed(j, &c_acc[j]));
-            pa[p] = add6(&pa[p], &fr.x_up[j].apply_force_transpose(&pass));
-        }
-    }
-    if named {
-        S::section("ABA pass 3 as (1 + L) substitution: q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ L_jl q̈_l");
-    }
-    let mut qdd_link = vec![S::zero(); n];
-    let mut abar: Vec<Vec6<S>> = Vec::with_capacity(n);
-    let mut qdd = vec![S::zero(); model.nq];
-    for (j, l) in model.links.iter().enumerate() {
-        let ap = match l.parent {
-            Some(p) => fr.x_up[j].apply_motion(&abar[p]),
-            None => fr.x_up[j].apply_motion(&a0),
-        };
-        let aj = add6(&ap, &c_acc[j]);
-        let mut qddj = art.d_inv[j] * (u_small[j] - dot6(&art.u[j], &aj));
-        for &(i, lji) in &cp.l[j] {
-            qddj = qddj - lji * qdd_link[i];
-        }
-        if named {
-            qddj = qddj.named(&|| format!("qdd_{}", l.joint.name));
-        }
-        qdd_link[j] = qddj;
-        if let Some(k) = l.joint.index {
-            qdd[k] = qddj;
-        }
-        abar.push(aj);
     }
     qdd
 }
