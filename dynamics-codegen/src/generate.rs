@@ -44,12 +44,15 @@ fn emit_fn(
     })?;
     let tail = (spec.finish)(&body.outs, &zero);
     let name = format_ident!("{}", spec.name);
-    let param = |a: &str, ty: &TokenStream, used: bool| {
-        let id = if used || a == "active" {
+    let arg_ident = |a: &str, used: bool| {
+        if used || a == "active" {
             format_ident!("{}", a)
         } else {
             format_ident!("_{}", a)
-        };
+        }
+    };
+    let param = |a: &str, ty: &TokenStream, used: bool| {
+        let id = arg_ident(a, used);
         quote! { #id: #ty }
     };
     let args = spec
@@ -103,22 +106,16 @@ fn emit_fn(
         let passed: Vec<_> = spec
             .args
             .iter()
-            .map(|(a, _)| {
-                if body.used_args.contains(*a) || *a == "active" {
-                    format_ident!("{}", a)
-                } else {
-                    format_ident!("_{}", a)
-                }
-            })
+            .map(|(a, _)| arg_ident(a, body.used_args.contains(*a)))
             .collect();
         let args: Vec<_> = args.collect();
+        // The unsafe call is sound: the copy runs only where the CPU has its features.
         return Ok((
             quote! {
                 #[doc = #doc]
                 pub fn #name(#(#args),*) -> #ret {
                     #[cfg(target_arch = "x86_64")]
                     if dynamics_model::avx2_fma() {
-                        // SAFETY: the CPU has the features the copy is compiled for (checked above).
                         return unsafe { #avx2(#(#passed),*) };
                     }
                     #portable(#(#passed),*)
@@ -153,7 +150,7 @@ fn emit_fn(
 /// The functions compiled twice, for the generic target and for AVX2 + FMA, and chosen per call
 /// ([`dynamics_model::avx2_fma`]): the derivatives, whose straight-line SSE2 code is about half
 /// register copies and spills (two-operand instructions), which three-operand VEX code drops
-/// (biped `aba_derivatives` −28 %; `aba` and the impulse gain nothing: docs/benchmarks.md,
+/// (biped `aba_derivatives` 393 → 313 ns; `aba` and the impulse gain nothing: docs/benchmarks.md,
 /// 2026-12-22). A body split into parts keeps one copy. The results are the same bit for bit:
 /// no multiply-add is fused (Rust does not contract), the same operations in the same order.
 fn dispatches(name: &str) -> bool {

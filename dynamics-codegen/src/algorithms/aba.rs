@@ -9,8 +9,8 @@
 //! articulated inertias compute (the LᵀDL of Featherstone's RBDA, ch. 6):
 //! L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j for j an ancestor of k.
 //! The recursion chains a spatial transform and a dot product per link through u_i and q̈_i;
-//! the substitutions chain one multiply and one subtraction, and that chain is what bounds a
-//! five-link ABA (its flops run in parallel; docs/benchmarks.md).
+//! the substitutions chain one multiply and one subtraction, which shortens the critical path
+//! (the L_kj run off it; docs/benchmarks.md, 2026-12-22).
 
 use super::kinematics::{dof, Frames};
 use super::rnea::{gravity_acceleration, link_inertias};
@@ -46,6 +46,12 @@ impl<S: Scalar> Articulated<S> {
             self.coupling = Some(coupling(model, fr, &self));
         }
         self
+    }
+
+    /// `I^a_i v = I^A_i v − U_i D_i⁻¹ (U_iᵀ v)`: the inertia link i passes to its parent, applied.
+    pub fn passed(&self, i: usize, v: &Vec6<S>) -> Vec6<S> {
+        let k = self.d_inv[i] * dot6(&self.u[i], v);
+        sub6(&mat6_vec(&self.ia[i], v), &scale6(k, &self.u[i]))
     }
 }
 
@@ -138,14 +144,6 @@ pub fn articulated<S: Scalar>(model: &Model, fr: &Frames<S>) -> Articulated<S> {
         u,
         d_inv,
         coupling: None,
-    }
-}
-
-impl<S: Scalar> Articulated<S> {
-    /// `I^a_i v = I^A_i v − U_i D_i⁻¹ (U_iᵀ v)`: the inertia link i passes to its parent, applied.
-    pub fn passed(&self, i: usize, v: &Vec6<S>) -> Vec6<S> {
-        let k = self.d_inv[i] * dot6(&self.u[i], v);
-        sub6(&mat6_vec(&self.ia[i], v), &scale6(k, &self.u[i]))
     }
 }
 
