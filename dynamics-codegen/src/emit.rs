@@ -40,7 +40,13 @@ pub struct Body {
     /// Argument names (`q`, `qd`, ...) whose entries are read.
     pub used_args: HashSet<String>,
     pub lets: usize,
+    /// Whether a statement calls [`WIDTH`]`.sin_cos4` (bodies lowered with `quads`).
+    pub uses_width: bool,
 }
+
+/// The kernel-width argument (`impl dynamics_model::trig::Width`) of a body lowered with
+/// `quads`: [`lower`] batches the joints four at a time through it.
+pub const WIDTH: &str = "width";
 
 struct Lowering<'g> {
     g: &'g Graph,
@@ -107,12 +113,16 @@ fn trig_of_inputs(g: &Graph, reach: &[bool]) -> Vec<(u32, Option<u32>, Option<u3
 }
 
 /// Lowers `outputs`; a pass's banner becomes the marker `__section!(k)`, k its title's index
-/// in `titles` (appended to as needed), for [`banners_to_comments`].
+/// in `titles` (appended to as needed), for [`banners_to_comments`]. With `quads` (and
+/// [`Trigonometry::Batched`]) the joints' sines go four at a time through [`WIDTH`]`.sin_cos4`
+/// (one four-lane kernel in an AVX2 copy, two two-lane ones otherwise), a last one or two
+/// through `sin_cos2`.
 pub fn lower(
     g: &Graph,
     outputs: &[Expr],
     titles: &mut Vec<String>,
     trig: Trigonometry,
+    quads: bool,
 ) -> Result<Body, String> {
     let n = outputs.iter().map(|e| e.0 as usize + 1).max().unwrap_or(0);
     let mut reach = vec![false; n];
@@ -184,6 +194,7 @@ pub fn lower(
         "qdd_free",
         "t",
         "lambda",
+        WIDTH,
         crate::split::SLOTS,
     ]
     .iter()
@@ -236,19 +247,20 @@ pub fn lower(
     let mut stmts = Vec::new();
     let mut used_args = HashSet::new();
     let mut done: HashSet<u32> = HashSet::new();
+    let mut uses_width = false;
     if trig == Trigonometry::Batched {
-        // The joint angles first, then their sines and cosines two at a time (one vectorised,
-        // inlined kernel per pair), before any other statement.
+        // The joint angles first, then their sines and cosines (one vectorised, inlined
+        // kernel per two or four joints), before any other statement.
         let batch = trig_of_inputs(g, &reach);
         if batch.len() > 1 {
             for (arg, _, _) in &batch {
                 stmts.push(low.input_stmt(*arg, &mut used_args)?);
                 done.insert(*arg);
             }
-            for pair in batch.chunks(2) {
+            for group in batch.chunks(if quads { 4 } else { 2 }) {
                 let (mut sins, mut coss, mut args, mut defs, mut refs) =
                     (vec![], vec![], vec![], vec![], vec![]);
-                for &(arg, sin, cos) in pair {
+                for &(arg, sin, cos) in group {
                     refs.push(arg);
                     let a = &low.names[&arg];
                     args.push(quote! { #a });
@@ -264,15 +276,21 @@ pub fn lower(
                     sins.push(name(sin));
                     coss.push(name(cos));
                 }
-                if pair.len() == 1 {
+                let lanes = if group.len() > 2 { 4 } else { 2 };
+                for _ in group.len()..lanes {
                     args.push(quote! { 0.0 });
                     sins.push(quote! { _ });
                     coss.push(quote! { _ });
                 }
+                let call = if lanes == 4 {
+                    uses_width = true;
+                    let width = Ident::new(WIDTH, Span::call_site());
+                    quote! { #width.sin_cos4 }
+                } else {
+                    quote! { dynamics_model::trig::sin_cos2 }
+                };
                 stmts.push(Stmt::new(
-                    quote! {
-                        let ([#(#sins),*], [#(#coss),*]) = dynamics_model::trig::sin_cos2(#(#args),*);
-                    },
+                    quote! { let ([#(#sins),*], [#(#coss),*]) = #call(#(#args),*); },
                     defs,
                     refs,
                 ));
@@ -355,6 +373,7 @@ pub fn lower(
         names: low.names,
         used_args,
         lets,
+        uses_width,
     })
 }
 

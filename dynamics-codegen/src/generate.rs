@@ -4,7 +4,7 @@
 
 use crate::algorithms::{aba, contact, crba, energy, impulse, kinematics, rnea};
 pub use crate::emit::Trigonometry;
-use crate::emit::{lower, matrix_let};
+use crate::emit::{lower, matrix_let, WIDTH};
 use crate::expr::{self, Expr};
 pub use crate::generate_derivatives::DerivativeAlgorithm;
 use crate::model::Model;
@@ -38,10 +38,19 @@ fn emit_fn(
         .iter()
         .map(|e| graph.constant_value(*e) == Some(0.0))
         .collect();
-    let body = lower(&graph, &outs, titles, trig).map_err(|m| Error::Generate {
-        model: model_name.to_string(),
-        message: format!("{}: {m}", spec.name),
-    })?;
+    let mut lower_with = |quads: bool| {
+        lower(&graph, &outs, titles, trig, quads).map_err(|m| Error::Generate {
+            model: model_name.to_string(),
+            message: format!("{}: {m}", spec.name),
+        })
+    };
+    let mut body = lower_with(forward(&spec.name) || derivative(&spec.name))?;
+    let mut parts = split(&body, max_lets);
+    if parts.is_some() && body.uses_width {
+        // A body split into parts keeps one copy, so two lanes per kernel.
+        body = lower_with(false)?;
+        parts = split(&body, max_lets);
+    }
     let tail = (spec.finish)(&body.outs, &zero);
     let name = format_ident!("{}", spec.name);
     let arg_ident = |a: &str, used: bool| {
@@ -61,7 +70,7 @@ fn emit_fn(
         .map(|(a, ty)| param(a, ty, body.used_args.contains(*a)));
     let ret = &spec.ret;
     let doc = &spec.doc;
-    let (helpers, code) = match split(&body, max_lets) {
+    let (helpers, code) = match parts {
         None => {
             let stmts = body.stmts.iter().map(|s| &s.code);
             (TokenStream::new(), quote! { #(#stmts)* })
@@ -100,33 +109,35 @@ fn emit_fn(
             )
         }
     };
-    if helpers.is_empty() && dispatches(&spec.name) {
-        let portable = format_ident!("{}_portable", spec.name);
+    if helpers.is_empty() && (body.uses_width || derivative(&spec.name)) {
+        let inner = format_ident!("{}_body", spec.name);
         let avx2 = format_ident!("{}_avx2", spec.name);
+        let width = arg_ident(WIDTH, body.uses_width);
         let passed: Vec<_> = spec
             .args
             .iter()
             .map(|(a, _)| arg_ident(a, body.used_args.contains(*a)))
             .collect();
         let args: Vec<_> = args.collect();
-        // The unsafe call is sound: the copy runs only where the CPU has its features.
+        // The unsafe call is sound: the copy runs only where the CPU has its features (the
+        // token `Avx2` exists only there).
         return Ok((
             quote! {
                 #[doc = #doc]
                 pub fn #name(#(#args),*) -> #ret {
                     #[cfg(target_arch = "x86_64")]
-                    if dynamics_model::avx2_fma() {
-                        return unsafe { #avx2(#(#passed),*) };
+                    if let Some(width) = dynamics_model::trig::Avx2::detect() {
+                        return unsafe { #avx2(width, #(#passed),*) };
                     }
-                    #portable(#(#passed),*)
+                    #inner(dynamics_model::trig::Pairs, #(#passed),*)
                 }
                 #[cfg(target_arch = "x86_64")]
                 #[target_feature(enable = "avx2,fma")]
-                unsafe fn #avx2(#(#args),*) -> #ret {
-                    #portable(#(#passed),*)
+                unsafe fn #avx2(width: dynamics_model::trig::Avx2, #(#args),*) -> #ret {
+                    #inner(width, #(#passed),*)
                 }
                 #[inline(always)]
-                fn #portable(#(#args),*) -> #ret {
+                fn #inner(#width: impl dynamics_model::trig::Width, #(#args),*) -> #ret {
                     #code
                     #tail
                 }
@@ -147,13 +158,23 @@ fn emit_fn(
     ))
 }
 
-/// The functions compiled twice, for the generic target and for AVX2 + FMA, and chosen per call
-/// ([`dynamics_model::avx2_fma`]): the derivatives, whose straight-line SSE2 code is about half
-/// register copies and spills (two-operand instructions), which three-operand VEX code drops
-/// (biped `aba_derivatives` 393 → 313 ns; `aba` and the impulse gain nothing: docs/benchmarks.md,
-/// 2026-12-22). A body split into parts keeps one copy. The results are the same bit for bit:
-/// no multiply-add is fused (Rust does not contract), the same operations in the same order.
-fn dispatches(name: &str) -> bool {
+/// Which functions are compiled twice, for the generic target and for AVX2 + FMA, and chosen
+/// per call (the token [`dynamics_model::trig::Avx2`]), where the body is not split into parts:
+/// - the forward dynamics with three or more joints' sines ([`forward`]): the AVX2 copy
+///   evaluates four per kernel instead of two (biped `aba` 117 → 104 ns, the impulse 106 → 94
+///   ns, contact 160 → 139 ns);
+/// - the [`derivative`]s, whose two-operand SSE2 code is also about half register copies and
+///   spills, which three-operand VEX code drops (biped `aba_derivatives` 393 → 313 ns).
+///
+/// Not the other functions, which would double their compile time for a few nanoseconds each
+/// (docs/benchmarks.md, 2026-12-22). The results are the same bit for bit: no multiply-add is
+/// fused (Rust does not contract), the same operations in the same order.
+fn forward(name: &str) -> bool {
+    name == "aba" || name.starts_with("constrained_dynamics_") || name.starts_with("impulse_")
+}
+
+/// See [`forward`].
+fn derivative(name: &str) -> bool {
     name.ends_with("_derivatives") || name.ends_with("_partials")
 }
 

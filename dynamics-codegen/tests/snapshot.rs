@@ -61,35 +61,50 @@ fn generated_code_matches_the_snapshot() {
     }
 }
 
-/// `Trigonometry`: by default the joint angles' sines and cosines come two joints per call of
-/// `dynamics_model::trig::sin_cos2` (an odd one out padded), with `Libm` one `sin_cos` each.
+/// `Trigonometry`: by default the joint angles' sines and cosines come four joints per call of
+/// `width.sin_cos4` (four lanes in the AVX2 copy, two pairs in the other), a last one or two
+/// joints from `dynamics_model::trig::sin_cos2` (an odd one out padded); with `Libm` one
+/// `sin_cos` each, and no AVX2 copy of `aba`.
 #[test]
-fn trigonometry_option_selects_pairs_or_one_libm_call_per_joint() {
-    let yaml = dynamics_codegen::testing::chain_model_yaml(3);
-    let model = dynamics_codegen::Model::from_yaml(&yaml, "chain_3.yaml").unwrap();
-    let gen = |t| {
+fn trigonometry_option_selects_batches_or_one_libm_call_per_joint() {
+    let gen = |n: usize, t| {
+        let yaml = dynamics_codegen::testing::chain_model_yaml(n);
+        let model = dynamics_codegen::Model::from_yaml(&yaml, "chain.yaml").unwrap();
         let options = dynamics_codegen::Options {
             trigonometry: t,
             ..Default::default()
         };
-        dynamics_codegen::generate_module_with(&model, "chain_3", &yaml, options).unwrap()
+        dynamics_codegen::generate_module_with(&model, "chain", &yaml, options).unwrap()
     };
-    let batched = gen(dynamics_codegen::Trigonometry::Batched);
-    let libm = gen(dynamics_codegen::Trigonometry::Libm);
+    // `aba` and its copies (the dispatching `aba`, `aba_avx2`, `aba_body`), up to the next
+    // public function, without whitespace (prettyplease breaks lines where it likes).
     let aba = |code: &str| {
         let f = &code[code.find("pub fn aba(").unwrap()..];
-        f[..f[1..].find("pub fn ").unwrap()].to_string()
+        let f = &f[..f[1..].find("pub fn ").unwrap()];
+        f.split_whitespace().collect::<String>()
     };
-    let (b, l) = (aba(&batched), aba(&libm));
-    assert_eq!(
-        b.matches("dynamics_model::trig::sin_cos2(").count(),
-        2,
-        "{b}"
-    );
+    let three = aba(&gen(3, dynamics_codegen::Trigonometry::Batched));
+    assert_eq!(three.matches("width.sin_cos4(").count(), 1, "{three}");
     assert!(
-        b.contains("[s_joint2, _]") && !b.contains(".sin_cos()"),
-        "{b}"
+        three.contains("[s_joint0,s_joint1,s_joint2,_]")
+            && three.contains("q_joint2,0.0)")
+            && !three.contains("sin_cos2")
+            && !three.contains(".sin_cos()")
+            && three.contains("#[target_feature(enable=\"avx2,fma\")]")
+            && three.contains("dynamics_model::trig::Avx2::detect()"),
+        "{three}"
     );
+    let five = aba(&gen(5, dynamics_codegen::Trigonometry::Batched));
+    assert_eq!(five.matches("width.sin_cos4(").count(), 1, "{five}");
+    assert_eq!(
+        five.matches("dynamics_model::trig::sin_cos2(").count(),
+        1,
+        "{five}"
+    );
+    assert!(five.contains("[s_joint4,_]"), "{five}");
+    let libm = gen(3, dynamics_codegen::Trigonometry::Libm);
+    let l = aba(&libm);
     assert_eq!(l.matches(".sin_cos()").count(), 3, "{l}");
-    assert!(!libm.contains("sin_cos2"));
+    assert!(!libm.contains("sin_cos2") && !libm.contains("sin_cos4"));
+    assert!(!l.contains("target_feature"), "{l}");
 }

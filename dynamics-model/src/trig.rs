@@ -8,6 +8,11 @@
 //! minimax kernels on [−π/4, π/4] with the tail y₁. The results are within one ulp of
 //! `f64::sin_cos` (the tests compare over the whole range). Arguments beyond [`FAST_RANGE`]
 //! (and NaN, ±∞) take libm's path, whose reduction is exact for every double.
+//!
+//! The generated functions that have an AVX2 copy take their kernel width as a [`Width`]:
+//! [`Pairs`] (two SSE2 lanes, any CPU) or [`Avx2`] (four lanes, one kernel for four joints;
+//! a token only [`Avx2::detect`] makes). Both widths run the same operations lane by lane, so
+//! their values are the same bit for bit.
 
 /// Largest |x| of the fast path: n = round(2x/π) < 2¹⁹ keeps n·(π/2)₁ and n·(π/2)₂ exact.
 pub const FAST_RANGE: f64 = 823_549.6;
@@ -65,12 +70,65 @@ pub fn sin_cos2(a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
     }
 }
 
-/// The kernel on two lanes: every operation one SSE2 instruction. Written for latency (the
-/// dynamics wait on it): the three products of f are independent, and the polynomials go by
-/// Estrin's scheme (depth 3 instead of Horner's 6), fdlibm's final additions unchanged.
+/// The kernel width of a generated function's body: four joints per call of
+/// [`Width::sin_cos4`], in one four-lane kernel ([`Avx2`]) or two two-lane ones ([`Pairs`]).
+pub trait Width: Copy {
+    /// ([sin a, sin b, sin c, sin d], [cos a, cos b, cos c, cos d]).
+    fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]);
+}
+
+/// Two lanes per kernel, on every CPU: [`sin_cos2`] twice.
+#[derive(Clone, Copy, Debug)]
+pub struct Pairs;
+
+impl Width for Pairs {
+    #[inline(always)]
+    fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]) {
+        let ([sa, sb], [ca, cb]) = sin_cos2(a, b);
+        let ([sc, sd], [cc, cd]) = sin_cos2(c, d);
+        ([sa, sb, sc, sd], [ca, cb, cc, cd])
+    }
+}
+
+/// Four lanes per kernel (256-bit AVX registers): proof that the CPU has AVX2 and FMA, made
+/// only by [`Avx2::detect`]. Its kernel is inlined as vector code into callers compiled with
+/// `#[target_feature(enable = "avx2,fma")]` (the generated AVX2 copies).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx2(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// The token, where the CPU has AVX2 and FMA ([`crate::avx2_fma`], cached).
+    #[inline]
+    pub fn detect() -> Option<Avx2> {
+        crate::avx2_fma().then_some(Avx2(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Width for Avx2 {
+    #[inline(always)]
+    fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]) {
+        if [a, b, c, d].iter().all(|x| x.abs() <= FAST_RANGE) {
+            // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`detect`).
+            let (s, c) = kernel(unsafe { lanes::F4::new(a, b, c, d) });
+            (s.lanes(), c.lanes())
+        } else {
+            let ([sa, sb], [ca, cb]) = sin_cos2(a, b);
+            let ([sc, sd], [cc, cd]) = sin_cos2(c, d);
+            ([sa, sb, sc, sd], [ca, cb, cc, cd])
+        }
+    }
+}
+
+/// The kernel on every lane at once: each operation one vector instruction. Written for
+/// latency (the dynamics wait on it): the three products of f are independent, and the
+/// polynomials go by Estrin's scheme (depth 3 instead of Horner's 6), fdlibm's final additions
+/// unchanged.
 #[inline(always)]
-fn kernel(x: F2) -> (F2, F2) {
-    let k = F2::splat;
+fn kernel<V: Lanes>(x: V) -> (V, V) {
+    let k = V::splat;
     let shifted = x * k(INV_PIO2) + k(ROUND);
     let f = shifted - k(ROUND);
     // x − f·π/2 in two Cody–Waite steps (the first exact), as the double-double y₀ + y₁.
@@ -97,9 +155,22 @@ fn kernel(x: F2) -> (F2, F2) {
     // Quadrant n mod 4 (the low bits of `shifted`): odd swaps the kernels; sin flips sign in
     // quadrants 2 and 3, cos in 1 and 2.
     let odd = shifted.low_bit_mask();
-    let sin = F2::select(odd, kc, ks).flip_sign_if_bit1(shifted);
-    let cos = F2::select(odd, ks, kc).flip_sign_if_bit1(shifted.plus_one_ulp_bits());
+    let sin = V::select(odd, kc, ks).flip_sign_if_bit1(shifted);
+    let cos = V::select(odd, ks, kc).flip_sign_if_bit1(shifted.plus_one_ulp_bits());
     (sin, cos)
+}
+
+/// What the kernel needs of a vector of f64 lanes.
+trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
+    fn splat(v: f64) -> Self;
+    /// All ones in the lanes whose bit pattern is odd.
+    fn low_bit_mask(self) -> Self;
+    /// `mask ? a : b`, lane by lane.
+    fn select(mask: Self, a: Self, b: Self) -> Self;
+    /// The bit pattern plus one (the quadrant n + 1).
+    fn plus_one_ulp_bits(self) -> Self;
+    /// −self in the lanes where bit 1 of `n`'s pattern is set.
+    fn flip_sign_if_bit1(self, n: Self) -> Self;
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -107,9 +178,101 @@ mod lanes {
     use std::arch::x86_64::*;
     use std::ops::{Add, Mul, Sub};
 
-    /// Two f64 lanes in one SSE2 register (part of every x86-64 CPU).
-    #[derive(Clone, Copy)]
-    pub struct F2(__m128d);
+    /// A vector of f64 lanes in one register, every operation one instruction. Its doc says
+    /// why the instructions exist on the CPU that runs them.
+    macro_rules! vector {
+        ($(#[$doc:meta])* $name:ident($reg:ty), $n:literal,
+         $set1:ident, $add:ident, $sub:ident, $mul:ident, $and:ident, $andnot:ident, $or:ident,
+         $xor:ident, $to_int:ident, $to_float:ident, $set1_i:ident, $and_i:ident, $add_i:ident,
+         $sub_i:ident, $zero_i:ident, $slli:ident) => {
+            $(#[$doc])*
+            #[derive(Clone, Copy)]
+            pub struct $name($reg);
+
+            impl $name {
+                #[inline(always)]
+                pub fn lanes(self) -> [f64; $n] {
+                    // SAFETY: a register of $n f64 has the layout of [f64; $n].
+                    unsafe { std::mem::transmute::<$reg, [f64; $n]>(self.0) }
+                }
+            }
+
+            impl super::Lanes for $name {
+                #[inline(always)]
+                fn splat(v: f64) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe { $name($set1(v)) }
+                }
+                #[inline(always)]
+                fn low_bit_mask(self) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe {
+                        let one = $and_i($to_int(self.0), $set1_i(1));
+                        $name($to_float($sub_i($zero_i(), one)))
+                    }
+                }
+                #[inline(always)]
+                fn select(mask: $name, a: $name, b: $name) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe { $name($or($and(mask.0, a.0), $andnot(mask.0, b.0))) }
+                }
+                #[inline(always)]
+                fn plus_one_ulp_bits(self) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe { $name($to_float($add_i($to_int(self.0), $set1_i(1)))) }
+                }
+                #[inline(always)]
+                fn flip_sign_if_bit1(self, n: $name) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe {
+                        let bit = $and_i($to_int(n.0), $set1_i(2));
+                        $name($xor(self.0, $to_float($slli::<62>(bit))))
+                    }
+                }
+            }
+
+            impl Add for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn add(self, o: $name) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe { $name($add(self.0, o.0)) }
+                }
+            }
+            impl Sub for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn sub(self, o: $name) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe { $name($sub(self.0, o.0)) }
+                }
+            }
+            impl Mul for $name {
+                type Output = $name;
+                #[inline(always)]
+                fn mul(self, o: $name) -> $name {
+                    // SAFETY: see the type's documentation.
+                    unsafe { $name($mul(self.0, o.0)) }
+                }
+            }
+        };
+    }
+
+    vector!(
+        /// Two f64 lanes in one SSE2 register: SSE2 is part of every x86-64 CPU.
+        F2(__m128d), 2, _mm_set1_pd, _mm_add_pd, _mm_sub_pd, _mm_mul_pd,
+        _mm_and_pd, _mm_andnot_pd, _mm_or_pd, _mm_xor_pd, _mm_castpd_si128, _mm_castsi128_pd,
+        _mm_set1_epi64x, _mm_and_si128, _mm_add_epi64, _mm_sub_epi64, _mm_setzero_si128,
+        _mm_slli_epi64
+    );
+    vector!(
+        /// Four f64 lanes in one AVX register. Made only by the unsafe [`F4::new`], which
+        /// `Avx2::sin_cos4` calls: its token proves the CPU has AVX2.
+        F4(__m256d), 4, _mm256_set1_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_or_pd,
+        _mm256_xor_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_set1_epi64x,
+        _mm256_and_si256, _mm256_add_epi64, _mm256_sub_epi64, _mm256_setzero_si256,
+        _mm256_slli_epi64
+    );
 
     impl F2 {
         #[inline(always)]
@@ -117,88 +280,15 @@ mod lanes {
             // SAFETY: SSE2 is part of the x86-64 baseline: always available.
             unsafe { F2(_mm_set_pd(hi, lo)) }
         }
-        #[inline(always)]
-        pub fn splat(v: f64) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe { F2(_mm_set1_pd(v)) }
-        }
-        #[inline(always)]
-        pub fn lanes(self) -> [f64; 2] {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe {
-                [
-                    _mm_cvtsd_f64(self.0),
-                    _mm_cvtsd_f64(_mm_unpackhi_pd(self.0, self.0)),
-                ]
-            }
-        }
-        /// All ones in the lanes whose bit pattern is odd.
-        #[inline(always)]
-        pub fn low_bit_mask(self) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe {
-                let one = _mm_and_si128(_mm_castpd_si128(self.0), _mm_set1_epi64x(1));
-                F2(_mm_castsi128_pd(_mm_sub_epi64(_mm_setzero_si128(), one)))
-            }
-        }
-        /// `mask ? a : b`, lane by lane.
-        #[inline(always)]
-        pub fn select(mask: F2, a: F2, b: F2) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe {
-                F2(_mm_or_pd(
-                    _mm_and_pd(mask.0, a.0),
-                    _mm_andnot_pd(mask.0, b.0),
-                ))
-            }
-        }
-        /// The bit pattern plus one (the quadrant n + 1).
-        #[inline(always)]
-        pub fn plus_one_ulp_bits(self) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe {
-                F2(_mm_castsi128_pd(_mm_add_epi64(
-                    _mm_castpd_si128(self.0),
-                    _mm_set1_epi64x(1),
-                )))
-            }
-        }
-        /// −self in the lanes where bit 1 of `n`'s pattern is set.
-        #[inline(always)]
-        pub fn flip_sign_if_bit1(self, n: F2) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe {
-                let bit = _mm_and_si128(_mm_castpd_si128(n.0), _mm_set1_epi64x(2));
-                F2(_mm_xor_pd(
-                    self.0,
-                    _mm_castsi128_pd(_mm_slli_epi64::<62>(bit)),
-                ))
-            }
-        }
     }
 
-    impl Add for F2 {
-        type Output = F2;
+    impl F4 {
+        /// # Safety
+        /// The CPU must have AVX2 (every operation on the result is an AVX or AVX2 instruction).
         #[inline(always)]
-        fn add(self, o: F2) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe { F2(_mm_add_pd(self.0, o.0)) }
-        }
-    }
-    impl Sub for F2 {
-        type Output = F2;
-        #[inline(always)]
-        fn sub(self, o: F2) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe { F2(_mm_sub_pd(self.0, o.0)) }
-        }
-    }
-    impl Mul for F2 {
-        type Output = F2;
-        #[inline(always)]
-        fn mul(self, o: F2) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe { F2(_mm_mul_pd(self.0, o.0)) }
+        pub unsafe fn new(a: f64, b: f64, c: f64, d: f64) -> F4 {
+            // SAFETY: the caller's guarantee.
+            unsafe { F4(_mm256_set_pd(d, c, b, a)) }
         }
     }
 }
@@ -217,10 +307,6 @@ mod lanes {
             F2([lo, hi])
         }
         #[inline(always)]
-        pub fn splat(v: f64) -> F2 {
-            F2([v, v])
-        }
-        #[inline(always)]
         pub fn lanes(self) -> [f64; 2] {
             self.0
         }
@@ -228,26 +314,29 @@ mod lanes {
         fn bits(self, f: impl Fn(u64) -> u64) -> F2 {
             F2(self.0.map(|v| f64::from_bits(f(v.to_bits()))))
         }
-        /// All ones in the lanes whose bit pattern is odd.
+    }
+
+    impl super::Lanes for F2 {
         #[inline(always)]
-        pub fn low_bit_mask(self) -> F2 {
+        fn splat(v: f64) -> F2 {
+            F2([v, v])
+        }
+        #[inline(always)]
+        fn low_bit_mask(self) -> F2 {
             self.bits(|b| 0u64.wrapping_sub(b & 1))
         }
-        /// `mask ? a : b`, lane by lane.
         #[inline(always)]
-        pub fn select(mask: F2, a: F2, b: F2) -> F2 {
+        fn select(mask: F2, a: F2, b: F2) -> F2 {
             let m = mask.0.map(f64::to_bits);
             let pick = |i: usize| (a.0[i].to_bits() & m[i]) | (b.0[i].to_bits() & !m[i]);
             F2([f64::from_bits(pick(0)), f64::from_bits(pick(1))])
         }
-        /// The bit pattern plus one (the quadrant n + 1).
         #[inline(always)]
-        pub fn plus_one_ulp_bits(self) -> F2 {
+        fn plus_one_ulp_bits(self) -> F2 {
             self.bits(|b| b.wrapping_add(1))
         }
-        /// −self in the lanes where bit 1 of `n`'s pattern is set.
         #[inline(always)]
-        pub fn flip_sign_if_bit1(self, n: F2) -> F2 {
+        fn flip_sign_if_bit1(self, n: F2) -> F2 {
             let flip = |i: usize| self.0[i].to_bits() ^ ((n.0[i].to_bits() & 2) << 62);
             F2([f64::from_bits(flip(0)), f64::from_bits(flip(1))])
         }
@@ -277,6 +366,7 @@ mod lanes {
 }
 
 use lanes::F2;
+use std::ops::{Add, Mul, Sub};
 
 #[cfg(test)]
 mod tests {
@@ -413,5 +503,37 @@ mod tests {
         assert_eq!((s[0], c[0]), 0.5f64.sin_cos());
         assert_eq!((s[1], c[1]), 1e7f64.sin_cos());
         assert!(s[2].is_nan() && c[2].is_nan());
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn four_lanes_give_the_two_lane_values_bit_for_bit() {
+        let Some(avx2) = Avx2::detect() else {
+            eprintln!("no AVX2 and FMA on this CPU: the four-lane kernel is never used here");
+            return;
+        };
+        // Joint angles, the whole fast range, its edge, and libm's arguments (which send the
+        // whole batch to libm), all mixed within one call.
+        let mut xs: Vec<f64> = uniform(4, 4.0 * std::f64::consts::PI)
+            .take(400_000)
+            .collect();
+        xs.extend(uniform(5, FAST_RANGE).take(200_000));
+        xs.extend([
+            FAST_RANGE,
+            -FAST_RANGE,
+            1e7,
+            f64::NAN,
+            f64::INFINITY,
+            -0.0,
+            0.0,
+            1e-310,
+        ]);
+        for x in xs.chunks_exact(4) {
+            let (s4, c4) = avx2.sin_cos4(x[0], x[1], x[2], x[3]);
+            let (s2, c2) = Pairs.sin_cos4(x[0], x[1], x[2], x[3]);
+            for i in 0..4 {
+                assert_eq!(s4[i].to_bits(), s2[i].to_bits(), "sin({:e})", x[i]);
+                assert_eq!(c4[i].to_bits(), c2[i].to_bits(), "cos({:e})", x[i]);
+            }
+        }
     }
 }

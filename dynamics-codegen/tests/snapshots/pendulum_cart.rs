@@ -518,22 +518,24 @@ pub mod pendulum_cart {
         qdd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) {
         #[cfg(target_arch = "x86_64")]
-        if dynamics_model::avx2_fma() {
-            return unsafe { rnea_derivatives_avx2(q, qd, qdd) };
+        if let Some(width) = dynamics_model::trig::Avx2::detect() {
+            return unsafe { rnea_derivatives_avx2(width, q, qd, qdd) };
         }
-        rnea_derivatives_portable(q, qd, qdd)
+        rnea_derivatives_body(dynamics_model::trig::Pairs, q, qd, qdd)
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn rnea_derivatives_avx2(
+        width: dynamics_model::trig::Avx2,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         qdd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NQ, NQ>, nalgebra::SMatrix<f64, NQ, NQ>) {
-        rnea_derivatives_portable(q, qd, qdd)
+        rnea_derivatives_body(width, q, qd, qdd)
     }
     #[inline(always)]
-    fn rnea_derivatives_portable(
+    fn rnea_derivatives_body(
+        _width: impl dynamics_model::trig::Width,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         qdd: &nalgebra::SVector<f64, NQ>,
@@ -579,22 +581,24 @@ pub mod pendulum_cart {
         tau: &nalgebra::SVector<f64, NQ>,
     ) -> AbaDerivatives {
         #[cfg(target_arch = "x86_64")]
-        if dynamics_model::avx2_fma() {
-            return unsafe { aba_derivatives_avx2(q, qd, tau) };
+        if let Some(width) = dynamics_model::trig::Avx2::detect() {
+            return unsafe { aba_derivatives_avx2(width, q, qd, tau) };
         }
-        aba_derivatives_portable(q, qd, tau)
+        aba_derivatives_body(dynamics_model::trig::Pairs, q, qd, tau)
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn aba_derivatives_avx2(
+        width: dynamics_model::trig::Avx2,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         tau: &nalgebra::SVector<f64, NQ>,
     ) -> AbaDerivatives {
-        aba_derivatives_portable(q, qd, tau)
+        aba_derivatives_body(width, q, qd, tau)
     }
     #[inline(always)]
-    fn aba_derivatives_portable(
+    fn aba_derivatives_body(
+        _width: impl dynamics_model::trig::Width,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         tau: &nalgebra::SVector<f64, NQ>,
@@ -676,21 +680,23 @@ pub mod pendulum_cart {
         qd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) {
         #[cfg(target_arch = "x86_64")]
-        if dynamics_model::avx2_fma() {
-            return unsafe { contact_drift_derivatives_avx2(q, qd) };
+        if let Some(width) = dynamics_model::trig::Avx2::detect() {
+            return unsafe { contact_drift_derivatives_avx2(width, q, qd) };
         }
-        contact_drift_derivatives_portable(q, qd)
+        contact_drift_derivatives_body(dynamics_model::trig::Pairs, q, qd)
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn contact_drift_derivatives_avx2(
+        width: dynamics_model::trig::Avx2,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) {
-        contact_drift_derivatives_portable(q, qd)
+        contact_drift_derivatives_body(width, q, qd)
     }
     #[inline(always)]
-    fn contact_drift_derivatives_portable(
+    fn contact_drift_derivatives_body(
+        _width: impl dynamics_model::trig::Width,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
     ) -> (nalgebra::SMatrix<f64, NR, NQ>, nalgebra::SMatrix<f64, NR, NQ>) {
@@ -721,23 +727,25 @@ pub mod pendulum_cart {
         lambda: &nalgebra::SVector<f64, NR>,
     ) -> ContactPartials {
         #[cfg(target_arch = "x86_64")]
-        if dynamics_model::avx2_fma() {
-            return unsafe { contact_partials_avx2(q, qd, tau, lambda) };
+        if let Some(width) = dynamics_model::trig::Avx2::detect() {
+            return unsafe { contact_partials_avx2(width, q, qd, tau, lambda) };
         }
-        contact_partials_portable(q, qd, tau, lambda)
+        contact_partials_body(dynamics_model::trig::Pairs, q, qd, tau, lambda)
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn contact_partials_avx2(
+        width: dynamics_model::trig::Avx2,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         tau: &nalgebra::SVector<f64, NQ>,
         lambda: &nalgebra::SVector<f64, NR>,
     ) -> ContactPartials {
-        contact_partials_portable(q, qd, tau, lambda)
+        contact_partials_body(width, q, qd, tau, lambda)
     }
     #[inline(always)]
-    fn contact_partials_portable(
+    fn contact_partials_body(
+        _width: impl dynamics_model::trig::Width,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         tau: &nalgebra::SVector<f64, NQ>,
@@ -878,22 +886,24 @@ pub mod pendulum_cart {
         lambda: &nalgebra::SVector<f64, NR>,
     ) -> ImpulsePartials {
         #[cfg(target_arch = "x86_64")]
-        if dynamics_model::avx2_fma() {
-            return unsafe { impulse_partials_avx2(q, qd, lambda) };
+        if let Some(width) = dynamics_model::trig::Avx2::detect() {
+            return unsafe { impulse_partials_avx2(width, q, qd, lambda) };
         }
-        impulse_partials_portable(q, qd, lambda)
+        impulse_partials_body(dynamics_model::trig::Pairs, q, qd, lambda)
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn impulse_partials_avx2(
+        width: dynamics_model::trig::Avx2,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         lambda: &nalgebra::SVector<f64, NR>,
     ) -> ImpulsePartials {
-        impulse_partials_portable(q, qd, lambda)
+        impulse_partials_body(width, q, qd, lambda)
     }
     #[inline(always)]
-    fn impulse_partials_portable(
+    fn impulse_partials_body(
+        _width: impl dynamics_model::trig::Width,
         q: &nalgebra::SVector<f64, NQ>,
         qd: &nalgebra::SVector<f64, NQ>,
         lambda: &nalgebra::SVector<f64, NR>,
