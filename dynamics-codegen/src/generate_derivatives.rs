@@ -256,10 +256,14 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
                     #minv
                     #pairs
                     #ancestors
-                    let r = dynamics_model::dense::tree_pairs(
-                        &dynamics_model::dense::thin_product(&pair_rows, &pair_columns),
-                        &dynamics_model::dense::thin_product(&axis_rows, &response_columns),
-                        &DOF_PARENTS,
+                    const SIDES: dynamics_model::dense::PairSides<NQ> =
+                        dynamics_model::dense::PairSides::of(&DOF_PARENTS);
+                    let r = dynamics_model::dense::tree_pair_products(
+                        &pair_rows,
+                        &pair_columns,
+                        &axis_rows,
+                        &response_columns,
+                        &SIDES,
                     );
                     let (dq, dqd) = dynamics_model::dense::minus_product_blocks(&minv, &r);
                     AbaDerivatives { qdd, dq, dqd, dtau: minv }

@@ -1,32 +1,17 @@
-//! The dense products of the large models' derivatives (−M⁻¹ ∂RNEA, O(N³)), by matrixmultiply:
-//! packed, cache-blocked kernels chosen at run time for the CPU (SSE2, AVX, FMA, AVX-512), so
-//! that a build for the generic x86-64 target still uses the machine's vector units.
+//! The dense products of the large models' derivatives: −M⁻¹ ∂RNEA (O(N³)) by matrixmultiply,
+//! packed, cache-blocked kernels chosen at run time for the CPU (SSE2, AVX, FMA, AVX-512), and
+//! ∂RNEA's thin pair products on a tree ([`tree_pair_products`]) in explicit vector code with
+//! an AVX2 + FMA copy, so that a build for the generic x86-64 target still uses the machine's
+//! vector units.
 
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F4;
+use crate::lanes::{Lanes, F2};
 use nalgebra::SMatrix;
 
 /// Below this many multiply-adds, nalgebra's inlined product beats the packing and the buffer
 /// matrixmultiply allocates (chains of 10 links: 2.0 against 2.6 µs for `aba_derivatives`).
 const PACKED_FROM: usize = 16 * 16 * 16;
-
-/// A B for a thin A (K ≪ R): each column of the product accumulates K scaled columns of A in
-/// a local array (registers), vectorised over R. For the pair products of ∂RNEA (K = 3 to 12),
-/// where a general kernel's packing or nalgebra's loop order costs more than the arithmetic.
-pub fn thin_product<const R: usize, const K: usize, const C: usize>(
-    a: &SMatrix<f64, R, K>,
-    b: &SMatrix<f64, K, C>,
-) -> SMatrix<f64, R, C> {
-    // nalgebra's column-major storage, [[f64; R]; K]: loops with constant trip counts
-    let (a, b) = (&a.data.0, &b.data.0);
-    let mut out = SMatrix::<f64, R, C>::zeros();
-    for (o, bj) in out.data.0.iter_mut().zip(b) {
-        let mut col = [0.0f64; R];
-        for (ak, s) in a.iter().zip(bj) {
-            axpy::<R, false>(&mut col, *s, ak);
-        }
-        *o = col;
-    }
-    out
-}
 
 /// y += a x, four lanes at a time in isomorphic statements, which the compiler's SLP
 /// vectoriser turns into vector operations (a plain loop of constant trip count is unrolled
@@ -96,31 +81,199 @@ pub fn scaled_product<const R: usize, const K: usize, const C: usize>(
     out
 }
 
-/// [∂RNEA/∂q | ∂RNEA/∂q̇] (N × 2N) of a tree whose dof i has the parent dof `parents[i]`,
-/// from the pair products of the generated joint terms: `own[(i, c)]` holds the entry (i, c)
-/// for dof c (or dof c − N in the second block) being i or an ancestor of i, `ancestor[(c, i)]`
-/// the entry (c, i) for c a strict ancestor of i; pairs on different branches are zero.
-pub fn tree_pairs<const N: usize, const N2: usize>(
-    own: &SMatrix<f64, N, N2>,
-    ancestor: &SMatrix<f64, N, N2>,
-    parents: &[Option<usize>; N],
+/// Which of [`tree_pair_products`]' two products each entry of [∂RNEA/∂q | ∂RNEA/∂q̇] comes
+/// from, as masks of all ones or all zeros (for vector selects), for each dof d and row i:
+/// `own` where d is i or an ancestor of i, `ancestor` where i is a strict ancestor of d, neither
+/// across branches. A `const fn` of the tree, so that generated code evaluates it at compile
+/// time (`const SIDES: PairSides<NQ> = PairSides::of(&DOF_PARENTS)`).
+pub struct PairSides<const N: usize> {
+    own: [[f64; N]; N],
+    ancestor: [[f64; N]; N],
+}
+
+impl<const N: usize> PairSides<N> {
+    /// The masks of the tree whose dof i has the parent dof `parents[i]` (at most 64 dofs).
+    pub const fn of(parents: &[Option<usize>; N]) -> Self {
+        assert!(N <= 64, "at most 64 dofs");
+        // lineage[i]: bit j set where dof j is i or an ancestor of i
+        let mut lineage = [0u64; N];
+        let mut i = 0;
+        while i < N {
+            lineage[i] = 1 << i;
+            let mut j = parents[i];
+            while let Some(a) = j {
+                lineage[i] |= 1 << a;
+                j = parents[a];
+            }
+            i += 1;
+        }
+        let ones = f64::from_bits(u64::MAX);
+        let (mut own, mut ancestor) = ([[0.0; N]; N], [[0.0; N]; N]);
+        let mut d = 0;
+        while d < N {
+            let mut i = 0;
+            while i < N {
+                // (i = d is its own lineage: the own side)
+                if lineage[i] >> d & 1 == 1 {
+                    own[d][i] = ones;
+                } else if lineage[d] >> i & 1 == 1 {
+                    ancestor[d][i] = ones;
+                }
+                i += 1;
+            }
+            d += 1;
+        }
+        PairSides { own, ancestor }
+    }
+}
+
+/// [∂RNEA/∂q | ∂RNEA/∂q̇] (N × 2N) of a tree from the generated joint terms' pair products:
+/// with d = c mod N, entry (i, c) is (`own_rows` · `own_columns`)(i, c) on the own side of
+/// [`PairSides`], (`ancestor_rows` · `ancestor_columns`)(i, c) on the ancestor side, zero
+/// across branches.
+///
+/// Both products are thin (K ≪ N) and run column by column in vector registers, written with
+/// explicit vector operations: the compiler's own vectoriser scalarises them once the
+/// constant-length loops unroll (on a 20-link chain the two products and the selection took
+/// 3.0 µs that way; docs/benchmarks.md, 2026-12-22). An AVX2 + FMA copy is chosen at run time.
+pub fn tree_pair_products<const N: usize, const N2: usize, const KO: usize, const KA: usize>(
+    own_rows: &SMatrix<f64, N, KO>,
+    own_columns: &SMatrix<f64, KO, N2>,
+    ancestor_rows: &SMatrix<f64, N, KA>,
+    ancestor_columns: &SMatrix<f64, KA, N2>,
+    sides: &PairSides<N>,
+) -> SMatrix<f64, N, N2> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::avx2_fma() {
+        // SAFETY: the CPU has the features the copy is compiled for (checked above).
+        return unsafe {
+            tree_pair_products_avx2(
+                own_rows,
+                own_columns,
+                ancestor_rows,
+                ancestor_columns,
+                sides,
+            )
+        };
+    }
+    tree_pair_products_with::<F2, N, N2, KO, KA>(
+        own_rows,
+        own_columns,
+        ancestor_rows,
+        ancestor_columns,
+        sides,
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tree_pair_products_avx2<
+    const N: usize,
+    const N2: usize,
+    const KO: usize,
+    const KA: usize,
+>(
+    own_rows: &SMatrix<f64, N, KO>,
+    own_columns: &SMatrix<f64, KO, N2>,
+    ancestor_rows: &SMatrix<f64, N, KA>,
+    ancestor_columns: &SMatrix<f64, KA, N2>,
+    sides: &PairSides<N>,
+) -> SMatrix<f64, N, N2> {
+    tree_pair_products_with::<F4, N, N2, KO, KA>(
+        own_rows,
+        own_columns,
+        ancestor_rows,
+        ancestor_columns,
+        sides,
+    )
+}
+
+/// [`tree_pair_products`] on vectors `V`; inlined into each target's copy.
+#[inline(always)]
+fn tree_pair_products_with<
+    V: Lanes,
+    const N: usize,
+    const N2: usize,
+    const KO: usize,
+    const KA: usize,
+>(
+    own_rows: &SMatrix<f64, N, KO>,
+    own_columns: &SMatrix<f64, KO, N2>,
+    ancestor_rows: &SMatrix<f64, N, KA>,
+    ancestor_columns: &SMatrix<f64, KA, N2>,
+    sides: &PairSides<N>,
 ) -> SMatrix<f64, N, N2> {
     assert_eq!(N2, 2 * N, "two N × N blocks");
     let mut out = SMatrix::<f64, N, N2>::zeros();
-    for i in 0..N {
-        for block in [0, N] {
-            out[(i, block + i)] = own[(i, block + i)];
-        }
-        let mut j = parents[i];
-        while let Some(a) = j {
-            for block in [0, N] {
-                out[(i, block + a)] = own[(i, block + a)];
-                out[(a, block + i)] = ancestor[(a, block + i)];
-            }
-            j = parents[a];
-        }
+    for (c, column) in out.data.0.iter_mut().enumerate() {
+        let d = c % N;
+        *column = picked_combinations::<V, N, KO, KA>(
+            (&own_rows.data.0, &own_columns.data.0[c], &sides.own[d]),
+            (
+                &ancestor_rows.data.0,
+                &ancestor_columns.data.0[c],
+                &sides.ancestor[d],
+            ),
+        );
     }
     out
+}
+
+/// Row by row, Σ_k s_k a_k (columns a_k of the N × K matrix a) from the first side where its
+/// mask is set, else from the second, else zero: one accumulator register per `V` of rows for
+/// each side, the K columns streamed through it; the rows beyond the last whole vector one by
+/// one.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn picked_combinations<V: Lanes, const N: usize, const K1: usize, const K2: usize>(
+    first: (&[[f64; N]; K1], &[f64; K1], &[f64; N]),
+    second: (&[[f64; N]; K2], &[f64; K2], &[f64; N]),
+) -> [f64; N] {
+    let mut out = [0.0f64; N];
+    let whole = N / V::LANES * V::LANES;
+    for i in (0..whole).step_by(V::LANES) {
+        // SAFETY: i + LANES ≤ N, within the columns, the masks and `out`.
+        unsafe {
+            let one = combination_at::<V, N>(first.0, first.1, i);
+            let two = combination_at::<V, N>(second.0, second.1, i);
+            let (m1, m2) = (
+                V::load(first.2.as_ptr().add(i)),
+                V::load(second.2.as_ptr().add(i)),
+            );
+            V::select(m1, one, V::select(m2, two, V::splat(0.0))).store(out.as_mut_ptr().add(i));
+        }
+    }
+    for (i, o) in out.iter_mut().enumerate().skip(whole) {
+        *o = if first.2[i].to_bits() != 0 {
+            combination_of_row(first.0, first.1, i)
+        } else if second.2[i].to_bits() != 0 {
+            combination_of_row(second.0, second.1, i)
+        } else {
+            0.0
+        };
+    }
+    out
+}
+
+/// Rows i … i + LANES of Σ_k s_k a_k (the columns a_k of a matrix with N rows): the columns
+/// streamed through one accumulator register.
+///
+/// # Safety
+/// i + LANES ≤ N.
+#[inline(always)]
+unsafe fn combination_at<V: Lanes, const N: usize>(a: &[[f64; N]], s: &[f64], i: usize) -> V {
+    let mut acc = V::splat(0.0);
+    for (ak, sk) in a.iter().zip(s) {
+        // SAFETY: the caller's guarantee: within the column.
+        acc = unsafe { V::load(ak.as_ptr().add(i)) }.mul_add(V::splat(*sk), acc);
+    }
+    acc
+}
+
+/// Row i of Σ_k s_k a_k, one multiply-add at a time (the rows beyond the last whole vector).
+#[inline(always)]
+fn combination_of_row<const N: usize>(a: &[[f64; N]], s: &[f64], i: usize) -> f64 {
+    a.iter().zip(s).fold(0.0, |acc, (ak, sk)| acc + sk * ak[i])
 }
 
 #[cfg(test)]
@@ -140,30 +293,51 @@ mod tests {
         assert!(d.amax() < 1e-13, "{}", d.amax());
     }
 
+    /// Both copies (the dispatched one, AVX2 + FMA here, and the two-lane one) against
+    /// nalgebra's products, entry by entry on a branching tree: own side, ancestor side, and
+    /// zero across branches. Odd N = 7 and N = 6 exercise a partial last vector and none.
     #[test]
-    fn thin_product_agrees_with_nalgebra() {
-        let a = SMatrix::<f64, 20, 3>::from_fn(|i, j| (i as f64 * 0.7 - j as f64).sin());
-        let b = SMatrix::<f64, 3, 40>::from_fn(|i, j| (i as f64 + 0.3 * j as f64).cos());
-        assert!((thin_product(&a, &b) - a * b).amax() < 1e-14);
-    }
-
-    #[test]
-    fn tree_pairs_take_each_pair_from_its_side_and_zero_the_branches() {
-        // 0 ← 1 ← 2 and 0 ← 3: dofs 2 and 3 are on different branches
-        let parents = [None, Some(0), Some(1), Some(0)];
-        let own = SMatrix::<f64, 4, 8>::from_fn(|i, c| 1.0 + (10 * i + c) as f64);
-        let ancestor = -own;
-        let r = tree_pairs(&own, &ancestor, &parents);
-        for block in [0, 4] {
-            for (i, c) in [(0, 0), (1, 0), (2, 0), (2, 1), (3, 0), (3, 3), (2, 2)] {
-                assert_eq!(r[(i, block + c)], own[(i, block + c)]);
-            }
-            for (c, i) in [(0, 1), (0, 2), (1, 2), (0, 3)] {
-                assert_eq!(r[(c, block + i)], ancestor[(c, block + i)]);
-            }
-            for (i, c) in [(2, 3), (3, 2), (1, 3), (3, 1)] {
-                assert_eq!(r[(i, block + c)], 0.0);
+    fn tree_pair_products_pick_each_pair_from_its_side_and_zero_the_branches() {
+        fn check<const N: usize, const N2: usize>(parents: [Option<usize>; N]) {
+            let or = SMatrix::<f64, N, 4>::from_fn(|i, j| (i as f64 * 0.7 - j as f64).sin());
+            let oc = SMatrix::<f64, 4, N2>::from_fn(|i, j| (i as f64 + 0.3 * j as f64).cos());
+            let ar = SMatrix::<f64, N, 3>::from_fn(|i, j| (i as f64 * 0.2 + j as f64).cos());
+            let ac = SMatrix::<f64, 3, N2>::from_fn(|i, j| (1.0 + i as f64 - 0.1 * j as f64).sin());
+            let (own, anc) = (or * oc, ar * ac);
+            let ancestor = |a: usize, mut i: usize| {
+                while let Some(p) = parents[i] {
+                    if p == a {
+                        return true;
+                    }
+                    i = p;
+                }
+                false
+            };
+            let sides = PairSides::of(&parents);
+            let two_lanes = tree_pair_products_with::<F2, N, N2, 4, 3>(&or, &oc, &ar, &ac, &sides);
+            let dispatched = tree_pair_products(&or, &oc, &ar, &ac, &sides);
+            for r in [two_lanes, dispatched] {
+                for i in 0..N {
+                    for c in 0..N2 {
+                        let d = c % N;
+                        let want = if d == i || ancestor(d, i) {
+                            own[(i, c)]
+                        } else if ancestor(i, d) {
+                            anc[(i, c)]
+                        } else {
+                            0.0
+                        };
+                        assert!(
+                            (r[(i, c)] - want).abs() < 1e-14,
+                            "({i}, {c}): {} against {want}",
+                            r[(i, c)]
+                        );
+                    }
+                }
             }
         }
+        // 0 ← 1 ← 2 ← 5, 0 ← 3 ← 4, 1 ← 6: dofs on different branches
+        check::<7, 14>([None, Some(0), Some(1), Some(0), Some(3), Some(2), Some(1)]);
+        check::<6, 12>([None, Some(0), Some(1), Some(2), Some(3), Some(4)]);
     }
 }

@@ -10,6 +10,7 @@ use nalgebra::{DMatrix, DVector};
 pub mod cholesky;
 pub mod contact;
 pub mod dense;
+mod lanes;
 pub mod trig;
 
 /// Whether this x86-64 CPU has AVX2 and FMA: generated derivative functions and

@@ -14,6 +14,10 @@
 //! a token only [`Avx2::detect`] makes). Both widths run the same operations lane by lane, so
 //! their values are the same bit for bit.
 
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F4;
+use crate::lanes::{Lanes, F2};
+
 /// Largest |x| of the fast path: n = round(2x/π) < 2¹⁹ keeps n·(π/2)₁ and n·(π/2)₂ exact.
 pub const FAST_RANGE: f64 = 823_549.6;
 
@@ -112,7 +116,7 @@ impl Width for Avx2 {
     fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]) {
         if [a, b, c, d].iter().all(|x| x.abs() <= FAST_RANGE) {
             // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`detect`).
-            let (s, c) = kernel(unsafe { lanes::F4::new(a, b, c, d) });
+            let (s, c) = kernel(unsafe { F4::new(a, b, c, d) });
             (s.lanes(), c.lanes())
         } else {
             let ([sa, sb], [ca, cb]) = sin_cos2(a, b);
@@ -159,214 +163,6 @@ fn kernel<V: Lanes>(x: V) -> (V, V) {
     let cos = V::select(odd, ks, kc).flip_sign_if_bit1(shifted.plus_one_ulp_bits());
     (sin, cos)
 }
-
-/// What the kernel needs of a vector of f64 lanes.
-trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> {
-    fn splat(v: f64) -> Self;
-    /// All ones in the lanes whose bit pattern is odd.
-    fn low_bit_mask(self) -> Self;
-    /// `mask ? a : b`, lane by lane.
-    fn select(mask: Self, a: Self, b: Self) -> Self;
-    /// The bit pattern plus one (the quadrant n + 1).
-    fn plus_one_ulp_bits(self) -> Self;
-    /// −self in the lanes where bit 1 of `n`'s pattern is set.
-    fn flip_sign_if_bit1(self, n: Self) -> Self;
-}
-
-#[cfg(target_arch = "x86_64")]
-mod lanes {
-    use std::arch::x86_64::*;
-    use std::ops::{Add, Mul, Sub};
-
-    /// A vector of f64 lanes in one register, every operation one instruction. Its doc says
-    /// why the instructions exist on the CPU that runs them.
-    macro_rules! vector {
-        ($(#[$doc:meta])* $name:ident($reg:ty), $n:literal,
-         $set1:ident, $add:ident, $sub:ident, $mul:ident, $and:ident, $andnot:ident, $or:ident,
-         $xor:ident, $to_int:ident, $to_float:ident, $set1_i:ident, $and_i:ident, $add_i:ident,
-         $sub_i:ident, $zero_i:ident, $slli:ident) => {
-            $(#[$doc])*
-            #[derive(Clone, Copy)]
-            pub struct $name($reg);
-
-            impl $name {
-                #[inline(always)]
-                pub fn lanes(self) -> [f64; $n] {
-                    // SAFETY: a register of $n f64 has the layout of [f64; $n].
-                    unsafe { std::mem::transmute::<$reg, [f64; $n]>(self.0) }
-                }
-            }
-
-            impl super::Lanes for $name {
-                #[inline(always)]
-                fn splat(v: f64) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe { $name($set1(v)) }
-                }
-                #[inline(always)]
-                fn low_bit_mask(self) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe {
-                        let one = $and_i($to_int(self.0), $set1_i(1));
-                        $name($to_float($sub_i($zero_i(), one)))
-                    }
-                }
-                #[inline(always)]
-                fn select(mask: $name, a: $name, b: $name) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe { $name($or($and(mask.0, a.0), $andnot(mask.0, b.0))) }
-                }
-                #[inline(always)]
-                fn plus_one_ulp_bits(self) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe { $name($to_float($add_i($to_int(self.0), $set1_i(1)))) }
-                }
-                #[inline(always)]
-                fn flip_sign_if_bit1(self, n: $name) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe {
-                        let bit = $and_i($to_int(n.0), $set1_i(2));
-                        $name($xor(self.0, $to_float($slli::<62>(bit))))
-                    }
-                }
-            }
-
-            impl Add for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn add(self, o: $name) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe { $name($add(self.0, o.0)) }
-                }
-            }
-            impl Sub for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn sub(self, o: $name) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe { $name($sub(self.0, o.0)) }
-                }
-            }
-            impl Mul for $name {
-                type Output = $name;
-                #[inline(always)]
-                fn mul(self, o: $name) -> $name {
-                    // SAFETY: see the type's documentation.
-                    unsafe { $name($mul(self.0, o.0)) }
-                }
-            }
-        };
-    }
-
-    vector!(
-        /// Two f64 lanes in one SSE2 register: SSE2 is part of every x86-64 CPU.
-        F2(__m128d), 2, _mm_set1_pd, _mm_add_pd, _mm_sub_pd, _mm_mul_pd,
-        _mm_and_pd, _mm_andnot_pd, _mm_or_pd, _mm_xor_pd, _mm_castpd_si128, _mm_castsi128_pd,
-        _mm_set1_epi64x, _mm_and_si128, _mm_add_epi64, _mm_sub_epi64, _mm_setzero_si128,
-        _mm_slli_epi64
-    );
-    vector!(
-        /// Four f64 lanes in one AVX register. Made only by the unsafe [`F4::new`], which
-        /// `Avx2::sin_cos4` calls: its token proves the CPU has AVX2.
-        F4(__m256d), 4, _mm256_set1_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_or_pd,
-        _mm256_xor_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_set1_epi64x,
-        _mm256_and_si256, _mm256_add_epi64, _mm256_sub_epi64, _mm256_setzero_si256,
-        _mm256_slli_epi64
-    );
-
-    impl F2 {
-        #[inline(always)]
-        pub fn new(lo: f64, hi: f64) -> F2 {
-            // SAFETY: SSE2 is part of the x86-64 baseline: always available.
-            unsafe { F2(_mm_set_pd(hi, lo)) }
-        }
-    }
-
-    impl F4 {
-        /// # Safety
-        /// The CPU must have AVX2 (every operation on the result is an AVX or AVX2 instruction).
-        #[inline(always)]
-        pub unsafe fn new(a: f64, b: f64, c: f64, d: f64) -> F4 {
-            // SAFETY: the caller's guarantee.
-            unsafe { F4(_mm256_set_pd(d, c, b, a)) }
-        }
-    }
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-mod lanes {
-    use std::ops::{Add, Mul, Sub};
-
-    /// Two f64 lanes (the compiler vectorises where the target allows).
-    #[derive(Clone, Copy)]
-    pub struct F2([f64; 2]);
-
-    impl F2 {
-        #[inline(always)]
-        pub fn new(lo: f64, hi: f64) -> F2 {
-            F2([lo, hi])
-        }
-        #[inline(always)]
-        pub fn lanes(self) -> [f64; 2] {
-            self.0
-        }
-        #[inline(always)]
-        fn bits(self, f: impl Fn(u64) -> u64) -> F2 {
-            F2(self.0.map(|v| f64::from_bits(f(v.to_bits()))))
-        }
-    }
-
-    impl super::Lanes for F2 {
-        #[inline(always)]
-        fn splat(v: f64) -> F2 {
-            F2([v, v])
-        }
-        #[inline(always)]
-        fn low_bit_mask(self) -> F2 {
-            self.bits(|b| 0u64.wrapping_sub(b & 1))
-        }
-        #[inline(always)]
-        fn select(mask: F2, a: F2, b: F2) -> F2 {
-            let m = mask.0.map(f64::to_bits);
-            let pick = |i: usize| (a.0[i].to_bits() & m[i]) | (b.0[i].to_bits() & !m[i]);
-            F2([f64::from_bits(pick(0)), f64::from_bits(pick(1))])
-        }
-        #[inline(always)]
-        fn plus_one_ulp_bits(self) -> F2 {
-            self.bits(|b| b.wrapping_add(1))
-        }
-        #[inline(always)]
-        fn flip_sign_if_bit1(self, n: F2) -> F2 {
-            let flip = |i: usize| self.0[i].to_bits() ^ ((n.0[i].to_bits() & 2) << 62);
-            F2([f64::from_bits(flip(0)), f64::from_bits(flip(1))])
-        }
-    }
-
-    impl Add for F2 {
-        type Output = F2;
-        #[inline(always)]
-        fn add(self, o: F2) -> F2 {
-            F2([self.0[0] + o.0[0], self.0[1] + o.0[1]])
-        }
-    }
-    impl Sub for F2 {
-        type Output = F2;
-        #[inline(always)]
-        fn sub(self, o: F2) -> F2 {
-            F2([self.0[0] - o.0[0], self.0[1] - o.0[1]])
-        }
-    }
-    impl Mul for F2 {
-        type Output = F2;
-        #[inline(always)]
-        fn mul(self, o: F2) -> F2 {
-            F2([self.0[0] * o.0[0], self.0[1] * o.0[1]])
-        }
-    }
-}
-
-use lanes::F2;
-use std::ops::{Add, Mul, Sub};
 
 #[cfg(test)]
 mod tests {
