@@ -143,26 +143,22 @@ pub fn tree_pair_products<const N: usize, const N2: usize, const KO: usize, cons
     ancestor_columns: &SMatrix<f64, KA, N2>,
     sides: &PairSides<N>,
 ) -> SMatrix<f64, N, N2> {
+    let factors = Factors {
+        own: (own_rows, own_columns),
+        ancestor: (ancestor_rows, ancestor_columns),
+    };
     #[cfg(target_arch = "x86_64")]
     if crate::avx2_fma() {
         // SAFETY: the CPU has the features the copy is compiled for (checked above).
-        return unsafe {
-            tree_pair_products_avx2(
-                own_rows,
-                own_columns,
-                ancestor_rows,
-                ancestor_columns,
-                sides,
-            )
-        };
+        return unsafe { tree_pair_products_avx2(&factors, sides) };
     }
-    tree_pair_products_with::<F2, N, N2, KO, KA>(
-        own_rows,
-        own_columns,
-        ancestor_rows,
-        ancestor_columns,
-        sides,
-    )
+    tree_pair_products_with::<F2, N, N2, KO, KA>(&factors, sides)
+}
+
+/// The two thin products' factors, (rows, columns) each.
+struct Factors<'a, const N: usize, const N2: usize, const KO: usize, const KA: usize> {
+    own: (&'a SMatrix<f64, N, KO>, &'a SMatrix<f64, KO, N2>),
+    ancestor: (&'a SMatrix<f64, N, KA>, &'a SMatrix<f64, KA, N2>),
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -173,19 +169,10 @@ unsafe fn tree_pair_products_avx2<
     const KO: usize,
     const KA: usize,
 >(
-    own_rows: &SMatrix<f64, N, KO>,
-    own_columns: &SMatrix<f64, KO, N2>,
-    ancestor_rows: &SMatrix<f64, N, KA>,
-    ancestor_columns: &SMatrix<f64, KA, N2>,
+    factors: &Factors<N, N2, KO, KA>,
     sides: &PairSides<N>,
 ) -> SMatrix<f64, N, N2> {
-    tree_pair_products_with::<F4, N, N2, KO, KA>(
-        own_rows,
-        own_columns,
-        ancestor_rows,
-        ancestor_columns,
-        sides,
-    )
+    tree_pair_products_with::<F4, N, N2, KO, KA>(factors, sides)
 }
 
 /// [`tree_pair_products`] on vectors `V`; inlined into each target's copy.
@@ -197,23 +184,17 @@ fn tree_pair_products_with<
     const KO: usize,
     const KA: usize,
 >(
-    own_rows: &SMatrix<f64, N, KO>,
-    own_columns: &SMatrix<f64, KO, N2>,
-    ancestor_rows: &SMatrix<f64, N, KA>,
-    ancestor_columns: &SMatrix<f64, KA, N2>,
+    factors: &Factors<N, N2, KO, KA>,
     sides: &PairSides<N>,
 ) -> SMatrix<f64, N, N2> {
     assert_eq!(N2, 2 * N, "two N × N blocks");
+    let ((or, oc), (ar, ac)) = (factors.own, factors.ancestor);
     let mut out = SMatrix::<f64, N, N2>::zeros();
     for (c, column) in out.data.0.iter_mut().enumerate() {
         let d = c % N;
         *column = picked_combinations::<V, N, KO, KA>(
-            (&own_rows.data.0, &own_columns.data.0[c], &sides.own[d]),
-            (
-                &ancestor_rows.data.0,
-                &ancestor_columns.data.0[c],
-                &sides.ancestor[d],
-            ),
+            (&or.data.0, &oc.data.0[c], &sides.own[d]),
+            (&ar.data.0, &ac.data.0[c], &sides.ancestor[d]),
         );
     }
     out
@@ -314,7 +295,11 @@ mod tests {
                 false
             };
             let sides = PairSides::of(&parents);
-            let two_lanes = tree_pair_products_with::<F2, N, N2, 4, 3>(&or, &oc, &ar, &ac, &sides);
+            let factors = Factors {
+                own: (&or, &oc),
+                ancestor: (&ar, &ac),
+            };
+            let two_lanes = tree_pair_products_with::<F2, N, N2, 4, 3>(&factors, &sides);
             let dispatched = tree_pair_products(&or, &oc, &ar, &ac, &sides);
             for r in [two_lanes, dispatched] {
                 for i in 0..N {
