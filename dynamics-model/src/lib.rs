@@ -13,9 +13,10 @@ pub mod dense;
 mod lanes;
 pub mod trig;
 
-/// Whether this x86-64 CPU has AVX2 and FMA: generated derivative functions and
-/// [`cholesky::spd_inverse`] then run a copy compiled for them (three-operand VEX code, no
-/// register copies), chosen per call. The detection is cached by the standard library.
+/// Whether this x86-64 CPU has AVX2 and FMA: the generated forward dynamics and derivatives
+/// (through the token [`trig::Avx2`]), [`cholesky::spd_inverse`] and
+/// [`dense::tree_pair_products`] then run a copy compiled for them (four-lane kernels,
+/// three-operand VEX code), chosen per call. The detection is cached by the standard library.
 #[cfg(target_arch = "x86_64")]
 #[inline]
 pub fn avx2_fma() -> bool {
