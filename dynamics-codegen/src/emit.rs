@@ -282,10 +282,16 @@ pub fn lower(
                     sins.push(quote! { _ });
                     coss.push(quote! { _ });
                 }
-                let call = if lanes == 4 {
+                // With a width, the last one or two joints take its kernel too (four lanes
+                // have the shorter latency, and the dynamics wait on them).
+                let call = if quads {
                     uses_width = true;
                     let width = Ident::new(WIDTH, Span::call_site());
-                    quote! { #width.sin_cos4 }
+                    if lanes == 4 {
+                        quote! { #width.sin_cos4 }
+                    } else {
+                        quote! { #width.sin_cos2 }
+                    }
                 } else {
                     quote! { dynamics_model::trig::sin_cos2 }
                 };

@@ -63,8 +63,8 @@ fn generated_code_matches_the_snapshot() {
 
 /// `Trigonometry`: by default the joint angles' sines and cosines come four joints per call of
 /// `width.sin_cos4` (four lanes in the AVX2 copy, two pairs in the other), a last one or two
-/// joints from `dynamics_model::trig::sin_cos2` (an odd one out padded); with `Libm` one
-/// `sin_cos` each, and no AVX2 copy of `aba`.
+/// joints from `width.sin_cos2` (an odd one out padded; the four-lane kernel in the AVX2 copy);
+/// with `Libm` one `sin_cos` each, and no AVX2 copy of `aba`.
 #[test]
 fn trigonometry_option_selects_batches_or_one_libm_call_per_joint() {
     let gen = |n: usize, t| {
@@ -96,11 +96,8 @@ fn trigonometry_option_selects_batches_or_one_libm_call_per_joint() {
     );
     let five = aba(&gen(5, dynamics_codegen::Trigonometry::Batched));
     assert_eq!(five.matches("width.sin_cos4(").count(), 1, "{five}");
-    assert_eq!(
-        five.matches("dynamics_model::trig::sin_cos2(").count(),
-        1,
-        "{five}"
-    );
+    assert_eq!(five.matches("width.sin_cos2(").count(), 1, "{five}");
+    assert!(!five.contains("trig::sin_cos2("), "{five}");
     assert!(five.contains("[s_joint4,_]"), "{five}");
     let libm = gen(3, dynamics_codegen::Trigonometry::Libm);
     let l = aba(&libm);

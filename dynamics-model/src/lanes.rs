@@ -22,6 +22,11 @@ pub(crate) trait Lanes:
     unsafe fn store(self, p: *mut f64);
     /// self · a + b, rounded once where the vector type has fused multiply-adds ([`F4`]).
     fn mul_add(self, a: Self, b: Self) -> Self;
+    /// Each lane rounded to the nearest integer, ties to even; |self| < 2⁵¹.
+    fn round(self) -> Self;
+    /// |lane| ≤ `limit` in every lane (false where a lane is NaN): one compare and one
+    /// branch for the whole vector.
+    fn all_within(self, limit: f64) -> bool;
     /// All ones in the lanes whose bit pattern is odd.
     fn low_bit_mask(self) -> Self;
     /// `mask ? a : b`, lane by lane.
@@ -41,7 +46,7 @@ mod x86 {
     /// why the instructions exist on the CPU that runs them.
     macro_rules! vector {
         ($(#[$doc:meta])* $name:ident($reg:ty), $n:literal, $load:ident, $store:ident,
-         $fma:ident, $set1:ident, $add:ident, $sub:ident, $mul:ident, $and:ident, $andnot:ident, $or:ident,
+         $fma:ident, $round:ident, $cmp_le:ident, $movemask:ident, $set1:ident, $add:ident, $sub:ident, $mul:ident, $and:ident, $andnot:ident, $or:ident,
          $xor:ident, $to_int:ident, $to_float:ident, $set1_i:ident, $and_i:ident, $add_i:ident,
          $sub_i:ident, $zero_i:ident, $slli:ident) => {
             $(#[$doc])*
@@ -71,6 +76,18 @@ mod x86 {
                 #[inline(always)]
                 fn mul_add(self, a: $name, b: $name) -> $name {
                     $fma!(self, a, b)
+                }
+                #[inline(always)]
+                fn round(self) -> $name {
+                    $round!(self)
+                }
+                #[inline(always)]
+                fn all_within(self, limit: f64) -> bool {
+                    // SAFETY: see the type's documentation.
+                    unsafe {
+                        let abs = $andnot($set1(-0.0), self.0);
+                        $movemask($cmp_le!(abs, $set1(limit))) == (1 << $n) - 1
+                    }
                 }
                 #[inline(always)]
                 fn splat(v: f64) -> $name {
@@ -146,9 +163,41 @@ mod x86 {
         };
     }
 
+    /// SSE2 has no rounding instruction: adding and subtracting 1.5·2⁵² rounds (the sum's
+    /// last mantissa bit has weight 1), ties to even as the rounding mode.
+    macro_rules! shifted {
+        ($x:expr) => {{
+            let shift = <F2 as super::Lanes>::splat(6_755_399_441_055_744.0);
+            ($x + shift) - shift
+        }};
+    }
+    /// AVX's vroundpd: one instruction (3 cycles) instead of two dependent sums (6).
+    macro_rules! vround {
+        ($x:expr) => {
+            // SAFETY: see F4's documentation.
+            unsafe {
+                F4(_mm256_round_pd::<
+                    { _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC },
+                >($x.0))
+            }
+        };
+    }
+
+    /// Ordered ≤ (false for NaN).
+    macro_rules! cmple {
+        ($a:expr, $b:expr) => {
+            _mm_cmple_pd($a, $b)
+        };
+    }
+    macro_rules! vcmple {
+        ($a:expr, $b:expr) => {
+            _mm256_cmp_pd::<_CMP_LE_OQ>($a, $b)
+        };
+    }
+
     vector!(
         /// Two f64 lanes in one SSE2 register: SSE2 is part of every x86-64 CPU.
-        F2(__m128d), 2, _mm_loadu_pd, _mm_storeu_pd, separate, _mm_set1_pd, _mm_add_pd, _mm_sub_pd, _mm_mul_pd,
+        F2(__m128d), 2, _mm_loadu_pd, _mm_storeu_pd, separate, shifted, cmple, _mm_movemask_pd, _mm_set1_pd, _mm_add_pd, _mm_sub_pd, _mm_mul_pd,
         _mm_and_pd, _mm_andnot_pd, _mm_or_pd, _mm_xor_pd, _mm_castpd_si128, _mm_castsi128_pd,
         _mm_set1_epi64x, _mm_and_si128, _mm_add_epi64, _mm_sub_epi64, _mm_setzero_si128,
         _mm_slli_epi64
@@ -157,7 +206,7 @@ mod x86 {
         /// Four f64 lanes in one AVX register, used only where the CPU has AVX2 and FMA:
         /// inside `trig::Avx2::sin_cos4` (its token proves it) and code compiled with
         /// `#[target_feature(enable = "avx2,fma")]`.
-        F4(__m256d), 4, _mm256_loadu_pd, _mm256_storeu_pd, fused, _mm256_set1_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_or_pd,
+        F4(__m256d), 4, _mm256_loadu_pd, _mm256_storeu_pd, fused, vround, vcmple, _mm256_movemask_pd, _mm256_set1_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_and_pd, _mm256_andnot_pd, _mm256_or_pd,
         _mm256_xor_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_set1_epi64x,
         _mm256_and_si256, _mm256_add_epi64, _mm256_sub_epi64, _mm256_setzero_si256,
         _mm256_slli_epi64
@@ -221,6 +270,16 @@ mod portable {
         #[inline(always)]
         fn mul_add(self, a: F2, b: F2) -> F2 {
             self * a + b
+        }
+        #[inline(always)]
+        fn all_within(self, limit: f64) -> bool {
+            self.0.iter().all(|v| v.abs() <= limit)
+        }
+        #[inline(always)]
+        fn round(self) -> F2 {
+            // 1.5·2⁵²: see x86's F2.
+            let shift = Self::splat(6_755_399_441_055_744.0);
+            (self + shift) - shift
         }
         #[inline(always)]
         fn splat(v: f64) -> F2 {

@@ -65,13 +65,22 @@ pub fn sin_cos<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
 #[inline(always)]
 pub fn sin_cos2(a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
     // One predictable branch: joint angles are never near 10⁶ rad.
-    if a.abs() <= FAST_RANGE && b.abs() <= FAST_RANGE {
-        let (s, c) = kernel(F2::new(a, b));
+    let x = F2::new(a, b);
+    if x.all_within(FAST_RANGE) {
+        let (s, c) = kernel(x);
         (s.lanes(), c.lanes())
     } else {
-        let ((sa, ca), (sb, cb)) = (a.sin_cos(), b.sin_cos());
-        ([sa, sb], [ca, cb])
+        libm2(a, b)
     }
+}
+
+/// libm's exact reduction for arguments beyond [`FAST_RANGE`], NaN and ±∞: out of line, so
+/// that the caller's straight-line code keeps its registers.
+#[cold]
+#[inline(never)]
+fn libm2(a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
+    let ((sa, ca), (sb, cb)) = (a.sin_cos(), b.sin_cos());
+    ([sa, sb], [ca, cb])
 }
 
 /// The kernel width of a generated function's body: four joints per call of
@@ -79,6 +88,8 @@ pub fn sin_cos2(a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
 pub trait Width: Copy {
     /// ([sin a, sin b, sin c, sin d], [cos a, cos b, cos c, cos d]).
     fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]);
+    /// ([sin a, sin b], [cos a, cos b]), in this width's kernel.
+    fn sin_cos2(self, a: f64, b: f64) -> ([f64; 2], [f64; 2]);
 }
 
 /// Two lanes per kernel, on every CPU: [`sin_cos2`] twice.
@@ -91,6 +102,10 @@ impl Width for Pairs {
         let ([sa, sb], [ca, cb]) = sin_cos2(a, b);
         let ([sc, sd], [cc, cd]) = sin_cos2(c, d);
         ([sa, sb, sc, sd], [ca, cb, cc, cd])
+    }
+    #[inline(always)]
+    fn sin_cos2(self, a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
+        sin_cos2(a, b)
     }
 }
 
@@ -114,50 +129,76 @@ impl Avx2 {
 impl Width for Avx2 {
     #[inline(always)]
     fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]) {
-        if [a, b, c, d].iter().all(|x| x.abs() <= FAST_RANGE) {
-            // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`detect`).
-            let (s, c) = kernel(unsafe { F4::new(a, b, c, d) });
+        // SAFETY: an `Avx2` exists only where the CPU has AVX2 (`detect`).
+        let x = unsafe { F4::new(a, b, c, d) };
+        if x.all_within(FAST_RANGE) {
+            let (s, c) = kernel(x);
             (s.lanes(), c.lanes())
         } else {
-            let ([sa, sb], [ca, cb]) = sin_cos2(a, b);
-            let ([sc, sd], [cc, cd]) = sin_cos2(c, d);
-            ([sa, sb, sc, sd], [ca, cb, cc, cd])
+            pairs4(a, b, c, d)
         }
+    }
+    /// Two lanes of the four-lane kernel: its latency is the two-lane one's less the two
+    /// instructions FMA and vroundpd save.
+    #[inline(always)]
+    fn sin_cos2(self, a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
+        let ([sa, sb, _, _], [ca, cb, _, _]) = self.sin_cos4(a, b, 0.0, 0.0);
+        ([sa, sb], [ca, cb])
     }
 }
 
+/// [`Pairs`]' values for a batch with an argument beyond [`FAST_RANGE`] (the same values the
+/// portable copy computes), out of line as [`libm2`].
+#[cfg(target_arch = "x86_64")]
+#[cold]
+#[inline(never)]
+fn pairs4(a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]) {
+    Pairs.sin_cos4(a, b, c, d)
+}
+
 /// The kernel on every lane at once: each operation one vector instruction. Written for
-/// latency (the dynamics wait on it): the three products of f are independent, and the
-/// polynomials go by Estrin's scheme (depth 3 instead of Horner's 6), fdlibm's final additions
-/// unchanged.
+/// latency (the dynamics wait on it; four joints take 84 cycles in fdlibm's order, 57 here,
+/// by llvm-mca's Zen 3 model): the reduction's tail comes from exact sums beside the
+/// critical path instead of on it, the polynomials go by Estrin's scheme, and the small terms
+/// are summed before the large one is added, as fdlibm's final additions do.
 #[inline(always)]
 fn kernel<V: Lanes>(x: V) -> (V, V) {
     let k = V::splat;
-    let shifted = x * k(INV_PIO2) + k(ROUND);
-    let f = shifted - k(ROUND);
-    // x − f·π/2 in two Cody–Waite steps (the first exact), as the double-double y₀ + y₁.
-    let (f1, f2, f2t) = (f * k(PIO2_1), f * k(PIO2_2), f * k(PIO2_2T));
-    let r = x - f1;
-    let t = r - f2;
-    let w = f2t - ((r - t) - f2);
-    let y0 = t - w;
-    let y1 = (t - y0) - w;
+    let scaled = x * k(INV_PIO2);
+    // The quadrant n mod 4, in the low bits of `shifted`'s pattern; f = n as a double.
+    let shifted = scaled + k(ROUND);
+    let f = scaled.round();
+    // x − f·π/2 = r − (f₂ + f₂t), as fdlibm's. r is exact: f·(π/2)₁ has at most 52 bits (one
+    // FMA where there is one, the same value). s = f·((π/2)₂ + (π/2)₂t) in one product, and
+    // e_s = f₂ + f₂t − s to far below an ulp of s (f₂ − s is exact: they are within a factor
+    // of 2). y₀ = r − s, and y₁ its error (2Sum) less e_s: beside the polynomials, which take
+    // y₁ late.
+    let r = f.mul_add(k(-PIO2_1), x);
+    let s = f * k(PIO2_2 + PIO2_2T);
+    let e_s = (f * k(PIO2_2) - s) + f * k(PIO2_2T);
+    let y0 = r - s;
+    let back = y0 - r;
+    let y1 = (r - (y0 - back)) - ((s + back) + e_s);
     let z = y0 * y0;
     let z2 = z * z;
     let z4 = z2 * z2;
-    // k_sin.c with the tail: sin(y₀ + y₁) on |y| ≤ π/4, p = S2 + S3 z + … + S6 z⁴.
+    // k_sin.c with the tail: sin(y₀ + y₁) on |y| ≤ π/4 is
+    // y₀ − ((y₁ (z/2 − 1) − v S1) − z v p), v = z y₀, p = S2 + S3 z + … + S6 z⁴: the terms
+    // in the order they are ready, the large y₀ added last.
     let v = z * y0;
     let p = (k(S2) + z * k(S3)) + z2 * (k(S4) + z * k(S5)) + z4 * k(S6);
     let half = k(0.5);
-    let ks = y0 - ((z * (half * y1 - v * p) - y1) - v * k(S1));
-    // k_cos.c: 1 − z/2 rounded once, its error added back; q = z²(C1 + C2 z + … + C6 z⁵).
-    let q = z2 * ((k(C1) + z * k(C2)) + z2 * (k(C3) + z * k(C4)) + z4 * (k(C5) + z * k(C6)));
     let hz = half * z;
     let one = k(1.0);
+    let early = y1 * (hz - one) - v * k(S1);
+    let ks = y0 - (early - (z * v) * p);
+    // k_cos.c: 1 − z/2 rounded once, its error added back; q = z²(C1 + C2 z + … + C6 z⁵) as
+    // z²(C1 + C2 z) + z⁴(C3 + C4 z) + z⁶(C5 + C6 z).
+    let z6 = z2 * z4;
+    let q = (z2 * (k(C1) + z * k(C2)) + z4 * (k(C3) + z * k(C4))) + z6 * (k(C5) + z * k(C6));
     let one_hz = one - hz;
-    let kc = one_hz + (((one - one_hz) - hz) + (q - y0 * y1));
-    // Quadrant n mod 4 (the low bits of `shifted`): odd swaps the kernels; sin flips sign in
-    // quadrants 2 and 3, cos in 1 and 2.
+    let kc = one_hz + ((((one - one_hz) - hz) - y0 * y1) + q);
+    // Odd quadrants swap the kernels; sin flips sign in quadrants 2 and 3, cos in 1 and 2.
     let odd = shifted.low_bit_mask();
     let sin = V::select(odd, kc, ks).flip_sign_if_bit1(shifted);
     let cos = V::select(odd, ks, kc).flip_sign_if_bit1(shifted.plus_one_ulp_bits());
@@ -329,6 +370,13 @@ mod tests {
             for i in 0..4 {
                 assert_eq!(s4[i].to_bits(), s2[i].to_bits(), "sin({:e})", x[i]);
                 assert_eq!(c4[i].to_bits(), c2[i].to_bits(), "cos({:e})", x[i]);
+            }
+            // The last one or two joints of a body: four-lane kernel against two-lane one.
+            let (s4, c4) = avx2.sin_cos2(x[0], x[3]);
+            let (s2, c2) = Pairs.sin_cos2(x[0], x[3]);
+            for (i, j) in [(0, 0), (1, 3)] {
+                assert_eq!(s4[i].to_bits(), s2[i].to_bits(), "sin({:e})", x[j]);
+                assert_eq!(c4[i].to_bits(), c2[i].to_bits(), "cos({:e})", x[j]);
             }
         }
     }
