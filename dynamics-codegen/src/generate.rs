@@ -51,6 +51,11 @@ fn emit_fn(
         body = lower_with(false)?;
         parts = split(&body, max_lets);
     }
+    // Critical-path order where it was measured to pay: ABA and the impulse maps (the contact
+    // solves were 3 % slower in it; docs/benchmarks.md, 2026-12-22, evening).
+    if parts.is_none() && (spec.name == "aba" || spec.name.starts_with("impulse_")) {
+        crate::schedule::by_height(&mut body, &graph);
+    }
     let tail = (spec.finish)(&body.outs, &zero);
     let name = format_ident!("{}", spec.name);
     let arg_ident = |a: &str, used: bool| {
@@ -160,9 +165,10 @@ fn emit_fn(
 
 /// Which functions are compiled twice, for the generic target and for AVX2 + FMA, and chosen
 /// per call (the token [`dynamics_model::trig::Avx2`]), where the body is not split into parts:
-/// - the forward dynamics with three or more joints' sines ([`forward`]): the AVX2 copy
-///   evaluates four per kernel instead of two (biped `aba` 117 → 104 ns, the impulse 106 → 94
-///   ns, contact 160 → 139 ns);
+/// - the forward dynamics with two or more joints' sines ([`forward`]): the AVX2 copy
+///   evaluates four per kernel instead of two, and its shorter latency for a last one or two
+///   (biped `aba` 117 → 104 ns, the impulse 106 → 94 ns, contact 160 → 139 ns); `aba`'s and
+///   the impulse maps' statements are in critical-path order ([`crate::schedule`]);
 /// - the [`derivative`]s, whose two-operand SSE2 code is also about half register copies and
 ///   spills, which three-operand VEX code drops (biped `aba_derivatives` 393 → 313 ns).
 ///

@@ -37,6 +37,7 @@ mod parse;
 mod reroot;
 pub mod runtime;
 pub mod scalar;
+mod schedule;
 pub mod spatial;
 mod spec;
 mod split;

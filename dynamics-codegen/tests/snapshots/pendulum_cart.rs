@@ -141,19 +141,19 @@ pub mod pendulum_cart {
         let tau_slide = tau[0];
         let tau_hinge = tau[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
-        // ABA's factor: L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j, j an ancestor of k
-        let l_pole_cart = 6.0 * (c_hinge * 0.25);
         // ABA pass 1: velocities v_i, velocity products c_i, bias forces p_i
         let v_pole_vx = qd_slide * c_hinge;
         let t1 = qd_slide * s_hinge;
+        let t4 = 0.5 * v_pole_vx + qd_hinge * 0.25;
         let t2 = qd_hinge * t1;
         let t3 = 0.5 * t1;
-        let t4 = 0.5 * v_pole_vx + qd_hinge * 0.25;
-        // ABA pass 2 as LᵀD substitution: u_j = τ_j − S_jᵀ F_j − Σ L_kj u_k
-        let u_pole = tau_hinge - (t1 * t4 - v_pole_vx * t3);
         let pa_cart_fx = c_hinge
             * (qd_hinge * t3 + (0.25 * (6.0 * (0.25 * t2)) - 0.5 * t2))
             - s_hinge * (qd_hinge * t4 - 0.5 * (qd_hinge * v_pole_vx));
+        // ABA pass 2 as LᵀD substitution: u_j = τ_j − S_jᵀ F_j − Σ L_kj u_k
+        let u_pole = tau_hinge - (t1 * t4 - v_pole_vx * t3);
+        // ABA's factor: L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j, j an ancestor of k
+        let l_pole_cart = 6.0 * (c_hinge * 0.25);
         // ABA pass 3 as (1 + L) substitution: q̈_j = D_j⁻¹ (u_j − U_jᵀ ā_j) − Σ L_jl q̈_l
         let qdd_slide = 1.0
             / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)))
@@ -372,9 +372,9 @@ pub mod pendulum_cart {
         let j_tip_y_hinge = q_slide + s_hinge - q_slide;
         // M⁻¹ J_cᵀ, column tip_x: ABA passes 2–3 on the row
         let t1 = d_inv_cart * (1.0 - c_hinge * l_pole_cart);
-        let t2 = c_hinge * 6.0 - l_pole_cart * t1;
         // M⁻¹ J_cᵀ, column tip_y: ABA passes 2–3 on the row
         let t3 = d_inv_cart * (l_pole_cart * j_tip_y_hinge);
+        let t2 = c_hinge * 6.0 - l_pole_cart * t1;
         let t4 = 6.0 * j_tip_y_hinge + l_pole_cart * t3;
         let mut minv_jt = nalgebra::SMatrix::<f64, NQ, NR>::zeros();
         minv_jt[(0, 0)] = t1;
@@ -472,30 +472,30 @@ pub mod pendulum_cart {
     ) -> Option<(nalgebra::SVector<f64, NQ>, [nalgebra::SVector<f64, DIM>; NC])> {
         let q_slide = q[0];
         let q_hinge = q[1];
+        let qd_minus_slide = qd_minus[0];
+        let qd_minus_hinge = qd_minus[1];
         let (s_hinge, c_hinge) = q_hinge.sin_cos();
         // ABA pass 2: articulated inertias I^A_i, U_i = I^A_i S_i, D_i = S_iᵀ U_i
         let d_inv_cart = 1.0
             / (2.0 + (c_hinge * (c_hinge * 0.125) + s_hinge * (s_hinge * 0.5)));
         // ABA's factor: L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j, j an ancestor of k
         let l_pole_cart = 6.0 * (c_hinge * 0.25);
-        let qd_minus_slide = qd_minus[0];
-        let qd_minus_hinge = qd_minus[1];
-        // Contact Jacobians J_c (world frame), one row per contact component
-        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
         // M⁻¹ J_cᵀ, column tip_x: ABA passes 2–3 on the row
         let t1 = d_inv_cart * (1.0 - c_hinge * l_pole_cart);
         let t2 = c_hinge * 6.0 - l_pole_cart * t1;
+        // Ω = J_c M⁻¹ J_cᵀ (the inverse operational-space inertia)
+        let t5 = t1 + c_hinge * t2;
+        // Contact Jacobians J_c (world frame), one row per contact component
+        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
+        // LDLᵀ of Ω_A on the active rows, λ_A = −Ω_A⁻¹ rhs_A
+        let t9 = 1.0 / t5;
         // M⁻¹ J_cᵀ, column tip_y: ABA passes 2–3 on the row
         let t3 = d_inv_cart * (l_pole_cart * j_tip_y_hinge);
         let t4 = 6.0 * j_tip_y_hinge + l_pole_cart * t3;
-        // Ω = J_c M⁻¹ J_cᵀ (the inverse operational-space inertia)
-        let t5 = t1 + c_hinge * t2;
         let t6 = j_tip_y_hinge * t2;
         let t7 = j_tip_y_hinge * t4;
-        let t8 = qd_minus_slide + c_hinge * qd_minus_hinge;
-        // LDLᵀ of Ω_A on the active rows, λ_A = −Ω_A⁻¹ rhs_A
-        let t9 = 1.0 / t5;
         let t10 = t6 * t9;
+        let t8 = qd_minus_slide + c_hinge * qd_minus_hinge;
         let t11 = t7 - t6 * t10;
         let t12 = 1.0 / t11 * (t8 * t10 - qd_minus_hinge * j_tip_y_hinge);
         let t13 = t8 * t9 + t10 * t12;
@@ -918,24 +918,24 @@ pub mod pendulum_cart {
         let t1 = c_hinge * 0.125;
         let t2 = s_hinge * 0.5;
         let ia_cart_33 = 2.0 + (c_hinge * t1 + s_hinge * t2);
+        // Contact Jacobians J_c (world frame), one row per contact component
+        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
         let d_inv_cart = 1.0 / ia_cart_33;
         // ABA's factor: L_kj = D_k⁻¹ U_kᵀ ^kX_j S_j, j an ancestor of k
         let l_pole_cart = 6.0 * (c_hinge * 0.25);
-        // Contact Jacobians J_c (world frame), one row per contact component
-        let j_tip_y_hinge = q_slide + s_hinge - q_slide;
         let t3 = lambda_0 * c_hinge + lambda_1 * j_tip_y_hinge;
         // M⁻¹ J_cᵀ Λ: ABA passes 2–3 on the impulses' torques
         let t4 = lambda_0 - l_pole_cart * t3;
-        let t5 = d_inv_cart * t4;
-        let t6 = qd_hinge + (6.0 * t3 - l_pole_cart * t5);
-        // Tangents d/dq_hinge (forward accumulation)
-        let t7 = 6.0 * (s_hinge * 0.25);
-        let t8 = lambda_1 * c_hinge - lambda_0 * s_hinge;
         let t9 = t4
             * (d_inv_cart
                 * (s_hinge * (c_hinge * 0.5) + c_hinge * t2
                     - (c_hinge * (s_hinge * 0.125) + s_hinge * t1)) / ia_cart_33);
+        // Tangents d/dq_hinge (forward accumulation)
+        let t7 = 6.0 * (s_hinge * 0.25);
+        let t8 = lambda_1 * c_hinge - lambda_0 * s_hinge;
         let t10 = d_inv_cart * (t3 * t7 - l_pole_cart * t8) - t9;
+        let t5 = d_inv_cart * t4;
+        let t6 = qd_hinge + (6.0 * t3 - l_pole_cart * t5);
         let t11 = 6.0 * t8 - (l_pole_cart * t10 - t5 * t7);
         let mut df_dq = nalgebra::SMatrix::<f64, NR, NQ>::zeros();
         df_dq[(0, 1)] = t10 + (c_hinge * t11 - s_hinge * t6);
