@@ -158,7 +158,10 @@ mod tests {
         });
         let mut body = lower(&g, &outs, &mut vec![], Trigonometry::Batched, false).unwrap();
         let position = |body: &Body, e: Expr| {
-            body.stmts.iter().position(|s| s.defs.contains(&e.0)).unwrap()
+            body.stmts
+                .iter()
+                .position(|s| s.defs.contains(&e.0))
+                .unwrap()
         };
         assert!(position(&body, short) < position(&body, first));
         let before: Vec<String> = body.stmts.iter().map(|s| s.code.to_string()).collect();
@@ -172,7 +175,11 @@ mod tests {
         let mut defined = std::collections::HashSet::new();
         for s in &body.stmts {
             for r in &s.refs {
-                assert!(defined.contains(r), "{} reads a later statement's value", s.code);
+                assert!(
+                    defined.contains(r),
+                    "{} reads a later statement's value",
+                    s.code
+                );
             }
             defined.extend(s.defs.iter().copied());
         }
