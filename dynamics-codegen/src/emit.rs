@@ -40,7 +40,8 @@ pub struct Body {
     /// Argument names (`q`, `qd`, ...) whose entries are read.
     pub used_args: HashSet<String>,
     pub lets: usize,
-    /// Whether a statement calls [`WIDTH`]`.sin_cos4` (bodies lowered with `quads`).
+    /// Whether a statement calls [`WIDTH`]`.sin_cos4` or `.sin_cos2` (bodies lowered with
+    /// `quads`).
     pub uses_width: bool,
 }
 
@@ -71,7 +72,7 @@ fn sanitize(s: &str) -> String {
     out
 }
 
-fn children(n: Node) -> [Option<Expr>; 2] {
+pub(crate) fn children(n: Node) -> [Option<Expr>; 2] {
     match n {
         Node::Const(_) | Node::Input(_) => [None, None],
         Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => [Some(a), Some(b)],
@@ -116,7 +117,8 @@ fn trig_of_inputs(g: &Graph, reach: &[bool]) -> Vec<(u32, Option<u32>, Option<u3
 /// in `titles` (appended to as needed), for [`banners_to_comments`]. With `quads` (and
 /// [`Trigonometry::Batched`]) the joints' sines go four at a time through [`WIDTH`]`.sin_cos4`
 /// (one four-lane kernel in an AVX2 copy, two two-lane ones otherwise), a last one or two
-/// through `sin_cos2`.
+/// through [`WIDTH`]`.sin_cos2`; without `quads`, two at a time through
+/// `dynamics_model::trig::sin_cos2`.
 pub fn lower(
     g: &Graph,
     outputs: &[Expr],

@@ -11,7 +11,7 @@
 //! derivatives, bound by throughput rather than latency. The latencies are a rough model, so
 //! this is a heuristic: measure before applying it to another function.
 
-use crate::emit::{Body, Stmt};
+use crate::emit::{children, Body, Stmt};
 use crate::expr::{Graph, Node};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
@@ -35,16 +35,12 @@ fn depth(g: &Graph, body: &Body, id: u32, own: bool) -> u32 {
     if !own && body.names.contains_key(&id) {
         return 0;
     }
+    // A joint's sine reads its angle, an input statement's (bound): zero.
     let node = g.nodes[id as usize];
-    let operands = match node {
-        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => vec![a, b],
-        Node::Neg(a) | Node::Sqrt(a) => vec![a],
-        // The joints' sines are whole statements (one kernel per batch).
-        Node::Sin(_) | Node::Cos(_) | Node::Const(_) | Node::Input(_) => vec![],
-    };
     latency(node)
-        + operands
+        + children(node)
             .into_iter()
+            .flatten()
             .map(|c| depth(g, body, c.0, false))
             .max()
             .unwrap_or(0)

@@ -5,6 +5,10 @@
 
 use std::ops::{Add, Mul, Sub};
 
+/// 1.5·2⁵²: adding it to |x| < 2⁵¹ leaves the nearest integer (ties to even) in the sum's low
+/// mantissa bits; subtracting it again gives that integer as a double.
+pub(crate) const ROUND: f64 = 6_755_399_441_055_744.0;
+
 /// What the kernels need of a vector of f64 lanes.
 pub(crate) trait Lanes:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self>
@@ -163,11 +167,11 @@ mod x86 {
         };
     }
 
-    /// SSE2 has no rounding instruction: adding and subtracting 1.5·2⁵² rounds (the sum's
-    /// last mantissa bit has weight 1), ties to even as the rounding mode.
+    /// SSE2 has no rounding instruction: adding and subtracting [`super::ROUND`] rounds, ties
+    /// to even as the rounding mode.
     macro_rules! shifted {
         ($x:expr) => {{
-            let shift = <F2 as super::Lanes>::splat(6_755_399_441_055_744.0);
+            let shift = <F2 as super::Lanes>::splat(super::ROUND);
             ($x + shift) - shift
         }};
     }
@@ -277,8 +281,7 @@ mod portable {
         }
         #[inline(always)]
         fn round(self) -> F2 {
-            // 1.5·2⁵²: see x86's F2.
-            let shift = Self::splat(6_755_399_441_055_744.0);
+            let shift = Self::splat(super::ROUND);
             (self + shift) - shift
         }
         #[inline(always)]

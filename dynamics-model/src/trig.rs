@@ -16,7 +16,7 @@
 
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::F4;
-use crate::lanes::{Lanes, F2};
+use crate::lanes::{Lanes, F2, ROUND};
 
 /// Largest |x| of the fast path: n = round(2x/π) < 2¹⁹ keeps n·(π/2)₁ and n·(π/2)₂ exact.
 pub const FAST_RANGE: f64 = 823_549.6;
@@ -26,9 +26,6 @@ const INV_PIO2: f64 = f64::from_bits(0x3FE45F30_6DC9C883);
 const PIO2_1: f64 = f64::from_bits(0x3FF921FB_54400000);
 const PIO2_2: f64 = f64::from_bits(0x3DD0B461_1A600000);
 const PIO2_2T: f64 = f64::from_bits(0x3BA3198A_2E037073);
-/// 1.5·2⁵²: adding and subtracting it rounds to the nearest integer, which lands in the low
-/// mantissa bits (the quadrant).
-const ROUND: f64 = 6_755_399_441_055_744.0;
 
 const S1: f64 = f64::from_bits(0xBFC55555_55555549);
 const S2: f64 = f64::from_bits(0x3F811111_1110F8A6);
