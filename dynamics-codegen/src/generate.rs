@@ -114,10 +114,12 @@ fn emit_fn(
             )
         }
     };
-    if helpers.is_empty() && (body.uses_width || derivative(&spec.name)) {
+    // a tail may take the body's vectors too (the small models' −M⁻¹ ∂RNEA)
+    let tail_uses_width = mentions(&tail, WIDTH);
+    if helpers.is_empty() && (body.uses_width || tail_uses_width || derivative(&spec.name)) {
         let inner = format_ident!("{}_body", spec.name);
         let avx2 = format_ident!("{}_avx2", spec.name);
-        let width = arg_ident(WIDTH, body.uses_width);
+        let width = arg_ident(WIDTH, body.uses_width || tail_uses_width);
         let passed: Vec<_> = spec
             .args
             .iter()
@@ -150,17 +152,31 @@ fn emit_fn(
             body.lets,
         ));
     }
+    let width = tail_uses_width.then(|| {
+        let width = format_ident!("{}", WIDTH);
+        quote! { let #width = dynamics_model::trig::Pairs; }
+    });
     Ok((
         quote! {
             #[doc = #doc]
             pub fn #name(#(#args),*) -> #ret {
                 #code
+                #width
                 #tail
             }
             #helpers
         },
         body.lets,
     ))
+}
+
+/// Whether `tokens` name the identifier `name` anywhere.
+fn mentions(tokens: &TokenStream, name: &str) -> bool {
+    tokens.clone().into_iter().any(|t| match t {
+        proc_macro2::TokenTree::Ident(i) => i == name,
+        proc_macro2::TokenTree::Group(g) => mentions(&g.stream(), name),
+        _ => false,
+    })
 }
 
 /// Which functions are compiled twice, for the generic target and for AVX2 + FMA, and chosen

@@ -65,10 +65,11 @@ pub enum DerivativeAlgorithm {
     /// `aba`, `mass_matrix` and `rnea_derivatives` and inverts M by a vectorised Cholesky.
     RneaMinv,
     /// The same identities as one straight-line function
-    /// ([`crate::algorithms::aba_derivatives`]): CRBA, an unrolled LDLᵀ of M, q̈ from it, ∂RNEA,
-    /// M⁻¹ and two products with it, sharing the kinematics and trigonometry (the five-link
-    /// biped: about 2× faster than forward mode). Its dense products grow as nq³; the contact and impulse partials are
-    /// forward-mode tangents, as in [`DerivativeAlgorithm::ForwardMode`].
+    /// ([`crate::algorithms::aba_derivatives`]): CRBA, an unrolled LDLᵀ of M, q̈ from it, ∂RNEA
+    /// and M⁻¹, sharing the kinematics and trigonometry (the five-link biped: about 2× faster
+    /// than forward mode), then the two products with M⁻¹ column by column in the body's
+    /// vectors (`Width::minus_column`). Its dense products grow as nq³; the contact and impulse
+    /// partials are forward-mode tangents, as in [`DerivativeAlgorithm::ForwardMode`].
     Unrolled,
 }
 
@@ -139,9 +140,9 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
             let (q, qd, tau) = (inputs(&m, "q"), inputs(&m, "qd"), inputs(&m, "tau"));
             let fr = kinematics::frames(&m, &q);
             if unrolled {
-                let d = aba_derivatives::aba_derivatives(&m, &fr, &qd, &tau);
-                let mut out = d.qdd;
-                out.extend([d.dq, d.dqd, d.dtau].into_iter().flatten().flatten());
+                let p = aba_derivatives::partials(&m, &fr, &qd, &tau);
+                let mut out = p.qdd;
+                out.extend([p.minv, p.rq, p.rqd].into_iter().flatten().flatten());
                 return out;
             }
             let art = aba::articulated(&m, &fr).coupled(&m, &fr);
@@ -156,9 +157,41 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
             let qdd = vector_ctor(quote! { NQ }, &outs[..nq]);
             let s = nq * nq;
             let (a, b, c) = (nq, nq + s, nq + 2 * s);
-            let dq = mat("dq", nq, nq, quote! { NQ }, quote! { NQ }, &outs[a..b], &zero[a..b]);
-            let dqd = mat("dqd", nq, nq, quote! { NQ }, quote! { NQ }, &outs[b..c], &zero[b..c]);
-            let dtau = mat("dtau", nq, nq, quote! { NQ }, quote! { NQ }, &outs[c..c + s], &zero[c..c + s]);
+            let [one, two, three] = [a, b, c].map(|o| (&outs[o..o + s], &zero[o..o + s]));
+            if unrolled {
+                // outputs: q̈, M⁻¹, ∂RNEA/∂q, ∂RNEA/∂q̇ (row-major); −M⁻¹ ∂RNEA column by
+                // column in the body's vectors, on the values as the body holds them
+                let column = |m: &[TokenStream], j: usize| {
+                    let c = (0..nq).map(|i| &m[i * nq + j]);
+                    quote! { [#(#c),*] }
+                };
+                let minv = (0..nq).map(|j| column(one.0, j));
+                let products = |(r, zero): (&[TokenStream], &[bool])| {
+                    let c = (0..nq).map(|j| {
+                        if (0..nq).all(|i| zero[i * nq + j]) {
+                            quote! { [0.0; NQ] }
+                        } else {
+                            let c = column(r, j);
+                            quote! { width.minus_column(&minv, &#c) }
+                        }
+                    });
+                    quote! {
+                        nalgebra::SMatrix::<f64, NQ, NQ>::from_data(nalgebra::ArrayStorage([#(#c),*]))
+                    }
+                };
+                let (dq, dqd) = (products(two), products(three));
+                return quote! {
+                    let qdd = #qdd;
+                    let minv = [#(#minv),*];
+                    let dq = #dq;
+                    let dqd = #dqd;
+                    let dtau = nalgebra::SMatrix::<f64, NQ, NQ>::from_data(nalgebra::ArrayStorage(minv));
+                    AbaDerivatives { qdd, dq, dqd, dtau }
+                };
+            }
+            let dq = mat("dq", nq, nq, quote! { NQ }, quote! { NQ }, one.0, one.1);
+            let dqd = mat("dqd", nq, nq, quote! { NQ }, quote! { NQ }, two.0, two.1);
+            let dtau = mat("dtau", nq, nq, quote! { NQ }, quote! { NQ }, three.0, three.1);
             quote! { let qdd = #qdd; #dq #dqd #dtau AbaDerivatives { qdd, dq, dqd, dtau } }
         }),
     });

@@ -251,6 +251,51 @@ unsafe fn combination_at<V: Lanes, const N: usize>(a: &[[f64; N]], s: &[f64], i:
     acc
 }
 
+/// −A b for a column b, in k order: 0 − A[:, 0] b₀ − A[:, 1] b₁ − …, one multiply and one
+/// subtraction per term (never fused), in vectors `V` down the rows, then pairs, then single
+/// rows, so that every width gives the same values bit for bit. The small models' unrolled
+/// derivatives call it through [`crate::trig::Width::minus_column`] for each column of
+/// −M⁻¹ ∂RNEA/∂(q, q̇), on values the straight-line code holds in registers: as scalar
+/// statements the two products were a third of the biped's `aba_derivatives`, and as a loop
+/// over matrices in memory their vector loads waited on the scalar stores that had just
+/// written them (docs/benchmarks.md, 2026-12-22, late).
+#[inline(always)]
+pub(crate) fn minus_column_with<V: Lanes, const R: usize, const K: usize>(
+    a: &[[f64; R]; K],
+    b: &[f64; K],
+) -> [f64; R] {
+    let mut out = [0.0; R];
+    let mut i = minus_combination_rows::<V, R, K>(a, b, &mut out, 0);
+    i = minus_combination_rows::<F2, R, K>(a, b, &mut out, i);
+    for (k, o) in out.iter_mut().enumerate().skip(i) {
+        *o = a.iter().zip(b).fold(0.0, |acc, (ak, bk)| acc - ak[k] * bk);
+    }
+    out
+}
+
+/// Rows from `start` on of −Σ_k s_k a_k into `out`, whole vectors `V` only; returns the first
+/// row left.
+#[inline(always)]
+fn minus_combination_rows<V: Lanes, const R: usize, const K: usize>(
+    a: &[[f64; R]; K],
+    s: &[f64; K],
+    out: &mut [f64; R],
+    start: usize,
+) -> usize {
+    let mut i = start;
+    while i + V::LANES <= R {
+        let mut acc = V::splat(0.0);
+        for (ak, sk) in a.iter().zip(s) {
+            // SAFETY: i + LANES ≤ R: within the column and `out`.
+            acc = acc - unsafe { V::load(ak.as_ptr().add(i)) } * V::splat(*sk);
+        }
+        // SAFETY: as above.
+        unsafe { acc.store(out.as_mut_ptr().add(i)) };
+        i += V::LANES;
+    }
+    i
+}
+
 /// Row i of Σ_k s_k a_k, one multiply-add at a time (the rows beyond the last whole vector).
 #[inline(always)]
 fn combination_of_row<const N: usize>(a: &[[f64; N]], s: &[f64], i: usize) -> f64 {
@@ -272,6 +317,52 @@ mod tests {
         let b = SMatrix::<f64, 20, 40>::from_fn(|i, j| (i as f64 + 0.3 * j as f64).cos());
         let d = scaled_product(-1.0, &a, &b) + a * b;
         assert!(d.amax() < 1e-13, "{}", d.amax());
+    }
+
+    /// −A b by both widths: bit for bit the scalar fold 0 − a₀b₀ − a₁b₁ − … (so the AVX2 copy
+    /// of a generated function equals its generic copy), and −A b to rounding. R = 1, 2, 5, 7,
+    /// 8 and 9 take every path: whole vectors, a pair, a single row, and combinations.
+    #[test]
+    fn minus_column_is_the_scalar_fold_in_every_width() {
+        fn check<const R: usize, const K: usize>() {
+            let a = SMatrix::<f64, R, K>::from_fn(|i, j| {
+                (1.3 * i as f64 - 0.7 * j as f64).sin() * 10f64.powi(i as i32 % 3)
+            });
+            let b = SMatrix::<f64, K, 1>::from_fn(|k, _| (0.4 + k as f64).cos() / 3.0);
+            let columns = a.data.0;
+            let b = b.data.0[0];
+            let fold: [f64; R] =
+                std::array::from_fn(|i| (0..K).fold(0.0, |s, k| s - columns[k][i] * b[k]));
+            let mut got = vec![minus_column_with::<F2, R, K>(&columns, &b)];
+            #[cfg(target_arch = "x86_64")]
+            if crate::avx2_fma() {
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn four<const R: usize, const K: usize>(
+                    a: &[[f64; R]; K],
+                    b: &[f64; K],
+                ) -> [f64; R] {
+                    minus_column_with::<F4, R, K>(a, b)
+                }
+                // SAFETY: the CPU has AVX2 and FMA (checked above).
+                got.push(unsafe { four::<R, K>(&columns, &b) });
+            }
+            let want = -(a * SMatrix::<f64, K, 1>::from_column_slice(&b));
+            for g in got {
+                for i in 0..R {
+                    assert_eq!(g[i].to_bits(), fold[i].to_bits(), "R = {R}, row {i}");
+                    assert!(
+                        (g[i] - want[i]).abs() <= 1e-14 * want.amax(),
+                        "R = {R}, row {i}"
+                    );
+                }
+            }
+        }
+        check::<1, 3>();
+        check::<2, 2>();
+        check::<5, 5>();
+        check::<7, 7>();
+        check::<8, 8>();
+        check::<9, 4>();
     }
 
     /// Both copies (the dispatched one, AVX2 + FMA here, and the two-lane one) against

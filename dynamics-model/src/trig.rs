@@ -80,13 +80,21 @@ fn libm2(a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
     ([sa, sb], [ca, cb])
 }
 
-/// The kernel width of a generated function's body: four joints per call of
-/// [`Width::sin_cos4`], in one four-lane kernel ([`Avx2`]) or two two-lane ones ([`Pairs`]).
+/// The vector width of a generated function's body: four joints per call of
+/// [`Width::sin_cos4`], in one four-lane kernel ([`Avx2`]) or two two-lane ones ([`Pairs`]),
+/// and the vectors of its small products. Both widths give the same values bit for bit.
 pub trait Width: Copy {
     /// ([sin a, sin b, sin c, sin d], [cos a, cos b, cos c, cos d]).
     fn sin_cos4(self, a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], [f64; 4]);
     /// ([sin a, sin b], [cos a, cos b]), in this width's kernel.
     fn sin_cos2(self, a: f64, b: f64) -> ([f64; 2], [f64; 2]);
+    /// −A b for the column b, each entry 0 − a₀b₀ − a₁b₁ − … in that order, unfused (a column
+    /// of the small models' −M⁻¹ ∂RNEA/∂(q, q̇); `a` holds A's columns).
+    fn minus_column<const R: usize, const K: usize>(
+        self,
+        a: &[[f64; R]; K],
+        b: &[f64; K],
+    ) -> [f64; R];
 }
 
 /// Two lanes per kernel, on every CPU: [`sin_cos2`] twice.
@@ -103,6 +111,14 @@ impl Width for Pairs {
     #[inline(always)]
     fn sin_cos2(self, a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
         sin_cos2(a, b)
+    }
+    #[inline(always)]
+    fn minus_column<const R: usize, const K: usize>(
+        self,
+        a: &[[f64; R]; K],
+        b: &[f64; K],
+    ) -> [f64; R] {
+        crate::dense::minus_column_with::<F2, R, K>(a, b)
     }
 }
 
@@ -141,6 +157,15 @@ impl Width for Avx2 {
     fn sin_cos2(self, a: f64, b: f64) -> ([f64; 2], [f64; 2]) {
         let ([sa, sb, _, _], [ca, cb, _, _]) = self.sin_cos4(a, b, 0.0, 0.0);
         ([sa, sb], [ca, cb])
+    }
+    #[inline(always)]
+    fn minus_column<const R: usize, const K: usize>(
+        self,
+        a: &[[f64; R]; K],
+        b: &[f64; K],
+    ) -> [f64; R] {
+        // The four-lane vectors are sound here: the token proves AVX2 (`detect`).
+        crate::dense::minus_column_with::<F4, R, K>(a, b)
     }
 }
 

@@ -3,11 +3,12 @@
 //! the solution q̈, and ∂q̈/∂τ = M⁻¹. M by CRBA and its LDLᵀ, q̈ = M⁻¹(τ − h) by one more solve
 //! (the factorisation is needed anyway: 3–7 % faster on the biped than a separate ABA, whose
 //! articulated inertias would be a second chain of divisions), ∂RNEA by the world-frame
-//! recursion, M⁻¹ from the factors and the two products by it — written once over [`Scalar`],
-//! so that generated code shares the kinematics and the joints' sin/cos among all four and has
-//! no call or loop left. Large models generate only [`terms`] straight-line: ∂RNEA's pairwise
-//! dot products (nq² of them) and the two products with M⁻¹ (nq³ multiply-adds) are matrix
-//! products at run time, vectorised for the CPU.
+//! recursion, M⁻¹ from the factors — written once over [`Scalar`], so that generated code
+//! shares the kinematics and the joints' sin/cos among all of them ([`partials`]); the two
+//! products by M⁻¹ finish it in vector code, column by column on the values in registers.
+//! Large models generate only [`terms`] straight-line: ∂RNEA's pairwise dot products (nq² of
+//! them) and the two products with M⁻¹ (nq³ multiply-adds) are matrix products at run time,
+//! vectorised for the CPU.
 
 use super::kinematics::Frames;
 use super::rnea_derivatives::{self, JointTerms};
@@ -73,8 +74,28 @@ fn acceleration<S: Scalar>(
     (qdd, f)
 }
 
-/// The whole of it straight-line, for models of up to `FORWARD_MODE_UP_TO` dofs (the products
-/// grow as nq³).
+/// What the small models' `aba_derivatives` computes straight-line: q̈, M⁻¹ (= ∂q̈/∂τ) and
+/// ∂RNEA/∂(q, q̇) at q̈, `[row][column]`. The two products −M⁻¹ ∂RNEA that finish it are left
+/// to vector code at run time (`dynamics_model::trig::Width::minus_product`): as scalars they
+/// were a third of the biped's instructions.
+pub struct Partials<S> {
+    pub qdd: Vec<S>,
+    pub minv: Vec<Vec<S>>,
+    pub rq: Vec<Vec<S>>,
+    pub rqd: Vec<Vec<S>>,
+}
+
+/// The [`Partials`] in one pass, for models of up to `FORWARD_MODE_UP_TO` dofs (M⁻¹ from the
+/// factors grows as nq³).
+pub fn partials<S: Scalar>(model: &Model, fr: &Frames<S>, qd: &[S], tau: &[S]) -> Partials<S> {
+    let (qdd, f) = acceleration(model, fr, qd, tau);
+    let (rq, rqd) = rnea_derivatives::rnea_derivatives(model, fr, qd, &qdd, true);
+    let minv = f.inverse();
+    Partials { qdd, minv, rq, rqd }
+}
+
+/// The whole of it: the [`Partials`] and ∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇), each entry
+/// 0 − Σ_k M⁻¹_ik R_kj in k order, as the generated code's vector products form it.
 pub fn aba_derivatives<S: Scalar>(
     model: &Model,
     fr: &Frames<S>,
@@ -82,13 +103,7 @@ pub fn aba_derivatives<S: Scalar>(
     tau: &[S],
 ) -> AbaDerivatives<S> {
     let n = model.nq;
-    let (qdd, f) = acceleration(model, fr, qd, tau);
-    let (rq, rqd) = rnea_derivatives::rnea_derivatives(model, fr, qd, &qdd, true);
-    let minv = f.inverse();
-    S::section("∂q̈/∂(q, q̇) = −M⁻¹ ∂RNEA/∂(q, q̇)");
-    // −M⁻¹ R as products with the symmetric inverse: the same multiply-adds as nq solves
-    // (nq² per column), but independent ones instead of substitution chains: 6–9 % faster on
-    // the biped in three same-run A/B pairs (245/262, 249/265, 252/277 ns).
+    let Partials { qdd, minv, rq, rqd } = partials(model, fr, qd, tau);
     let times = |r: &[Vec<S>]| -> Vec<Vec<S>> {
         (0..n)
             .map(|i| {
