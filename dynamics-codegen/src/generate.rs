@@ -88,8 +88,13 @@ fn emit_fn(
             let spill = format_ident!("{}", SLOTS);
             let slots = Literal::usize_unsuffixed(slots);
             let count = parts.len();
+            // The large models' `aba_derivatives` (an optimizer's inner loop) gets its parts
+            // twice, generic and AVX2 + FMA, as the unsplit derivatives are (VEX code drops the
+            // two-operand register copies); the other split functions keep one copy, which
+            // keeps their compile time (issue 14, item 5).
+            let twice = spec.name == "aba_derivatives";
             let mut helpers = TokenStream::new();
-            let mut calls = TokenStream::new();
+            let (mut calls, mut avx2_calls) = (TokenStream::new(), TokenStream::new());
             for (k, part) in parts.iter().enumerate() {
                 let part_name = format_ident!("{}_part{}", spec.name, k + 1);
                 let part_doc = format!(
@@ -98,16 +103,48 @@ fn emit_fn(
                     spec.name
                 );
                 let read = spec.args.iter().filter(|(a, _)| part.args.contains(*a));
-                let params = read.clone().map(|(a, ty)| param(a, ty, true));
-                let passed = read.map(|(a, _)| format_ident!("{}", a));
+                let params: Vec<_> = read.clone().map(|(a, ty)| param(a, ty, true)).collect();
+                let passed: Vec<_> = read.map(|(a, _)| format_ident!("{}", a)).collect();
                 let part_body = &part.body;
-                helpers.extend(quote! {
-                    #[doc = #part_doc]
-                    #[inline(never)]
-                    fn #part_name(#(#params,)* #spill: &mut [f64; #slots]) { #part_body }
-                });
+                if twice {
+                    let inner = format_ident!("{}_part{}_body", spec.name, k + 1);
+                    let avx2 = format_ident!("{}_part{}_avx2", spec.name, k + 1);
+                    helpers.extend(quote! {
+                        #[doc = #part_doc]
+                        #[inline(never)]
+                        fn #part_name(#(#params,)* #spill: &mut [f64; #slots]) { #inner(#(#passed,)* #spill) }
+                        #[cfg(target_arch = "x86_64")]
+                        #[target_feature(enable = "avx2,fma")]
+                        #[inline(never)]
+                        unsafe fn #avx2(#(#params,)* #spill: &mut [f64; #slots]) { #inner(#(#passed,)* #spill) }
+                        #[inline(always)]
+                        fn #inner(#(#params,)* #spill: &mut [f64; #slots]) { #part_body }
+                    });
+                    avx2_calls.extend(quote! { #avx2(#(#passed,)* &mut #spill); });
+                } else {
+                    helpers.extend(quote! {
+                        #[doc = #part_doc]
+                        #[inline(never)]
+                        fn #part_name(#(#params,)* #spill: &mut [f64; #slots]) { #part_body }
+                    });
+                }
                 calls.extend(quote! { #part_name(#(#passed,)* &mut #spill); });
             }
+            let calls = if twice {
+                // The unsafe calls are sound: they run only where the CPU has the features.
+                quote! {
+                    'parts: {
+                        #[cfg(target_arch = "x86_64")]
+                        if dynamics_model::trig::Avx2::detect().is_some() {
+                            unsafe { #avx2_calls }
+                            break 'parts;
+                        }
+                        #calls
+                    }
+                }
+            } else {
+                calls
+            };
             (
                 helpers,
                 quote! { let mut #spill = [0.0f64; #slots]; #calls #prelude },

@@ -172,7 +172,7 @@ pub(crate) fn specs(model: &Model, algorithm: DerivativeAlgorithm) -> Vec<FnSpec
                             quote! { [0.0; NQ] }
                         } else {
                             let c = column(r, j);
-                            quote! { width.minus_column(&minv, &#c) }
+                            quote! { dynamics_model::trig::Width::minus_column(width, &minv, &#c) }
                         }
                     });
                     quote! {

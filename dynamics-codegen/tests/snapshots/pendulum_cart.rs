@@ -659,14 +659,14 @@ pub mod pendulum_cart {
         >::from_data(
             nalgebra::ArrayStorage([
                 [0.0; NQ],
-                width
-                    .minus_column(
-                        &minv,
-                        &[
-                            4.905 - (t19 + a_pole_wz * t16 + qd_hinge * t17),
-                            t1 * 9.81 - a_cart_vx * t23,
-                        ],
-                    ),
+                dynamics_model::trig::Width::minus_column(
+                    width,
+                    &minv,
+                    &[
+                        4.905 - (t19 + a_pole_wz * t16 + qd_hinge * t17),
+                        t1 * 9.81 - a_cart_vx * t23,
+                    ],
+                ),
             ]),
         );
         let dqd = nalgebra::SMatrix::<
@@ -676,14 +676,14 @@ pub mod pendulum_cart {
         >::from_data(
             nalgebra::ArrayStorage([
                 [0.0; NQ],
-                width
-                    .minus_column(
-                        &minv,
-                        &[
-                            -(t18 + t18),
-                            t21 - t20 - (t20 - t21) - t22 - t22 - 2.0 * (qd_slide * t23),
-                        ],
-                    ),
+                dynamics_model::trig::Width::minus_column(
+                    width,
+                    &minv,
+                    &[
+                        -(t18 + t18),
+                        t21 - t20 - (t20 - t21) - t22 - t22 - 2.0 * (qd_slide * t23),
+                    ],
+                ),
             ]),
         );
         let dtau = nalgebra::SMatrix::<
