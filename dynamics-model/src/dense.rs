@@ -33,17 +33,113 @@ pub(crate) fn axpy<const R: usize, const FMA: bool>(y: &mut [f64; R], a: f64, x:
     }
 }
 
-/// (−M⁻¹ R₁, −M⁻¹ R₂) for R = [R₁ | R₂] (N × 2N), by one [`scaled_product`]: both blocks of
-/// −M⁻¹ ∂RNEA/∂(q, q̇) in one call of the packed kernels.
+/// Up to this many multiply-adds, [`minus_product_blocks`] streams M⁻¹'s columns through
+/// vector registers, one output column at a time (chain-20, 16 000: 1.5 µs in matrixmultiply,
+/// with its packing and buffer, against 0.6 µs; docs/benchmarks.md, 2026-12-22, night);
+/// beyond, the packed, cache-blocked kernels.
+const STREAMED_UP_TO: usize = 32 * 32 * 64;
+
+/// (−M⁻¹ R₁, −M⁻¹ R₂) for R = [R₁ | R₂] (N × 2N): both blocks of −M⁻¹ ∂RNEA/∂(q, q̇), column
+/// by column in vector registers (AVX2 + FMA where the CPU has them) up to
+/// [`STREAMED_UP_TO`], by one [`scaled_product`] beyond.
 pub fn minus_product_blocks<const N: usize, const N2: usize>(
     minv: &SMatrix<f64, N, N>,
     r: &SMatrix<f64, N, N2>,
 ) -> (SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
     assert_eq!(N2, 2 * N, "two N × N blocks");
+    if N * N * N2 <= STREAMED_UP_TO {
+        let mut out = (SMatrix::zeros(), SMatrix::zeros());
+        #[cfg(target_arch = "x86_64")]
+        if crate::avx2_fma() {
+            // SAFETY: the CPU has the features the copy is compiled for (checked above).
+            unsafe { minus_product_blocks_avx2(minv, r, &mut out) };
+            return out;
+        }
+        minus_product_blocks_with::<F2, N, N2>(minv, r, &mut out);
+        return out;
+    }
     let d = scaled_product(-1.0, minv, r);
     // column-major: the two blocks are the halves of d's storage
     let (a, b) = d.as_slice().split_at(N * N);
     (SMatrix::from_column_slice(a), SMatrix::from_column_slice(b))
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn minus_product_blocks_avx2<const N: usize, const N2: usize>(
+    minv: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, N, N2>,
+    out: &mut (SMatrix<f64, N, N>, SMatrix<f64, N, N>),
+) {
+    minus_product_blocks_with::<F4, N, N2>(minv, r, out)
+}
+
+/// [`minus_product_blocks`] on vectors `V`: each output column −Σ_k M⁻¹[:, k] R[k, c], four
+/// columns at a time (four accumulator registers share each load of M⁻¹'s rows: one load and
+/// four broadcasts per four multiply-adds), the rows in vectors `V`, the rows beyond the last
+/// whole vector and the columns beyond the last four one by one.
+#[inline(always)]
+fn minus_product_blocks_with<V: Lanes, const N: usize, const N2: usize>(
+    minv: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, N, N2>,
+    out: &mut (SMatrix<f64, N, N>, SMatrix<f64, N, N>),
+) {
+    let a = &minv.data.0;
+    // column c of the output: of dq for c < N, of dqd beyond (column-major storage)
+    let (dq, dqd) = (
+        out.0.data.0.as_mut_ptr().cast::<f64>(),
+        out.1.data.0.as_mut_ptr().cast::<f64>(),
+    );
+    // SAFETY: c < 2N: within dq's or dqd's N·N elements.
+    let column = |c: usize| unsafe {
+        if c < N {
+            dq.add(c * N)
+        } else {
+            dqd.add((c - N) * N)
+        }
+    };
+    let whole = N / V::LANES * V::LANES;
+    let quads = N2 / 4 * 4;
+    for c in (0..quads).step_by(4) {
+        let rc = [
+            &r.data.0[c],
+            &r.data.0[c + 1],
+            &r.data.0[c + 2],
+            &r.data.0[c + 3],
+        ];
+        let o = [c, c + 1, c + 2, c + 3].map(column);
+        for i in (0..whole).step_by(V::LANES) {
+            let mut acc = [V::splat(0.0); 4];
+            for (k, ak) in a.iter().enumerate() {
+                // SAFETY: i + LANES ≤ N: within the column.
+                let x = unsafe { V::load(ak.as_ptr().add(i)) };
+                for j in 0..4 {
+                    acc[j] = x.mul_add(V::splat(rc[j][k]), acc[j]);
+                }
+            }
+            for j in 0..4 {
+                // SAFETY: i + LANES ≤ N: within the output column.
+                unsafe { (V::splat(0.0) - acc[j]).store(o[j].add(i)) };
+            }
+        }
+        for i in whole..N {
+            for j in 0..4 {
+                // SAFETY: i < N: within the output column.
+                unsafe { *o[j].add(i) = -combination_of_row(a, rc[j], i) };
+            }
+        }
+    }
+    for c in quads..N2 {
+        let (rc, o) = (&r.data.0[c], column(c));
+        for i in (0..whole).step_by(V::LANES) {
+            // SAFETY: i + LANES ≤ N, within the columns and the output column.
+            unsafe { (V::splat(0.0) - combination_at::<V, N>(a, rc, i)).store(o.add(i)) };
+        }
+        for i in whole..N {
+            // SAFETY: i < N: within the output column.
+            unsafe { *o.add(i) = -combination_of_row(a, rc, i) };
+        }
+    }
 }
 
 /// α A B.
@@ -317,6 +413,39 @@ mod tests {
         let b = SMatrix::<f64, 20, 40>::from_fn(|i, j| (i as f64 + 0.3 * j as f64).cos());
         let d = scaled_product(-1.0, &a, &b) + a * b;
         assert!(d.amax() < 1e-13, "{}", d.amax());
+    }
+
+    /// Both blocks of −M⁻¹ R against nalgebra: the dispatched copy (AVX2 + FMA here) and the
+    /// two-lane one, streamed (N = 5, 6, 7, 20: rows beyond the last vector, columns beyond the
+    /// last four, none) and packed (N = 33).
+    #[test]
+    fn minus_product_blocks_agree_with_nalgebra() {
+        fn check<const N: usize, const N2: usize>() {
+            let m = SMatrix::<f64, N, N>::from_fn(|i, j| {
+                (0.3 * (i + j) as f64).cos() + (i == j) as u8 as f64
+            });
+            let r = SMatrix::<f64, N, N2>::from_fn(|i, j| (1.7 * i as f64 - 0.4 * j as f64).sin());
+            let want = -(m * r);
+            let mut two = (SMatrix::zeros(), SMatrix::zeros());
+            if N * N * N2 <= STREAMED_UP_TO {
+                minus_product_blocks_with::<F2, N, N2>(&m, &r, &mut two);
+            } else {
+                two = minus_product_blocks(&m, &r);
+            }
+            for (a, b) in [minus_product_blocks(&m, &r), two] {
+                for c in 0..N2 {
+                    for i in 0..N {
+                        let got = if c < N { a[(i, c)] } else { b[(i, c - N)] };
+                        assert!((got - want[(i, c)]).abs() < 1e-13, "N = {N}, ({i}, {c})");
+                    }
+                }
+            }
+        }
+        check::<5, 10>();
+        check::<6, 12>();
+        check::<7, 14>();
+        check::<20, 40>();
+        check::<33, 66>();
     }
 
     /// −A b by both widths: bit for bit the scalar fold 0 − a₀b₀ − a₁b₁ − … (so the AVX2 copy
