@@ -549,14 +549,20 @@ pub fn matrix_let(
         return quote! { let #name = #ty::zeros(); };
     }
     if zero.iter().filter(|z| !**z).count() > INDEXED_ENTRIES {
-        let entries = outs.iter().zip(zero).map(|(e, z)| {
-            if *z {
-                quote! { 0.0 }
-            } else {
-                e.clone()
-            }
+        // nalgebra's own storage, column by column: no transposing copy (`from_row_slice` is
+        // a bounds-checked loop: an eighth of chain-20's `aba_derivatives` tail in a profile)
+        let columns = (0..cols).map(|c| {
+            let column = (0..rows).map(|r| {
+                let k = r * cols + c;
+                if zero[k] {
+                    quote! { 0.0 }
+                } else {
+                    outs[k].clone()
+                }
+            });
+            quote! { [#(#column),*] }
         });
-        return quote! { let #name = #ty::from_row_slice(&[#(#entries),*]); };
+        return quote! { let #name = #ty::from_data(nalgebra::ArrayStorage([#(#columns),*])); };
     }
     let body = assign_matrix(name, rows, cols, outs, zero);
     quote! { let mut #name = #ty::zeros(); #body }

@@ -64,6 +64,10 @@ pub fn minus_product_blocks<const N: usize, const N2: usize>(
     (SMatrix::from_column_slice(a), SMatrix::from_column_slice(b))
 }
 
+/// Output columns per register block of [`minus_product_blocks_with`]: eight accumulators,
+/// one load of M⁻¹'s rows and eight broadcasts per eight multiply-adds.
+const BLOCK: usize = 8;
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn minus_product_blocks_avx2<const N: usize, const N2: usize>(
@@ -74,10 +78,11 @@ unsafe fn minus_product_blocks_avx2<const N: usize, const N2: usize>(
     minus_product_blocks_with::<F4, N, N2>(minv, r, out)
 }
 
-/// [`minus_product_blocks`] on vectors `V`: each output column −Σ_k M⁻¹[:, k] R[k, c], four
-/// columns at a time (four accumulator registers share each load of M⁻¹'s rows: one load and
-/// four broadcasts per four multiply-adds), the rows in vectors `V`, the rows beyond the last
-/// whole vector and the columns beyond the last four one by one.
+/// [`minus_product_blocks`] on vectors `V`: each output column −Σ_k M⁻¹[:, k] R[k, c],
+/// [`BLOCK`] columns at a time: as many accumulator registers share each load of M⁻¹'s rows,
+/// enough independent multiply-adds to hide their latency (with four, chain-20's product was
+/// latency-bound at one per cycle). The rows in vectors `V`; the rows beyond the last whole
+/// vector and the columns beyond the last block one by one.
 #[inline(always)]
 fn minus_product_blocks_with<V: Lanes, const N: usize, const N2: usize>(
     minv: &SMatrix<f64, N, N>,
@@ -99,37 +104,32 @@ fn minus_product_blocks_with<V: Lanes, const N: usize, const N2: usize>(
         }
     };
     let whole = N / V::LANES * V::LANES;
-    let quads = N2 / 4 * 4;
-    for c in (0..quads).step_by(4) {
-        let rc = [
-            &r.data.0[c],
-            &r.data.0[c + 1],
-            &r.data.0[c + 2],
-            &r.data.0[c + 3],
-        ];
-        let o = [c, c + 1, c + 2, c + 3].map(column);
+    let blocks = N2 / BLOCK * BLOCK;
+    for c in (0..blocks).step_by(BLOCK) {
+        let rc: [&[f64; N]; BLOCK] = std::array::from_fn(|j| &r.data.0[c + j]);
+        let o: [*mut f64; BLOCK] = std::array::from_fn(|j| column(c + j));
         for i in (0..whole).step_by(V::LANES) {
-            let mut acc = [V::splat(0.0); 4];
+            let mut acc = [V::splat(0.0); BLOCK];
             for (k, ak) in a.iter().enumerate() {
                 // SAFETY: i + LANES ≤ N: within the column.
                 let x = unsafe { V::load(ak.as_ptr().add(i)) };
-                for j in 0..4 {
+                for j in 0..BLOCK {
                     acc[j] = x.mul_add(V::splat(rc[j][k]), acc[j]);
                 }
             }
-            for j in 0..4 {
+            for j in 0..BLOCK {
                 // SAFETY: i + LANES ≤ N: within the output column.
                 unsafe { (V::splat(0.0) - acc[j]).store(o[j].add(i)) };
             }
         }
         for i in whole..N {
-            for j in 0..4 {
+            for j in 0..BLOCK {
                 // SAFETY: i < N: within the output column.
                 unsafe { *o[j].add(i) = -combination_of_row(a, rc[j], i) };
             }
         }
     }
-    for c in quads..N2 {
+    for c in blocks..N2 {
         let (rc, o) = (&r.data.0[c], column(c));
         for i in (0..whole).step_by(V::LANES) {
             // SAFETY: i + LANES ≤ N, within the columns and the output column.
