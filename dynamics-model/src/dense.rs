@@ -34,9 +34,9 @@ pub(crate) fn axpy<const R: usize, const FMA: bool>(y: &mut [f64; R], a: f64, x:
 }
 
 /// Up to this many multiply-adds, [`minus_product_blocks`] streams M⁻¹'s columns through
-/// vector registers, one output column at a time (chain-20, 16 000: 1.5 µs in matrixmultiply,
-/// with its packing and buffer, against 0.6 µs; docs/benchmarks.md, 2026-12-22, night);
-/// beyond, the packed, cache-blocked kernels.
+/// vector registers, a block of output columns at a time (chain-20, 16 000: 1.65 µs in
+/// matrixmultiply with its packing and buffer, 0.94 µs streamed, by a cpu-clock profile;
+/// docs/benchmarks.md, 2026-12-22, night); beyond, the packed, cache-blocked kernels.
 const STREAMED_UP_TO: usize = 32 * 32 * 64;
 
 /// (−M⁻¹ R₁, −M⁻¹ R₂) for R = [R₁ | R₂] (N × 2N): both blocks of −M⁻¹ ∂RNEA/∂(q, q̇), column
