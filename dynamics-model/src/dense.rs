@@ -103,41 +103,49 @@ fn minus_product_blocks_with<V: Lanes, const N: usize, const N2: usize>(
             dqd.add((c - N) * N)
         }
     };
-    let whole = N / V::LANES * V::LANES;
     let blocks = N2 / BLOCK * BLOCK;
     for c in (0..blocks).step_by(BLOCK) {
-        let rc: [&[f64; N]; BLOCK] = std::array::from_fn(|j| &r.data.0[c + j]);
-        let o: [*mut f64; BLOCK] = std::array::from_fn(|j| column(c + j));
-        for i in (0..whole).step_by(V::LANES) {
-            let mut acc = [V::splat(0.0); BLOCK];
-            for (k, ak) in a.iter().enumerate() {
-                // SAFETY: i + LANES ≤ N: within the column.
-                let x = unsafe { V::load(ak.as_ptr().add(i)) };
-                for j in 0..BLOCK {
-                    acc[j] = x.mul_add(V::splat(rc[j][k]), acc[j]);
-                }
-            }
-            for j in 0..BLOCK {
-                // SAFETY: i + LANES ≤ N: within the output column.
-                unsafe { (V::splat(0.0) - acc[j]).store(o[j].add(i)) };
-            }
-        }
-        for i in whole..N {
-            for j in 0..BLOCK {
-                // SAFETY: i < N: within the output column.
-                unsafe { *o[j].add(i) = -combination_of_row(a, rc[j], i) };
-            }
-        }
+        let rc = std::array::from_fn(|j| &r.data.0[c + j]);
+        let o = std::array::from_fn(|j| column(c + j));
+        // SAFETY: each o[j] is an output column of N elements.
+        unsafe { minus_combinations::<V, N, BLOCK>(a, rc, o) };
     }
     for c in blocks..N2 {
-        let (rc, o) = (&r.data.0[c], column(c));
-        for i in (0..whole).step_by(V::LANES) {
-            // SAFETY: i + LANES ≤ N, within the columns and the output column.
-            unsafe { (V::splat(0.0) - combination_at::<V, N>(a, rc, i)).store(o.add(i)) };
+        // SAFETY: as above.
+        unsafe { minus_combinations::<V, N, 1>(a, [&r.data.0[c]], [column(c)]) };
+    }
+}
+
+/// Output columns o[j] = −Σ_k a_k s_j[k] for B columns at once: one accumulator per column
+/// and row vector `V`, the rows beyond the last whole vector one by one.
+///
+/// # Safety
+/// Each `o[j]` is valid for writing N f64.
+#[inline(always)]
+unsafe fn minus_combinations<V: Lanes, const N: usize, const B: usize>(
+    a: &[[f64; N]; N],
+    s: [&[f64; N]; B],
+    o: [*mut f64; B],
+) {
+    let whole = N / V::LANES * V::LANES;
+    for i in (0..whole).step_by(V::LANES) {
+        let mut acc = [V::splat(0.0); B];
+        for (k, ak) in a.iter().enumerate() {
+            // SAFETY: i + LANES ≤ N: within the column.
+            let x = unsafe { V::load(ak.as_ptr().add(i)) };
+            for j in 0..B {
+                acc[j] = x.mul_add(V::splat(s[j][k]), acc[j]);
+            }
         }
-        for i in whole..N {
-            // SAFETY: i < N: within the output column.
-            unsafe { *o.add(i) = -combination_of_row(a, rc, i) };
+        for j in 0..B {
+            // SAFETY: i + LANES ≤ N, and the caller's guarantee.
+            unsafe { (V::splat(0.0) - acc[j]).store(o[j].add(i)) };
+        }
+    }
+    for i in whole..N {
+        for j in 0..B {
+            // SAFETY: i < N, and the caller's guarantee.
+            unsafe { *o[j].add(i) = -combination_of_row(a, s[j], i) };
         }
     }
 }
