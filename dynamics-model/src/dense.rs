@@ -362,7 +362,7 @@ unsafe fn combination_at<V: Lanes, const N: usize>(a: &[[f64; N]], s: &[f64], i:
 /// −M⁻¹ ∂RNEA/∂(q, q̇), on values the straight-line code holds in registers: as scalar
 /// statements the two products were a third of the biped's `aba_derivatives`, and as a loop
 /// over matrices in memory their vector loads waited on the scalar stores that had just
-/// written them (docs/benchmarks.md, 2026-12-22, late).
+/// written them (docs/benchmarks.md, 2026-12-22, night).
 #[inline(always)]
 pub(crate) fn minus_column_with<V: Lanes, const R: usize, const K: usize>(
     a: &[[f64; R]; K],
@@ -371,8 +371,11 @@ pub(crate) fn minus_column_with<V: Lanes, const R: usize, const K: usize>(
     let mut out = [0.0; R];
     let mut i = minus_combination_rows::<V, R, K>(a, b, &mut out, 0);
     i = minus_combination_rows::<F2, R, K>(a, b, &mut out, i);
-    for (k, o) in out.iter_mut().enumerate().skip(i) {
-        *o = a.iter().zip(b).fold(0.0, |acc, (ak, bk)| acc - ak[k] * bk);
+    for (row, o) in out.iter_mut().enumerate().skip(i) {
+        *o = a
+            .iter()
+            .zip(b)
+            .fold(0.0, |acc, (ak, bk)| acc - ak[row] * bk);
     }
     out
 }
@@ -424,8 +427,8 @@ mod tests {
     }
 
     /// Both blocks of −M⁻¹ R against nalgebra: the dispatched copy (AVX2 + FMA here) and the
-    /// two-lane one, streamed (N = 5, 6, 7, 20: rows beyond the last vector, columns beyond the
-    /// last four, none) and packed (N = 33).
+    /// two-lane one, streamed (N = 5, 6, 7: rows beyond the last vector and 2, 4, 6 columns
+    /// beyond the last block of eight; N = 20: neither) and packed (N = 33).
     #[test]
     fn minus_product_blocks_agree_with_nalgebra() {
         fn check<const N: usize, const N2: usize>() {

@@ -76,7 +76,7 @@ fn acceleration<S: Scalar>(
 
 /// What the small models' `aba_derivatives` computes straight-line: q̈, M⁻¹ (= ∂q̈/∂τ) and
 /// ∂RNEA/∂(q, q̇) at q̈, `[row][column]`. The two products −M⁻¹ ∂RNEA that finish it are left
-/// to vector code at run time (`dynamics_model::trig::Width::minus_product`): as scalars they
+/// to vector code at run time (`dynamics_model::trig::Width::minus_column`): as scalars they
 /// were a third of the biped's instructions.
 pub struct Partials<S> {
     pub qdd: Vec<S>,
